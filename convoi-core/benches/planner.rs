@@ -1,0 +1,54 @@
+//! One DWA planning step, 20 v × 40 ω samples × 30 steps, on the corridor
+//! grid with two people, with and without a reference path (Q2 / Q1).
+
+use convoi_core::frames::Pose2;
+use convoi_core::grid::{GridBuilder, GridOptions};
+use convoi_core::planner::{PlanInput, Planner, PlannerParams};
+use convoi_core::synthetic::{LidarModel, corridor_with_people, scan};
+use criterion::{Criterion, criterion_group, criterion_main};
+use std::hint::black_box;
+
+fn planner(c: &mut Criterion) {
+    let scan = scan(
+        &corridor_with_people(),
+        Pose2::default(),
+        &LidarModel::full_circle(720),
+    );
+    let mut builder = GridBuilder::new(GridOptions {
+        n: 200,
+        resolution: 0.05,
+        inflation_radius: 0.25,
+        lidar_extrinsic: Pose2::default(),
+        too_close_is_obstacle: false,
+    });
+    let mut map = builder.new_map();
+    builder
+        .build(&scan, &mut map)
+        .expect("synthetic scan is valid");
+    let params = PlannerParams::default();
+    assert_eq!(
+        (
+            params.linear_samples,
+            params.angular_samples,
+            params.steps()
+        ),
+        (20, 40, 30)
+    );
+    let mut planner = Planner::new(params);
+    let reference = [(2.5, -0.6), (5.0, -0.6)];
+    for (name, reference) in [("q1", &[][..]), ("q2_reference", &reference[..])] {
+        c.bench_function(&format!("plan_step_20x40x30_{name}"), |b| {
+            b.iter(|| {
+                planner.plan(black_box(&PlanInput {
+                    map: &map,
+                    velocity: (0.2, 0.0),
+                    goal: (8.0, 0.0),
+                    reference,
+                }))
+            })
+        });
+    }
+}
+
+criterion_group!(benches, planner);
+criterion_main!(benches);

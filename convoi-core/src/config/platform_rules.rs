@@ -1,0 +1,184 @@
+//! The allowed range of every platform key, and the rules that tie keys together.
+
+use super::platform::PlatformConfig;
+use super::validate::{Checker, End::*, Problem};
+
+/// Every problem with the values of `c` (types and unknown keys are checked while parsing).
+pub fn validate_platform(c: &PlatformConfig) -> Vec<Problem> {
+    let mut k = Checker::default();
+    k.non_empty("platform.name", &c.platform.name);
+
+    let r = &c.robot;
+    k.range("robot.radius", r.radius, Excl(0.0), Incl(5.0));
+    k.range(
+        "robot.inflation_margin",
+        r.inflation_margin,
+        Incl(0.0),
+        Incl(2.0),
+    );
+    k.range(
+        "robot.max_linear_velocity",
+        r.max_linear_velocity,
+        Excl(0.0),
+        Incl(10.0),
+    );
+    k.range(
+        "robot.min_linear_velocity",
+        r.min_linear_velocity,
+        Incl(-r.max_linear_velocity.abs()),
+        Excl(r.max_linear_velocity),
+    );
+    k.range(
+        "robot.max_angular_velocity",
+        r.max_angular_velocity,
+        Excl(0.0),
+        Incl(10.0),
+    );
+    k.range(
+        "robot.max_linear_acceleration",
+        r.max_linear_acceleration,
+        Excl(0.0),
+        Incl(20.0),
+    );
+    k.range(
+        "robot.max_angular_acceleration",
+        r.max_angular_acceleration,
+        Excl(0.0),
+        Incl(50.0),
+    );
+    if let Some(fp) = &r.footprint {
+        if fp.len() < 3 {
+            k.problem(
+                "robot.footprint",
+                format!("has {} points: a polygon needs at least 3", fp.len()),
+            );
+        }
+        if fp.iter().flatten().any(|v| !v.is_finite()) {
+            k.problem("robot.footprint", "every coordinate must be finite");
+        } else if let Some(cr) = r.footprint_circumradius()
+            && cr > r.radius + 1e-9
+        {
+            k.problem(
+                "robot.radius",
+                format!(
+                    "{} is smaller than the footprint's circumscribed radius {cr:.3}: \
+                     inflation by the radius would let the footprint's corners hit obstacles",
+                    r.radius
+                ),
+            );
+        }
+    }
+
+    let l = &c.lidar;
+    k.range("lidar.x", l.x, Incl(-5.0), Incl(5.0));
+    k.range("lidar.y", l.y, Incl(-5.0), Incl(5.0));
+    k.range("lidar.yaw_deg", l.yaw_deg, Incl(-180.0), Incl(180.0));
+
+    let g = &c.grid;
+    k.count("grid.size", g.size, 10, 2000);
+    k.range("grid.resolution", g.resolution, Incl(0.005), Incl(1.0));
+
+    let p = &c.planner;
+    k.range("planner.rate_hz", p.rate_hz, Excl(0.0), Incl(1000.0));
+    k.range("planner.horizon", p.horizon, Excl(0.0), Incl(20.0));
+    k.range("planner.dt", p.dt, Excl(0.0), Incl(p.horizon.max(0.0)));
+    if p.dt > 0.0 && p.horizon > 0.0 {
+        let steps = p.horizon / p.dt;
+        if steps > 1000.0 {
+            k.problem(
+                "planner.dt",
+                format!(
+                    "{}: horizon / dt = {steps:.0} steps, at most 1000 allowed",
+                    p.dt
+                ),
+            );
+        }
+    }
+    k.count("planner.linear_samples", p.linear_samples, 1, 500);
+    k.count("planner.angular_samples", p.angular_samples, 1, 500);
+    if p.linear_samples * p.angular_samples > 50_000 {
+        k.problem(
+            "planner.angular_samples",
+            format!(
+                "linear_samples × angular_samples = {}: at most 50000 allowed",
+                p.linear_samples * p.angular_samples
+            ),
+        );
+    }
+    for (key, v) in [
+        ("planner.alpha_heading", p.alpha_heading),
+        ("planner.alpha_obstacle", p.alpha_obstacle),
+        ("planner.alpha_velocity", p.alpha_velocity),
+        ("planner.alpha_reference", p.alpha_reference),
+    ] {
+        k.range(key, v, Incl(0.0), Incl(1000.0));
+    }
+    k.range(
+        "planner.theta_fov_deg",
+        p.theta_fov_deg,
+        Excl(0.0),
+        Incl(180.0),
+    );
+    k.range(
+        "planner.clearance_cap",
+        p.clearance_cap,
+        Excl(0.0),
+        Incl(20.0),
+    );
+    k.range(
+        "planner.goal_tolerance",
+        p.goal_tolerance,
+        Excl(0.0),
+        Incl(10.0),
+    );
+    k.range("planner.stale_after", p.stale_after, Excl(0.0), Incl(10.0));
+
+    // Fox et al.'s braking rule needs the rollout to reach the stopping distance.
+    if r.max_linear_acceleration > 0.0 && p.horizon > 0.0 {
+        let need = r.max_linear_velocity / (2.0 * r.max_linear_acceleration);
+        if p.horizon + 1e-9 < need {
+            k.problem(
+                "planner.horizon",
+                format!(
+                    "{} s is shorter than robot.max_linear_velocity / (2·robot.max_linear_acceleration) \
+                     = {need:.3} s: rollouts would not cover the stopping distance",
+                    p.horizon
+                ),
+            );
+        }
+    }
+    // The rollouts must stay inside the grid, where obstacles are known.
+    let reach = r.max_linear_velocity * p.horizon + r.radius + r.inflation_margin;
+    let half = (g.size / 2) as f64 * g.resolution;
+    if g.size >= 10 && g.resolution > 0.0 && reach > half {
+        k.problem(
+            "grid.size",
+            format!(
+                "{} cells × {} m cover {half:.2} m around the robot, but rollouts reach \
+                 max_linear_velocity × horizon + radius + inflation_margin = {reach:.2} m",
+                g.size, g.resolution
+            ),
+        );
+    }
+
+    let m = &c.marking;
+    if let Some(rows) = m.rows {
+        k.count("marking.rows", rows, 1, 10);
+    }
+    k.count("marking.columns", m.columns, 1, 20);
+    k.range("marking.row_spacing", m.row_spacing, Excl(0.0), Incl(20.0));
+    k.range(
+        "marking.column_spacing",
+        m.column_spacing,
+        Excl(0.0),
+        Incl(20.0),
+    );
+
+    let f = &c.reference;
+    k.range("reference.d_thresh", f.d_thresh, Excl(0.0), Incl(50.0));
+    k.range("reference.t_query", f.t_query, Excl(0.0), Incl(120.0));
+    k.count("reference.patch_size", f.patch_size as usize, 8, 2048);
+
+    k.non_empty("contexts.catalogue", &c.contexts.catalogue);
+    k.problems
+}

@@ -1,0 +1,112 @@
+//! Coordinate frames.
+//!
+//! Robot frame: x forward, y left, z up. Poses are planar (x, y, yaw). The
+//! transforms are nalgebra isometries; [`Pose2`] is the small value type the
+//! rest of the code passes around and converts to an isometry when needed.
+
+use nalgebra::{Isometry2, Point2, Vector2};
+use serde::{Deserialize, Serialize};
+
+/// A planar pose: position in metres and heading (yaw) in radians.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Pose2 {
+    /// x in metres.
+    pub x: f64,
+    /// y in metres.
+    pub y: f64,
+    /// Heading in radians, counter-clockwise from +x.
+    pub yaw: f64,
+}
+
+impl Pose2 {
+    /// A pose from its parts.
+    pub const fn new(x: f64, y: f64, yaw: f64) -> Self {
+        Self { x, y, yaw }
+    }
+
+    /// The pose as the isometry that maps points of the child frame into the parent frame.
+    pub fn to_isometry(self) -> Isometry2<f64> {
+        Isometry2::new(Vector2::new(self.x, self.y), self.yaw)
+    }
+
+    /// The pose of an isometry.
+    pub fn from_isometry(iso: &Isometry2<f64>) -> Self {
+        Self::new(
+            iso.translation.vector.x,
+            iso.translation.vector.y,
+            iso.rotation.angle(),
+        )
+    }
+
+    /// Maps a point given in this pose's frame into the parent frame.
+    pub fn transform_point(self, p: Point2<f64>) -> Point2<f64> {
+        let (s, c) = self.yaw.sin_cos();
+        Point2::new(self.x + c * p.x - s * p.y, self.y + s * p.x + c * p.y)
+    }
+
+    /// Maps a point given in the parent frame into this pose's frame.
+    pub fn inverse_transform_point(self, p: Point2<f64>) -> Point2<f64> {
+        let (s, c) = self.yaw.sin_cos();
+        let (dx, dy) = (p.x - self.x, p.y - self.y);
+        Point2::new(c * dx + s * dy, -s * dx + c * dy)
+    }
+
+    /// `self ∘ other`: the pose `other` (given in this pose's frame) expressed in the parent frame.
+    pub fn compose(self, other: Pose2) -> Pose2 {
+        let p = self.transform_point(Point2::new(other.x, other.y));
+        Pose2::new(p.x, p.y, wrap_angle(self.yaw + other.yaw))
+    }
+
+    /// The inverse pose.
+    pub fn inverse(self) -> Pose2 {
+        Pose2::from_isometry(&self.to_isometry().inverse())
+    }
+
+    /// Whether every component is finite.
+    pub fn is_finite(self) -> bool {
+        self.x.is_finite() && self.y.is_finite() && self.yaw.is_finite()
+    }
+}
+
+/// Wraps an angle into (−π, π].
+pub fn wrap_angle(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    let mut r = a % TAU;
+    if r <= -PI {
+        r += TAU;
+    } else if r > PI {
+        r -= TAU;
+    }
+    r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    #[test]
+    fn wrap_angle_stays_in_half_open_interval() {
+        for k in -20..=20 {
+            let a = k as f64 * 0.7;
+            let w = wrap_angle(a);
+            assert!(w > -PI && w <= PI, "{a} -> {w}");
+            assert!(((a - w) / (2.0 * PI)).round() * 2.0 * PI - (a - w) < 1e-9);
+        }
+        assert_eq!(wrap_angle(PI), PI);
+        assert_eq!(wrap_angle(-PI), PI);
+    }
+
+    #[test]
+    fn transform_round_trip_and_matches_nalgebra() {
+        let pose = Pose2::new(1.5, -2.0, 0.8);
+        let p = Point2::new(0.3, 4.0);
+        let world = pose.transform_point(p);
+        let iso = pose.to_isometry() * p;
+        assert!((world - iso).norm() < 1e-12);
+        let back = pose.inverse_transform_point(world);
+        assert!((back - p).norm() < 1e-12);
+        let composed = pose.compose(pose.inverse());
+        assert!(composed.x.abs() < 1e-12 && composed.y.abs() < 1e-12 && composed.yaw.abs() < 1e-12);
+    }
+}

@@ -1,0 +1,97 @@
+//! One step from a scan to a complete [`LocalMap`], reusing all buffers.
+
+use super::{DistanceTransform, GridGeometry, LocalMap, ScanStats, occupancy::ScanRasterizer};
+use crate::frames::Pose2;
+use crate::scan::{LaserScan, ScanError};
+
+/// How scans become grids.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GridOptions {
+    /// Cells per side (the paper's n).
+    pub n: usize,
+    /// Cell edge in metres.
+    pub resolution: f64,
+    /// Obstacles are inflated by this radius (robot radius plus margin), metres.
+    pub inflation_radius: f64,
+    /// Pose of the lidar in the robot frame.
+    pub lidar_extrinsic: Pose2,
+    /// Treat −inf readings as an obstacle at `range_min`.
+    pub too_close_is_obstacle: bool,
+}
+
+/// Builds O_t from scans: rasterize, distance transform, inflate. After the
+/// first scan of a given beam layout it allocates nothing.
+#[derive(Debug, Clone)]
+pub struct GridBuilder {
+    options: GridOptions,
+    geometry: GridGeometry,
+    rasterizer: ScanRasterizer,
+    transform: DistanceTransform,
+}
+
+impl GridBuilder {
+    /// A builder for grids described by `options`.
+    pub fn new(options: GridOptions) -> Self {
+        let geometry = GridGeometry::new(options.n, options.resolution);
+        Self {
+            options,
+            geometry,
+            rasterizer: ScanRasterizer::new(options.lidar_extrinsic, options.too_close_is_obstacle),
+            transform: DistanceTransform::new(geometry.n(), geometry.n()),
+        }
+    }
+
+    /// The grid geometry this builder produces.
+    pub fn geometry(&self) -> GridGeometry {
+        self.geometry
+    }
+
+    /// A map with this builder's geometry and inflation, to build into.
+    pub fn new_map(&self) -> LocalMap {
+        LocalMap::new(self.geometry, self.options.inflation_radius)
+    }
+
+    /// Replaces `map` with the grid of `scan`. A scan with unusable header
+    /// fields is an error and leaves `map` untouched.
+    pub fn build(&mut self, scan: &LaserScan, map: &mut LocalMap) -> Result<ScanStats, ScanError> {
+        scan.validate()?;
+        self.prepare(map);
+        let stats = self
+            .rasterizer
+            .rasterize(scan, &self.geometry, &mut map.occupied);
+        self.finish(map);
+        Ok(stats)
+    }
+
+    /// Replaces `map` with a grid of the given robot-frame obstacle points
+    /// (for simulated or recorded point obstacles).
+    pub fn build_from_points(&mut self, points: &[(f64, f64)], map: &mut LocalMap) {
+        self.prepare(map);
+        for &(x, y) in points {
+            if let Some(i) = self.geometry.index_of(x, y) {
+                map.occupied[i] = 1;
+            }
+        }
+        self.finish(map);
+    }
+
+    fn prepare(&self, map: &mut LocalMap) {
+        if map.geometry != self.geometry {
+            *map = self.new_map();
+        }
+        map.inflation_radius = self.options.inflation_radius;
+        map.occupied.fill(0);
+    }
+
+    fn finish(&mut self, map: &mut LocalMap) {
+        self.transform.compute(
+            &map.occupied,
+            self.geometry.resolution() as f32,
+            &mut map.distance,
+        );
+        let r = self.options.inflation_radius as f32;
+        for (inf, &d) in map.inflated.iter_mut().zip(map.distance.iter()) {
+            *inf = u8::from(d <= r);
+        }
+    }
+}

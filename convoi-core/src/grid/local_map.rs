@@ -1,0 +1,106 @@
+//! The occupancy grid with its inflation and distance field, as one value the
+//! planner and marking read.
+
+use super::GridGeometry;
+
+/// O_t: raw obstacle cells from the latest scan, the same cells inflated by the
+/// robot's radius, and the Euclidean distance (metres) from every cell centre
+/// to the nearest raw obstacle cell centre.
+#[derive(Debug, Clone)]
+pub struct LocalMap {
+    pub(crate) geometry: GridGeometry,
+    pub(crate) inflation_radius: f64,
+    pub(crate) occupied: Vec<u8>,
+    pub(crate) inflated: Vec<u8>,
+    pub(crate) distance: Vec<f32>,
+}
+
+impl LocalMap {
+    /// An empty map (no obstacles) with storage for `geometry`.
+    pub fn new(geometry: GridGeometry, inflation_radius: f64) -> Self {
+        let len = geometry.len();
+        Self {
+            geometry,
+            inflation_radius,
+            occupied: vec![0; len],
+            inflated: vec![0; len],
+            distance: vec![f32::INFINITY; len],
+        }
+    }
+
+    /// The grid's geometry.
+    pub fn geometry(&self) -> &GridGeometry {
+        &self.geometry
+    }
+
+    /// The radius obstacles are inflated by, metres.
+    pub fn inflation_radius(&self) -> f64 {
+        self.inflation_radius
+    }
+
+    /// Raw obstacle cells (1 = obstacle), row-major `iy · n + ix`.
+    pub fn occupied(&self) -> &[u8] {
+        &self.occupied
+    }
+
+    /// Inflated obstacle cells (1 = within the inflation radius of an obstacle).
+    pub fn inflated(&self) -> &[u8] {
+        &self.inflated
+    }
+
+    /// Distance in metres from each cell centre to the nearest obstacle cell
+    /// centre; `f32::INFINITY` when the grid has no obstacle.
+    pub fn distance(&self) -> &[f32] {
+        &self.distance
+    }
+
+    /// Number of raw obstacle cells.
+    pub fn obstacle_count(&self) -> usize {
+        self.occupied.iter().filter(|&&c| c != 0).count()
+    }
+
+    /// Distance (metres) from robot-frame point (x, y) to the nearest obstacle,
+    /// measured between cell centres. Points outside the grid are unknown and
+    /// reported as `f64::INFINITY` (the grid is sized to cover the planner's horizon).
+    #[inline]
+    pub fn obstacle_distance(&self, x: f64, y: f64) -> f64 {
+        match self.geometry.index_of(x, y) {
+            Some(i) => self.distance[i] as f64,
+            None => f64::INFINITY,
+        }
+    }
+
+    /// Clearance of a point robot at (x, y): obstacle distance minus the
+    /// inflation radius. Zero or less means the point is in an inflated cell.
+    #[inline]
+    pub fn clearance(&self, x: f64, y: f64) -> f64 {
+        // In f32 like the inflation test, so `clearance <= 0` ⇔ inflated cell exactly.
+        match self.geometry.index_of(x, y) {
+            Some(i) => (self.distance[i] - self.inflation_radius as f32) as f64,
+            None => f64::INFINITY,
+        }
+    }
+
+    /// Whether robot-frame point (x, y) lies outside every inflated obstacle.
+    #[inline]
+    pub fn is_free(&self, x: f64, y: f64) -> bool {
+        match self.geometry.index_of(x, y) {
+            Some(i) => self.inflated[i] == 0,
+            None => true,
+        }
+    }
+
+    /// Whether cell `(ix, iy)` is an inflated obstacle.
+    pub fn is_inflated_cell(&self, ix: usize, iy: usize) -> bool {
+        ix < self.geometry.n()
+            && iy < self.geometry.n()
+            && self.inflated[self.geometry.index(ix, iy)] != 0
+    }
+
+    /// Clears every cell (no obstacles).
+    pub fn clear(&mut self) {
+        self.occupied.fill(0);
+        self.inflated.fill(0);
+        self.distance.fill(f32::INFINITY);
+    }
+}

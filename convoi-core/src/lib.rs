@@ -1,0 +1,20 @@
+//! # convoi-core
+//!
+//! The algorithms of CoNVOI (context-aware navigation with vision-language
+//! models), free of I/O and async so that every piece can be unit-tested with
+//! plain values and benchmarked without a runtime.
+//!
+//! - [`frames`]: poses and rigid transforms between the robot, odom and sensor frames.
+//! - [`scan`]: the `sensor_msgs/LaserScan` data and its validity rules (REP 117).
+//! - [`grid`]: the robot-centred occupancy grid O_t, inflation and the exact
+//!   Euclidean distance field.
+//! - [`planner`]: the dynamic window approach with the reference-path cost (Q1, Q2).
+//! - [`config`]: the platform TOML, its validation and the context catalogue.
+//! - [`synthetic`]: analytic scans of simple worlds, for tests and benchmarks.
+
+pub mod config;
+pub mod frames;
+pub mod grid;
+pub mod planner;
+pub mod scan;
+pub mod synthetic;

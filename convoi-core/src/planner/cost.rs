@@ -1,0 +1,118 @@
+//! The cost terms of Q1 and Q2 and their normalisation over V_r.
+
+use crate::frames::wrap_angle;
+
+/// head(v, ω): the angle between the heading at the end of the rollout and
+/// the direction from there to the goal, in [0, π] (Fox et al.'s heading term,
+/// as a cost).
+#[inline]
+pub fn heading(goal: (f64, f64), end: (f64, f64, f64)) -> f64 {
+    let dir = (goal.1 - end.1).atan2(goal.0 - end.0);
+    wrap_angle(dir - end.2).abs()
+}
+
+/// obs(v, ω): how much the smallest clearance along the rollout falls short of
+/// `cap` metres; 0 for trajectories that stay `cap` or more from every obstacle.
+#[inline]
+pub fn obstacle(min_clearance: f64, cap: f64) -> f64 {
+    cap - min_clearance.min(cap)
+}
+
+/// vel(v, ω): how much slower than `v_max` the sample is.
+#[inline]
+pub fn velocity(v: f64, v_max: f64) -> f64 {
+    v_max - v
+}
+
+/// ref(v, ω) = |y_ref,i − y_{t+t_hor}| (eq. 6).
+#[inline]
+pub fn reference(target_y: f64, end_y: f64) -> f64 {
+    (target_y - end_y).abs()
+}
+
+/// The reference point eq. 6 follows: among robot-frame points with x > 0, the
+/// one with the smallest x. `None` when no point lies ahead.
+pub fn reference_target(points: &[(f64, f64)]) -> Option<(f64, f64)> {
+    points
+        .iter()
+        .copied()
+        .filter(|&(x, y)| x > 0.0 && x.is_finite() && y.is_finite())
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+}
+
+/// Running minimum and maximum of one cost term, for min–max normalisation.
+#[derive(Debug, Clone, Copy)]
+pub struct Range {
+    lo: f64,
+    hi: f64,
+}
+
+impl Default for Range {
+    fn default() -> Self {
+        Self {
+            lo: f64::INFINITY,
+            hi: f64::NEG_INFINITY,
+        }
+    }
+}
+
+impl Range {
+    /// Includes `x`.
+    #[inline]
+    pub fn add(&mut self, x: f64) {
+        self.lo = self.lo.min(x);
+        self.hi = self.hi.max(x);
+    }
+
+    /// Maps `x` into [0, 1] over the range seen; 0 when the range is a single value
+    /// (a term that does not tell samples apart contributes nothing).
+    #[inline]
+    pub fn normalise(&self, x: f64) -> f64 {
+        let span = self.hi - self.lo;
+        if span > 1e-12 {
+            (x - self.lo) / span
+        } else {
+            0.0
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    #[test]
+    fn heading_is_zero_when_pointing_at_goal() {
+        assert!(heading((5.0, 0.0), (1.0, 0.0, 0.0)).abs() < 1e-12);
+        assert!((heading((5.0, 0.0), (1.0, 0.0, PI)) - PI).abs() < 1e-12);
+        assert!((heading((1.0, 1.0), (1.0, 0.0, 0.0)) - PI / 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn reference_target_is_nearest_point_ahead() {
+        let pts = [(-1.0, 3.0), (2.5, 1.0), (0.4, -0.5), (5.0, 2.0)];
+        assert_eq!(reference_target(&pts), Some((0.4, -0.5)));
+        assert_eq!(reference_target(&[(-1.0, 0.0), (0.0, 1.0)]), None);
+        assert_eq!(
+            reference_target(&[(f64::NAN, 0.0), (1.0, 2.0)]),
+            Some((1.0, 2.0))
+        );
+    }
+
+    #[test]
+    fn normalisation_maps_to_unit_interval() {
+        let mut r = Range::default();
+        for x in [3.0, 1.0, 2.0] {
+            r.add(x);
+        }
+        assert_eq!(r.normalise(1.0), 0.0);
+        assert_eq!(r.normalise(3.0), 1.0);
+        assert_eq!(r.normalise(2.0), 0.5);
+        let mut flat = Range::default();
+        flat.add(4.0);
+        assert_eq!(flat.normalise(4.0), 0.0);
+        assert_eq!(obstacle(2.0, 1.0), 0.0);
+        assert_eq!(obstacle(0.25, 1.0), 0.75);
+    }
+}

@@ -1,0 +1,308 @@
+//! The planning step: window → samples → rollouts → V_r → Q1/Q2 → command.
+
+use super::cost::{self, Range};
+use super::rollout::ArcTable;
+use super::window::{DynamicWindow, fill_samples};
+use super::{NoAdmissiblePolicy, PlannerParams};
+use crate::grid::LocalMap;
+
+/// What one planning step looks at. All points are in the robot frame.
+#[derive(Debug, Clone, Copy)]
+pub struct PlanInput<'a> {
+    /// O_t with its distance field.
+    pub map: &'a LocalMap,
+    /// Current (v, ω) from odometry, m/s and rad/s.
+    pub velocity: (f64, f64),
+    /// The goal, metres.
+    pub goal: (f64, f64),
+    /// The reference path (may be empty: plain Q1).
+    pub reference: &'a [(f64, f64)],
+}
+
+/// A velocity command.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Command {
+    /// Linear velocity, m/s.
+    pub v: f64,
+    /// Angular velocity, rad/s.
+    pub w: f64,
+}
+
+/// The decision of one planning step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PlanOutcome {
+    /// The best admissible velocity.
+    Drive {
+        /// The chosen (v*, ω*).
+        command: Command,
+        /// Its objective value (Q1 or Q2).
+        cost: f64,
+        /// Whether the reference cost was part of the objective (Q2).
+        used_reference: bool,
+    },
+    /// The goal is within tolerance: zero velocity.
+    GoalReached,
+    /// No velocity in the window is admissible; the configured fallback.
+    NoAdmissible {
+        /// The fallback command.
+        command: Command,
+        /// The policy that produced it.
+        policy: NoAdmissiblePolicy,
+    },
+}
+
+impl PlanOutcome {
+    /// The velocity to send to the base.
+    pub fn command(&self) -> Command {
+        match *self {
+            PlanOutcome::Drive { command, .. } | PlanOutcome::NoAdmissible { command, .. } => {
+                command
+            }
+            PlanOutcome::GoalReached => Command::default(),
+        }
+    }
+}
+
+/// The outcome with what led to it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanReport {
+    /// The decision.
+    pub outcome: PlanOutcome,
+    /// The dynamic window the samples spanned.
+    pub window: DynamicWindow,
+    /// Samples rolled out.
+    pub evaluated: usize,
+    /// Samples in V_r.
+    pub admissible: usize,
+    /// The reference point the ref term followed, if Q2 was used.
+    pub reference_target: Option<(f64, f64)>,
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct Sample {
+    v: f64,
+    w: f64,
+    admissible: bool,
+    end: (f64, f64, f64),
+    head: f64,
+    obs: f64,
+    vel: f64,
+    reference: f64,
+}
+
+/// The DWA planner. Owns every buffer it needs, so that [`plan`](Self::plan)
+/// allocates nothing.
+#[derive(Debug, Clone)]
+pub struct Planner {
+    params: PlannerParams,
+    vs: Vec<f64>,
+    ws: Vec<f64>,
+    arcs: ArcTable,
+    samples: Vec<Sample>,
+    best: Option<usize>,
+}
+
+impl Planner {
+    /// A planner with preallocated buffers for `params`.
+    pub fn new(params: PlannerParams) -> Self {
+        let nv = params.linear_samples.max(1);
+        let nw = params.angular_samples.max(1);
+        Self {
+            params,
+            vs: vec![0.0; nv],
+            ws: vec![0.0; nw],
+            arcs: ArcTable::new(nw, params.steps(), params.dt),
+            samples: vec![Sample::default(); nv * nw],
+            best: None,
+        }
+    }
+
+    /// The parameters in use.
+    pub fn params(&self) -> &PlannerParams {
+        &self.params
+    }
+
+    /// One planning step.
+    pub fn plan(&mut self, input: &PlanInput<'_>) -> PlanReport {
+        let p = self.params;
+        let (v_now, w_now) = input.velocity;
+        let window = DynamicWindow::new(v_now, w_now, &p.limits, p.control_period);
+        self.best = None;
+        let goal = input.goal;
+        let goal_dist = goal.0.hypot(goal.1);
+        if goal_dist <= p.goal_tolerance {
+            return PlanReport {
+                outcome: PlanOutcome::GoalReached,
+                window,
+                evaluated: 0,
+                admissible: 0,
+                reference_target: None,
+            };
+        }
+        let theta_goal = goal.1.atan2(goal.0);
+        let target = if theta_goal.abs() <= p.theta_fov {
+            cost::reference_target(input.reference)
+        } else {
+            None
+        };
+
+        fill_samples(window.v_lo, window.v_hi, &mut self.vs);
+        fill_samples(window.w_lo, window.w_hi, &mut self.ws);
+        self.arcs.fill(&self.ws);
+
+        let horizon = p.steps() as f64 * p.dt;
+        let (mut head_r, mut obs_r, mut vel_r, mut ref_r) = (
+            Range::default(),
+            Range::default(),
+            Range::default(),
+            Range::default(),
+        );
+        let mut admissible = 0;
+        let nv = self.vs.len();
+        for (j, &w) in self.ws.iter().enumerate() {
+            let row = self.arcs.row(j);
+            let last = row[row.len() - 1];
+            let reach = self.arcs.reach(j);
+            for (i, &v) in self.vs.iter().enumerate() {
+                let s = &mut self.samples[j * nv + i];
+                *s = Sample {
+                    v,
+                    w,
+                    ..Sample::default()
+                };
+                let Some(min_clearance) = min_clearance(input.map, row, reach, v) else {
+                    continue;
+                };
+                // Fox et al.: admissible only if the robot can brake to a stop within the
+                // free distance known along its curve (here the collision-free rollout).
+                let free_distance = v.abs() * horizon;
+                let stopping_distance = v * v / (2.0 * p.limits.a_v);
+                if stopping_distance > free_distance + 1e-9 {
+                    continue;
+                }
+                s.admissible = true;
+                admissible += 1;
+                s.end = (v * last.0, v * last.1, w * horizon);
+                s.head = cost::heading(goal, s.end);
+                s.obs = cost::obstacle(min_clearance, p.clearance_cap);
+                s.vel = cost::velocity(v, p.limits.v_max);
+                head_r.add(s.head);
+                obs_r.add(s.obs);
+                vel_r.add(s.vel);
+                if let Some((_, ty)) = target {
+                    s.reference = cost::reference(ty, s.end.1);
+                    ref_r.add(s.reference);
+                }
+            }
+        }
+        let evaluated = self.samples.len();
+        if admissible == 0 {
+            return PlanReport {
+                outcome: self.fallback(theta_goal, window),
+                window,
+                evaluated,
+                admissible,
+                reference_target: None,
+            };
+        }
+        let wt = p.weights;
+        let mut best = (f64::INFINITY, 0usize);
+        for (k, s) in self.samples.iter().enumerate() {
+            if !s.admissible {
+                continue;
+            }
+            // Q1 = σ(α1·head + α2·obs + α3·vel), σ = min–max normalisation per term over V_r.
+            let mut q = wt.heading * head_r.normalise(s.head)
+                + wt.obstacle * obs_r.normalise(s.obs)
+                + wt.velocity * vel_r.normalise(s.vel);
+            if target.is_some() {
+                // Q2 = Q1 + α4·ref (eq. 7), ref normalised like the other terms.
+                q += wt.reference * ref_r.normalise(s.reference);
+            }
+            if q < best.0 {
+                best = (q, k);
+            }
+        }
+        self.best = Some(best.1);
+        let s = self.samples[best.1];
+        PlanReport {
+            outcome: PlanOutcome::Drive {
+                command: Command { v: s.v, w: s.w },
+                cost: best.0,
+                used_reference: target.is_some(),
+            },
+            window,
+            evaluated,
+            admissible,
+            reference_target: target,
+        }
+    }
+
+    /// The rollout of the last chosen command (robot frame, Δt apart, starting
+    /// after the first step), written into `out`; empty when nothing was chosen.
+    pub fn best_trajectory(&self, out: &mut Vec<(f64, f64)>) {
+        out.clear();
+        if let Some(k) = self.best {
+            let nv = self.vs.len();
+            let s = self.samples[k];
+            out.extend(
+                self.arcs
+                    .row(k / nv)
+                    .iter()
+                    .map(|&(x, y)| (s.v * x, s.v * y)),
+            );
+        }
+    }
+
+    fn fallback(&self, theta_goal: f64, window: DynamicWindow) -> PlanOutcome {
+        let policy = self.params.no_admissible;
+        let command = match policy {
+            NoAdmissiblePolicy::Stop => Command::default(),
+            NoAdmissiblePolicy::RotateInPlace => {
+                let target = theta_goal.signum() * self.params.limits.w_max;
+                Command {
+                    v: 0.0,
+                    w: target.clamp(window.w_lo, window.w_hi),
+                }
+            }
+        };
+        PlanOutcome::NoAdmissible { command, policy }
+    }
+}
+
+/// The smallest clearance along the rollout `v · row` (cell-free lookups in the
+/// distance field), or `None` if a point lies in an inflated obstacle cell.
+#[inline]
+fn min_clearance(map: &LocalMap, row: &[(f64, f64)], row_reach: f64, v: f64) -> Option<f64> {
+    let g = map.geometry();
+    let n = g.n();
+    let scale = v / g.resolution();
+    let half = (n / 2) as f64;
+    let r = map.inflation_radius() as f32;
+    let mut min = f32::INFINITY;
+    // Fast path: the whole rollout is at least one cell inside the grid, so
+    // every point maps to a valid cell without per-axis range checks.
+    if (row_reach * scale.abs()) < half - 1.0 {
+        for &(gx, gy) in row {
+            // Signed casts are cheaper than f64 → usize; both values are in 1..n−1 here.
+            let ix = (gx * scale + half) as i32 as usize;
+            let iy = (gy * scale + half) as i32 as usize;
+            let c = map.distance[iy * n + ix] - r;
+            if c <= 0.0 {
+                return None;
+            }
+            if c < min {
+                min = c;
+            }
+        }
+        return Some(min as f64);
+    }
+    for &(gx, gy) in row {
+        let c = map.clearance(v * gx, v * gy);
+        if c <= 0.0 {
+            return None;
+        }
+        min = min.min(c as f32);
+    }
+    Some(min as f64)
+}

@@ -1,0 +1,19 @@
+//! The dynamic window approach (Fox, Burgard & Thrun, 1997) with CoNVOI's
+//! reference-path cost.
+//!
+//! Each planning step: the [`window`] of velocities reachable within one
+//! control period; `linear_samples × angular_samples` unicycle [`rollout`]s over
+//! the horizon; the admissible set V_r (collision-free on the inflated grid and
+//! able to brake before the nearest obstacle); the [`cost`] terms head, obs and
+//! vel normalised over V_r (the paper's σ) for Q1 (eq. 1), plus α4·ref for the
+//! nearest reference point ahead when |θ_goal| ≤ θ_fov (Q2, eqs. 6–7).
+
+pub mod cost;
+mod dwa;
+mod params;
+pub mod rollout;
+pub mod window;
+
+pub use dwa::{Command, PlanInput, PlanOutcome, PlanReport, Planner};
+pub use params::{NoAdmissiblePolicy, PlannerParams, VelocityLimits, Weights};
+pub use window::DynamicWindow;

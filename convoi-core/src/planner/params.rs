@@ -1,0 +1,107 @@
+//! Planner parameters (filled from the platform config).
+
+use serde::{Deserialize, Serialize};
+
+/// Velocity and acceleration limits of the base.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VelocityLimits {
+    /// Smallest linear velocity, m/s (0 for no reversing).
+    pub v_min: f64,
+    /// Largest linear velocity, m/s (the paper's v_max).
+    pub v_max: f64,
+    /// Largest angular speed, rad/s (symmetric).
+    pub w_max: f64,
+    /// Linear acceleration and braking limit, m/s².
+    pub a_v: f64,
+    /// Angular acceleration and braking limit, rad/s².
+    pub a_w: f64,
+}
+
+/// Weights of the objective (the paper's α1–α4).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Weights {
+    /// α1: heading toward the goal.
+    pub heading: f64,
+    /// α2: distance to obstacles.
+    pub obstacle: f64,
+    /// α3: forward velocity.
+    pub velocity: f64,
+    /// α4: lateral distance to the reference point ahead.
+    pub reference: f64,
+}
+
+/// What to command when no velocity in the window is admissible.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NoAdmissiblePolicy {
+    /// Command zero velocity.
+    Stop,
+    /// Command zero linear velocity and turn toward the goal (a circular
+    /// footprint cannot collide by turning in place).
+    RotateInPlace,
+}
+
+/// Everything the planner needs besides its inputs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlannerParams {
+    /// Base limits.
+    pub limits: VelocityLimits,
+    /// Objective weights.
+    pub weights: Weights,
+    /// Linear velocity samples across the window.
+    pub linear_samples: usize,
+    /// Angular velocity samples across the window.
+    pub angular_samples: usize,
+    /// Rollout horizon t_hor, seconds.
+    pub horizon: f64,
+    /// Rollout step Δt, seconds.
+    pub dt: f64,
+    /// Control period (1 / rate), seconds: the window is what is reachable in it.
+    pub control_period: f64,
+    /// θ_fov: the reference cost applies when |θ_goal| ≤ this, radians.
+    pub theta_fov: f64,
+    /// Clearance beyond which obstacles no longer add cost, metres.
+    pub clearance_cap: f64,
+    /// The goal counts as reached within this distance, metres.
+    pub goal_tolerance: f64,
+    /// Fallback when V_r is empty.
+    pub no_admissible: NoAdmissiblePolicy,
+}
+
+impl PlannerParams {
+    /// Rollout steps, `round(horizon / dt)`, at least 1.
+    pub fn steps(&self) -> usize {
+        ((self.horizon / self.dt).round() as usize).max(1)
+    }
+}
+
+impl Default for PlannerParams {
+    /// The paper's weights (α1 = 10, α2 = 7, α3 = 1, α4 = 7.5) and v_max = 0.3 m/s,
+    /// with 20 × 40 samples over a 3 s horizon at 0.1 s, planned at 10 Hz.
+    fn default() -> Self {
+        Self {
+            limits: VelocityLimits {
+                v_min: 0.0,
+                v_max: 0.3,
+                w_max: 1.0,
+                a_v: 0.5,
+                a_w: 2.0,
+            },
+            weights: Weights {
+                heading: 10.0,
+                obstacle: 7.0,
+                velocity: 1.0,
+                reference: 7.5,
+            },
+            linear_samples: 20,
+            angular_samples: 40,
+            horizon: 3.0,
+            dt: 0.1,
+            control_period: 0.1,
+            theta_fov: 55f64.to_radians(),
+            clearance_cap: 1.0,
+            goal_tolerance: 0.25,
+            no_admissible: NoAdmissiblePolicy::RotateInPlace,
+        }
+    }
+}

@@ -1,0 +1,183 @@
+//! The planar laser scan, with the field names and types of
+//! `sensor_msgs/msg/LaserScan`, and the meaning of its special range values
+//! as ROS defines them (REP 117).
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// A planar laser scan in the lidar's own frame (x forward, y left), as in
+/// `sensor_msgs/msg/LaserScan` without the header.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LaserScan {
+    /// Angle of the first beam, radians.
+    pub angle_min: f32,
+    /// Angle of the last beam, radians (informative; beams are placed by `angle_increment`).
+    #[serde(default)]
+    pub angle_max: f32,
+    /// Angle between beams, radians (negative for clockwise scanners).
+    pub angle_increment: f32,
+    /// Time between beams, seconds.
+    #[serde(default)]
+    pub time_increment: f32,
+    /// Time between scans, seconds.
+    #[serde(default)]
+    pub scan_time: f32,
+    /// Smallest valid range, metres.
+    pub range_min: f32,
+    /// Largest valid range, metres.
+    pub range_max: f32,
+    /// One range per beam, metres; NaN, ±inf and out-of-range values have REP 117 meanings.
+    pub ranges: Vec<f32>,
+    /// Intensities (device-specific units), may be empty.
+    #[serde(default)]
+    pub intensities: Vec<f32>,
+}
+
+/// What one range value says, following REP 117 and `laser_geometry`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Reading {
+    /// An obstacle at this range (metres), `range_min <= r < range_max`.
+    Hit(f32),
+    /// Nothing within range: `+inf`, or a finite value at or beyond `range_max`
+    /// (drivers report `range_max` for "no return"; `laser_geometry` cuts there too).
+    NoReturn,
+    /// Something closer than the sensor can measure: `-inf`.
+    TooClose,
+    /// No information: NaN, or a finite value below `range_min`.
+    Invalid,
+}
+
+/// Classifies one range value against the scan's limits.
+pub fn classify(r: f32, range_min: f32, range_max: f32) -> Reading {
+    if r.is_nan() {
+        Reading::Invalid
+    } else if r == f32::INFINITY {
+        Reading::NoReturn
+    } else if r == f32::NEG_INFINITY {
+        Reading::TooClose
+    } else if r < range_min {
+        Reading::Invalid
+    } else if r >= range_max {
+        Reading::NoReturn
+    } else {
+        Reading::Hit(r)
+    }
+}
+
+/// Largest number of beams accepted in one scan.
+pub const MAX_BEAMS: usize = 1 << 17;
+
+/// A scan whose header fields make it unusable.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ScanError {
+    /// `angle_min` is not finite.
+    #[error("LaserScan.angle_min = {0}: must be finite")]
+    AngleMin(f32),
+    /// `angle_increment` is zero or not finite.
+    #[error("LaserScan.angle_increment = {0}: must be finite and non-zero")]
+    AngleIncrement(f32),
+    /// `range_min` is negative or not finite.
+    #[error("LaserScan.range_min = {0}: must be finite and >= 0")]
+    RangeMin(f32),
+    /// `range_max` is not finite or not above `range_min`.
+    #[error("LaserScan.range_max = {max}: must be finite and > range_min = {min}")]
+    RangeMax {
+        /// The offending `range_max`.
+        max: f32,
+        /// The scan's `range_min`.
+        min: f32,
+    },
+    /// Too many beams.
+    #[error("LaserScan.ranges has {0} beams: at most {MAX_BEAMS} are accepted")]
+    TooManyBeams(usize),
+}
+
+impl LaserScan {
+    /// Checks the header fields; range values themselves are never an error.
+    pub fn validate(&self) -> Result<(), ScanError> {
+        if !self.angle_min.is_finite() {
+            return Err(ScanError::AngleMin(self.angle_min));
+        }
+        if !self.angle_increment.is_finite() || self.angle_increment == 0.0 {
+            return Err(ScanError::AngleIncrement(self.angle_increment));
+        }
+        if !self.range_min.is_finite() || self.range_min < 0.0 {
+            return Err(ScanError::RangeMin(self.range_min));
+        }
+        if !self.range_max.is_finite() || self.range_max <= self.range_min {
+            return Err(ScanError::RangeMax {
+                max: self.range_max,
+                min: self.range_min,
+            });
+        }
+        if self.ranges.len() > MAX_BEAMS {
+            return Err(ScanError::TooManyBeams(self.ranges.len()));
+        }
+        Ok(())
+    }
+
+    /// Angle of beam `i` in the lidar frame, radians.
+    pub fn beam_angle(&self, i: usize) -> f32 {
+        self.angle_min + self.angle_increment * i as f32
+    }
+
+    /// Iterates `(angle, reading)` over all beams.
+    pub fn readings(&self) -> impl Iterator<Item = (f32, Reading)> + '_ {
+        self.ranges.iter().enumerate().map(move |(i, &r)| {
+            (
+                self.beam_angle(i),
+                classify(r, self.range_min, self.range_max),
+            )
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn special_values_follow_rep_117() {
+        assert_eq!(classify(f32::NAN, 0.1, 10.0), Reading::Invalid);
+        assert_eq!(classify(f32::INFINITY, 0.1, 10.0), Reading::NoReturn);
+        assert_eq!(classify(f32::NEG_INFINITY, 0.1, 10.0), Reading::TooClose);
+        assert_eq!(classify(0.05, 0.1, 10.0), Reading::Invalid);
+        assert_eq!(classify(10.0, 0.1, 10.0), Reading::NoReturn);
+        assert_eq!(classify(12.0, 0.1, 10.0), Reading::NoReturn);
+        assert_eq!(classify(0.1, 0.1, 10.0), Reading::Hit(0.1));
+        assert_eq!(classify(3.0, 0.1, 10.0), Reading::Hit(3.0));
+    }
+
+    #[test]
+    fn bad_headers_name_the_field() {
+        let good = LaserScan {
+            angle_min: -1.0,
+            angle_max: 1.0,
+            angle_increment: 0.5,
+            time_increment: 0.0,
+            scan_time: 0.1,
+            range_min: 0.1,
+            range_max: 10.0,
+            ranges: vec![1.0; 5],
+            intensities: vec![],
+        };
+        assert!(good.validate().is_ok());
+        let mut s = good.clone();
+        s.angle_increment = 0.0;
+        assert!(
+            s.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("angle_increment")
+        );
+        let mut s = good.clone();
+        s.range_max = 0.05;
+        assert!(s.validate().unwrap_err().to_string().contains("range_max"));
+        let mut s = good.clone();
+        s.angle_min = f32::NAN;
+        assert!(s.validate().unwrap_err().to_string().contains("angle_min"));
+        let mut s = good;
+        s.range_min = -1.0;
+        assert!(s.validate().unwrap_err().to_string().contains("range_min"));
+    }
+}

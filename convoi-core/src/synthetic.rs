@@ -1,0 +1,186 @@
+//! Analytic laser scans of tiny worlds made of wall segments and round
+//! obstacles, for unit tests and benchmarks of the grid and planner. (The
+//! simulator crate has the full world; this is only enough geometry to make
+//! exact, hand-checkable scans.)
+
+use crate::frames::Pose2;
+use crate::scan::LaserScan;
+
+/// A piece of a synthetic world.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Shape {
+    /// A wall from `a` to `b`.
+    Segment {
+        /// One end, metres.
+        a: (f64, f64),
+        /// The other end, metres.
+        b: (f64, f64),
+    },
+    /// A round obstacle (a person seen from above, a pillar).
+    Circle {
+        /// Centre, metres.
+        center: (f64, f64),
+        /// Radius, metres.
+        radius: f64,
+    },
+}
+
+impl Shape {
+    /// Distance along the ray from `o` in unit direction `d` to this shape, if it is hit.
+    pub fn ray_distance(&self, o: (f64, f64), d: (f64, f64)) -> Option<f64> {
+        match *self {
+            Shape::Segment { a, b } => {
+                let e = (b.0 - a.0, b.1 - a.1);
+                let denom = d.0 * e.1 - d.1 * e.0;
+                if denom.abs() < 1e-12 {
+                    return None;
+                }
+                let w = (a.0 - o.0, a.1 - o.1);
+                let t = (w.0 * e.1 - w.1 * e.0) / denom;
+                let u = (w.0 * d.1 - w.1 * d.0) / denom;
+                (t >= 0.0 && (0.0..=1.0).contains(&u)).then_some(t)
+            }
+            Shape::Circle { center, radius } => {
+                let w = (o.0 - center.0, o.1 - center.1);
+                let b = w.0 * d.0 + w.1 * d.1;
+                let c = w.0 * w.0 + w.1 * w.1 - radius * radius;
+                let disc = b * b - c;
+                if disc < 0.0 {
+                    return None;
+                }
+                let sq = disc.sqrt();
+                [-b - sq, -b + sq].into_iter().find(|&t| t >= 0.0)
+            }
+        }
+    }
+}
+
+/// How the synthetic lidar samples.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LidarModel {
+    /// Number of beams.
+    pub beams: usize,
+    /// First beam angle, radians.
+    pub angle_min: f64,
+    /// Last beam angle, radians.
+    pub angle_max: f64,
+    /// Smallest valid range, metres.
+    pub range_min: f64,
+    /// Largest valid range, metres.
+    pub range_max: f64,
+}
+
+impl LidarModel {
+    /// A 360° lidar with `beams` beams and a 0.05–12 m range.
+    pub fn full_circle(beams: usize) -> Self {
+        let inc = std::f64::consts::TAU / beams as f64;
+        Self {
+            beams,
+            angle_min: -std::f64::consts::PI,
+            angle_max: std::f64::consts::PI - inc,
+            range_min: 0.05,
+            range_max: 12.0,
+        }
+    }
+}
+
+/// Scans `shapes` from a lidar at `pose` (in the world frame). Beams that hit
+/// nothing within range read `+inf`.
+pub fn scan(shapes: &[Shape], pose: Pose2, lidar: &LidarModel) -> LaserScan {
+    let inc = if lidar.beams > 1 {
+        (lidar.angle_max - lidar.angle_min) / (lidar.beams - 1) as f64
+    } else {
+        0.0
+    };
+    let ranges = (0..lidar.beams)
+        .map(|i| {
+            let a = pose.yaw + lidar.angle_min + inc * i as f64;
+            let d = (a.cos(), a.sin());
+            let hit = shapes
+                .iter()
+                .filter_map(|s| s.ray_distance((pose.x, pose.y), d))
+                .filter(|&t| t >= lidar.range_min)
+                .fold(f64::INFINITY, f64::min);
+            if hit < lidar.range_max {
+                hit as f32
+            } else {
+                f32::INFINITY
+            }
+        })
+        .collect();
+    LaserScan {
+        angle_min: lidar.angle_min as f32,
+        angle_max: lidar.angle_max as f32,
+        angle_increment: inc as f32,
+        time_increment: 0.0,
+        scan_time: 0.1,
+        range_min: lidar.range_min as f32,
+        range_max: lidar.range_max as f32,
+        ranges,
+        intensities: Vec::new(),
+    }
+}
+
+/// A straight corridor along +x with walls at y = ±`half_width`, from x = −10 to 40 m.
+pub fn corridor(half_width: f64) -> Vec<Shape> {
+    vec![
+        Shape::Segment {
+            a: (-10.0, half_width),
+            b: (40.0, half_width),
+        },
+        Shape::Segment {
+            a: (-10.0, -half_width),
+            b: (40.0, -half_width),
+        },
+    ]
+}
+
+/// The benchmark world: a 2.5 m wide corridor with two people (0.25 m radius)
+/// ahead of the robot, one left of centre at 2 m and one right of centre at 3.5 m.
+pub fn corridor_with_people() -> Vec<Shape> {
+    let mut shapes = corridor(1.25);
+    shapes.push(Shape::Circle {
+        center: (2.0, 0.5),
+        radius: 0.25,
+    });
+    shapes.push(Shape::Circle {
+        center: (3.5, -0.6),
+        radius: 0.25,
+    });
+    shapes
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ray_hits_are_hand_checkable() {
+        let wall = Shape::Segment {
+            a: (2.0, -1.0),
+            b: (2.0, 1.0),
+        };
+        assert!((wall.ray_distance((0.0, 0.0), (1.0, 0.0)).unwrap() - 2.0).abs() < 1e-12);
+        assert!(wall.ray_distance((0.0, 0.0), (-1.0, 0.0)).is_none());
+        let c = Shape::Circle {
+            center: (3.0, 0.0),
+            radius: 0.5,
+        };
+        assert!((c.ray_distance((0.0, 0.0), (1.0, 0.0)).unwrap() - 2.5).abs() < 1e-12);
+        assert!(c.ray_distance((0.0, 0.0), (0.0, 1.0)).is_none());
+    }
+
+    #[test]
+    fn corridor_scan_sees_walls_at_their_distance() {
+        let s = scan(
+            &corridor(1.0),
+            Pose2::default(),
+            &LidarModel::full_circle(720),
+        );
+        // Beam straight left (angle π/2) is index 540 of 720 starting at −π.
+        let left = s.ranges[540];
+        assert!((left - 1.0).abs() < 1e-3, "{left}");
+        let ahead = s.ranges[360];
+        assert!(ahead.is_infinite());
+    }
+}

@@ -1,0 +1,65 @@
+//! `convoi check-config FILE…`
+
+use crate::cli::CheckConfigArgs;
+use convoi_core::config::{FileKind, file_kind, parse_catalogue, parse_platform};
+use std::path::Path;
+use std::process::ExitCode;
+
+/// Checks each file; a platform file's catalogue is checked with it.
+pub fn run(args: &CheckConfigArgs) -> ExitCode {
+    let mut failed = false;
+    for file in &args.files {
+        let problems = check_file(file);
+        if problems.is_empty() {
+            println!("{}: ok", file.display());
+        } else {
+            failed = true;
+            println!("{}: {} problem(s)", file.display(), problems.len());
+            for p in problems {
+                println!("  {p}");
+            }
+        }
+    }
+    if failed {
+        ExitCode::FAILURE
+    } else {
+        ExitCode::SUCCESS
+    }
+}
+
+/// Every problem with one file, as printable lines.
+fn check_file(path: &Path) -> Vec<String> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) => return vec![format!("cannot read {}: {e}", path.display())],
+    };
+    match file_kind(&text) {
+        Some(FileKind::Catalogue) => match parse_catalogue(&text) {
+            Ok(_) => vec![],
+            Err(e) => e.problems().iter().map(|p| p.to_string()).collect(),
+        },
+        Some(FileKind::Platform) | None => match parse_platform(&text) {
+            Ok(cfg) => {
+                let cat = path
+                    .parent()
+                    .unwrap_or_else(|| Path::new("."))
+                    .join(&cfg.contexts.catalogue);
+                match std::fs::read_to_string(&cat) {
+                    Ok(t) => match parse_catalogue(&t) {
+                        Ok(_) => vec![],
+                        Err(e) => e
+                            .problems()
+                            .iter()
+                            .map(|p| format!("contexts.catalogue ({}): {p}", cat.display()))
+                            .collect(),
+                    },
+                    Err(e) => vec![format!(
+                        "contexts.catalogue: cannot read {}: {e}",
+                        cat.display()
+                    )],
+                }
+            }
+            Err(e) => e.problems().iter().map(|p| p.to_string()).collect(),
+        },
+    }
+}

@@ -1,0 +1,20 @@
+//! `convoi`: the CoNVOI navigation daemon and its tools.
+
+mod check_config;
+mod cli;
+
+use clap::Parser;
+
+fn main() -> std::process::ExitCode {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    let cli = cli::Cli::parse();
+    match cli.command {
+        cli::Command::CheckConfig(args) => check_config::run(&args),
+    }
+}
