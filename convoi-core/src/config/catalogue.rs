@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use super::validate::{Checker, Problem};
 
 /// One context and its behaviour.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default)]
 pub struct Context {
     /// Short identifier (logs, topics, recordings), e.g. `corridor`.
@@ -17,17 +17,6 @@ pub struct Context {
     pub behaviour: String,
     /// Optional override of the number of marker rows l in this context.
     pub rows: Option<usize>,
-}
-
-impl Default for Context {
-    fn default() -> Self {
-        Self {
-            name: String::new(),
-            description: String::new(),
-            behaviour: String::new(),
-            rows: None,
-        }
-    }
 }
 
 /// A whole catalogue file.

@@ -43,12 +43,49 @@ impl ConfigError {
 
 /// Parses and validates a platform file.
 pub fn parse_platform(text: &str) -> Result<PlatformConfig, ConfigError> {
-    parse_with(text, validate_platform)
+    let table = parse_table(text)?;
+    let mut problems = Vec::new();
+    let mut cfg = PlatformConfig::default();
+    // Each section is read on its own so that a type error in one does not hide
+    // the problems of the others.
+    macro_rules! sections {
+        ($($name:ident),*) => {
+            for (key, value) in table {
+                match key.as_str() {
+                    $(stringify!($name) => {
+                        if let Some(v) = typed(value, stringify!($name), text, &mut problems) {
+                            cfg.$name = v;
+                        }
+                    })*
+                    _ => problems.push(Problem { key, message: "unknown section".into() }),
+                }
+            }
+        };
+    }
+    sections!(
+        platform, robot, lidar, grid, planner, marking, reference, contexts
+    );
+    finish(cfg, problems, validate_platform)
 }
 
 /// Parses and validates a context catalogue.
 pub fn parse_catalogue(text: &str) -> Result<Catalogue, ConfigError> {
-    parse_with(text, validate_catalogue)
+    let table = parse_table(text)?;
+    let mut problems = Vec::new();
+    let mut cat = Catalogue::default();
+    for (key, value) in table {
+        if key == "context" {
+            if let Some(v) = typed(value, "context", text, &mut problems) {
+                cat.context = v;
+            }
+        } else {
+            problems.push(Problem {
+                key,
+                message: "unknown key".into(),
+            });
+        }
+    }
+    finish(cat, problems, validate_catalogue)
 }
 
 /// What kind of config file a text looks like.
@@ -70,88 +107,118 @@ pub fn file_kind(text: &str) -> Option<FileKind> {
     })
 }
 
-fn parse_with<T: DeserializeOwned>(
-    text: &str,
+fn parse_table(text: &str) -> Result<toml::Table, ConfigError> {
+    toml::from_str::<toml::Table>(text).map_err(|e| {
+        let line = e
+            .span()
+            .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+        ConfigError(vec![Problem {
+            key: line.map_or("file".into(), |l| format!("line {l}")),
+            message: format!("TOML syntax: {}", e.message().trim()),
+        }])
+    })
+}
+
+fn finish<T>(
+    value: T,
+    mut problems: Vec<Problem>,
     validate: impl Fn(&T) -> Vec<Problem>,
 ) -> Result<T, ConfigError> {
-    let mut problems = Vec::new();
-    let de = match toml::Deserializer::parse(text) {
-        Ok(de) => de,
-        Err(e) => return Err(ConfigError(vec![toml_problem(text, &e)])),
-    };
+    problems.extend(validate(&value));
+    if problems.is_empty() {
+        Ok(value)
+    } else {
+        Err(ConfigError(problems))
+    }
+}
+
+/// Reads `value` (the table under `prefix`) as a `T`, recording each unknown key
+/// and a type error, both with their full dotted key.
+fn typed<T: DeserializeOwned>(
+    value: toml::Value,
+    prefix: &str,
+    text: &str,
+    problems: &mut Vec<Problem>,
+) -> Option<T> {
     let mut unknown = Vec::new();
-    let parsed: Result<T, _> =
-        serde_ignored::deserialize(de, |path| unknown.push(path.to_string()));
+    let result: Result<T, _> = {
+        let mut record = |path: serde_ignored::Path<'_>| {
+            unknown.push(format!("{prefix}{}", ignored_path(&path)));
+        };
+        serde_path_to_error::deserialize(serde_ignored::Deserializer::new(value, &mut record))
+    };
     problems.extend(unknown.into_iter().map(|key| Problem {
         key,
         message: "unknown key".into(),
     }));
-    match parsed {
-        Ok(value) => {
-            problems.extend(validate(&value));
-            if problems.is_empty() {
-                Ok(value)
-            } else {
-                Err(ConfigError(problems))
-            }
-        }
+    match result {
+        Ok(v) => Some(v),
         Err(e) => {
-            problems.push(toml_problem(text, &e));
-            Err(ConfigError(problems))
+            let mut key = prefix.to_string();
+            for seg in e.path().iter() {
+                match seg {
+                    serde_path_to_error::Segment::Seq { index } => {
+                        key.push_str(&format!("[{index}]"))
+                    }
+                    serde_path_to_error::Segment::Map { key: k } => {
+                        key.push('.');
+                        key.push_str(k);
+                    }
+                    _ => {}
+                }
+            }
+            let line = line_of(text, &key)
+                .map(|l| format!(" (line {l})"))
+                .unwrap_or_default();
+            problems.push(Problem {
+                message: format!("{}{line}", e.inner().message().trim()),
+                key,
+            });
+            None
         }
     }
 }
 
-/// A TOML syntax or type error as a problem keyed by the dotted key at its position.
-fn toml_problem(text: &str, e: &toml::de::Error) -> Problem {
-    let (key, line) = match e.span() {
-        Some(span) => key_at(text, span.start),
-        None => (String::new(), 0),
-    };
-    let key = if key.is_empty() {
-        if line > 0 {
-            format!("line {line}")
-        } else {
-            "file".into()
-        }
-    } else {
-        key
-    };
-    let where_ = if line > 0 {
-        format!(" (line {line})")
-    } else {
-        String::new()
-    };
-    Problem {
-        key,
-        message: format!("{}{where_}", e.message().trim()),
+/// `.a[2].b` for a serde_ignored path.
+fn ignored_path(path: &serde_ignored::Path<'_>) -> String {
+    use serde_ignored::Path;
+    match path {
+        Path::Root => String::new(),
+        Path::Seq { parent, index } => format!("{}[{index}]", ignored_path(parent)),
+        Path::Map { parent, key } => format!("{}.{key}", ignored_path(parent)),
+        Path::Some { parent }
+        | Path::NewtypeStruct { parent }
+        | Path::NewtypeVariant { parent } => ignored_path(parent),
     }
 }
 
-/// The dotted key defined on the line holding byte `offset`, and that line's number (1-based).
-fn key_at(text: &str, offset: usize) -> (String, usize) {
-    let offset = offset.min(text.len());
-    let line_no = text[..offset].matches('\n').count() + 1;
-    let mut table = String::new();
-    let mut key = String::new();
+/// The line (1-based) where dotted key `table[i].key` or `table.key` is set.
+fn line_of(text: &str, dotted: &str) -> Option<usize> {
+    let (head, field) = dotted.rsplit_once('.')?;
+    let (table, occurrence) = match head.split_once('[') {
+        Some((t, rest)) => (t, rest.trim_end_matches(']').parse::<usize>().ok()?),
+        None => (head, 0),
+    };
+    let mut current = String::new();
+    let mut seen: Option<usize> = None;
     for (i, line) in text.lines().enumerate() {
         let t = line.trim();
         if t.starts_with('[') {
-            table = t.trim_matches(|c| c == '[' || c == ']').trim().to_string();
-        }
-        if i + 1 == line_no {
-            if let Some((k, _)) = t.split_once('=') {
-                key = k.trim().trim_matches('"').to_string();
+            current = t.trim_matches(|c| c == '[' || c == ']').trim().to_string();
+            if current == table {
+                seen = Some(seen.map_or(0, |s| s + 1));
             }
-            break;
+            continue;
+        }
+        if current == table
+            && seen == Some(occurrence)
+            && t.split_once('=')
+                .is_some_and(|(k, _)| k.trim().trim_matches('"') == field)
+        {
+            return Some(i + 1);
         }
     }
-    let dotted = match (table.is_empty(), key.is_empty()) {
-        (_, true) => table,
-        (true, false) => key,
-        (false, false) => format!("{table}.{key}"),
-    };
-    (dotted, line_no)
+    None
 }
 
 #[cfg(test)]

@@ -22,12 +22,14 @@ pub fn validate_platform(c: &PlatformConfig) -> Vec<Problem> {
         Excl(0.0),
         Incl(10.0),
     );
-    k.range(
-        "robot.min_linear_velocity",
-        r.min_linear_velocity,
-        Incl(-r.max_linear_velocity.abs()),
-        Excl(r.max_linear_velocity),
-    );
+    if r.max_linear_velocity > 0.0 {
+        k.range(
+            "robot.min_linear_velocity",
+            r.min_linear_velocity,
+            Incl(-r.max_linear_velocity),
+            Excl(r.max_linear_velocity),
+        );
+    }
     k.range(
         "robot.max_angular_velocity",
         r.max_angular_velocity,

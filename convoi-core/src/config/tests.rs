@@ -42,7 +42,7 @@ fn every_unknown_key_is_reported() {
     let keys: Vec<_> = err.problems().iter().map(|p| p.key.as_str()).collect();
     assert!(keys.contains(&"robot.radiuss"), "{keys:?}");
     assert!(keys.contains(&"planner.alpha_x"), "{keys:?}");
-    assert!(keys.iter().any(|k| k.starts_with("bogus")), "{keys:?}");
+    assert!(keys.contains(&"bogus"), "{keys:?}");
 }
 
 #[test]
@@ -106,8 +106,27 @@ fn catalogue_rules() {
     let s = parse_catalogue(bad).unwrap_err().to_string();
     assert!(
         s.contains("context[0].name")
-            && s.contains("context.0.colour")
+            && s.contains("context[0].colour")
             && s.contains("context[0].behaviour"),
         "{s}"
     );
+}
+
+#[test]
+fn a_type_error_does_not_hide_other_sections() {
+    let err = parse_platform("[robot]\nwheel_count = 4\n[planner]\nno_admissible = \"panic\"\n")
+        .unwrap_err();
+    let s = err.to_string();
+    assert!(s.contains("robot.wheel_count: unknown key"), "{s}");
+    assert!(
+        s.contains("planner.no_admissible: unknown variant `panic`"),
+        "{s}"
+    );
+    assert!(s.contains("(line 4)"), "{s}");
+}
+
+#[test]
+fn syntax_errors_give_the_line() {
+    let err = parse_platform("[robot]\nradius = = 2\n").unwrap_err();
+    assert_eq!(err.problems()[0].key, "line 2");
 }

@@ -88,6 +88,7 @@ struct Sample {
     obs: f64,
     vel: f64,
     reference: f64,
+    q1: f64,
 }
 
 /// The DWA planner. Owns every buffer it needs, so that [`plan`](Self::plan)
@@ -111,7 +112,7 @@ impl Planner {
             params,
             vs: vec![0.0; nv],
             ws: vec![0.0; nw],
-            arcs: ArcTable::new(nw, params.steps(), params.dt),
+            arcs: ArcTable::new(nw, params.steps(), 1, params.dt),
             samples: vec![Sample::default(); nv * nw],
             best: None,
         }
@@ -148,15 +149,20 @@ impl Planner {
 
         fill_samples(window.v_lo, window.v_hi, &mut self.vs);
         fill_samples(window.w_lo, window.w_hi, &mut self.ws);
+        // Check collisions at least once per grid cell travelled: subdivide Δt when the
+        // fastest sample moves more than a cell per step (only reallocates when the
+        // grid resolution or speed limits change).
+        let fastest = p.limits.v_max.abs().max(p.limits.v_min.abs());
+        let substeps =
+            ((fastest * p.dt / input.map.geometry().resolution()).ceil() as usize).max(1);
+        if substeps != self.arcs.substeps() {
+            self.arcs = ArcTable::new(self.ws.len(), p.steps(), substeps, p.dt);
+        }
         self.arcs.fill(&self.ws);
 
         let horizon = p.steps() as f64 * p.dt;
-        let (mut head_r, mut obs_r, mut vel_r, mut ref_r) = (
-            Range::default(),
-            Range::default(),
-            Range::default(),
-            Range::default(),
-        );
+        let (mut head_r, mut obs_r, mut vel_r) =
+            (Range::default(), Range::default(), Range::default());
         let mut admissible = 0;
         let nv = self.vs.len();
         for (j, &w) in self.ws.iter().enumerate() {
@@ -191,7 +197,6 @@ impl Planner {
                 vel_r.add(s.vel);
                 if let Some((_, ty)) = target {
                     s.reference = cost::reference(ty, s.end.1);
-                    ref_r.add(s.reference);
                 }
             }
         }
@@ -206,18 +211,25 @@ impl Planner {
             };
         }
         let wt = p.weights;
+        // Q1 = σ(α1·head + α2·obs + α3·vel) (eq. 1): each term is min–max normalised over
+        // V_r so the weights compare like with like, then σ normalises the weighted sum
+        // over V_r into [0, 1].
+        let mut q1_r = Range::default();
+        for s in self.samples.iter_mut().filter(|s| s.admissible) {
+            s.q1 = wt.heading * head_r.normalise(s.head)
+                + wt.obstacle * obs_r.normalise(s.obs)
+                + wt.velocity * vel_r.normalise(s.vel);
+            q1_r.add(s.q1);
+        }
         let mut best = (f64::INFINITY, 0usize);
         for (k, s) in self.samples.iter().enumerate() {
             if !s.admissible {
                 continue;
             }
-            // Q1 = σ(α1·head + α2·obs + α3·vel), σ = min–max normalisation per term over V_r.
-            let mut q = wt.heading * head_r.normalise(s.head)
-                + wt.obstacle * obs_r.normalise(s.obs)
-                + wt.velocity * vel_r.normalise(s.vel);
+            let mut q = q1_r.normalise(s.q1);
             if target.is_some() {
-                // Q2 = Q1 + α4·ref (eq. 7), ref normalised like the other terms.
-                q += wt.reference * ref_r.normalise(s.reference);
+                // Q2 = Q1 + α4·ref (eqs. 6–7), ref in metres as the paper writes it.
+                q += wt.reference * s.reference;
             }
             if q < best.0 {
                 best = (q, k);

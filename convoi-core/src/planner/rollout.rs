@@ -16,29 +16,44 @@ pub fn pose_at(v: f64, w: f64, t: f64) -> (f64, f64, f64) {
     }
 }
 
-/// Unit-speed arc points for each angular velocity sample.
+/// Unit-speed arc points for each angular velocity sample, at `substeps`
+/// points per Δt so that collision checks are never coarser than the grid.
 #[derive(Debug, Clone)]
 pub struct ArcTable {
     steps: usize,
+    substeps: usize,
     dt: f64,
     points: Vec<(f64, f64)>,
     reach: Vec<f64>,
 }
 
 impl ArcTable {
-    /// Storage for `angular_samples` rows of `steps` points.
-    pub fn new(angular_samples: usize, steps: usize, dt: f64) -> Self {
+    /// Storage for `angular_samples` rows of `steps × substeps` points, spaced `dt / substeps`.
+    pub fn new(angular_samples: usize, steps: usize, substeps: usize, dt: f64) -> Self {
+        let substeps = substeps.max(1);
+        let steps = steps * substeps;
         Self {
             steps,
-            dt,
+            substeps,
+            dt: dt / substeps as f64,
             points: vec![(0.0, 0.0); angular_samples * steps],
             reach: vec![0.0; angular_samples],
         }
     }
 
-    /// Steps per rollout.
-    pub fn steps(&self) -> usize {
+    /// Points per rollout (steps × substeps).
+    pub fn len(&self) -> usize {
         self.steps
+    }
+
+    /// Whether rows are empty (never: at least one point).
+    pub fn is_empty(&self) -> bool {
+        self.steps == 0
+    }
+
+    /// Points per Δt.
+    pub fn substeps(&self) -> usize {
+        self.substeps
     }
 
     /// Refills the table for the angular velocities `ws` (at most the capacity).
@@ -80,7 +95,7 @@ impl ArcTable {
         self.reach[j]
     }
 
-    /// The unit-speed points (times Δt, 2Δt, …, t_hor) of angular sample `j`.
+    /// The unit-speed points (times Δt/substeps, …, t_hor) of angular sample `j`.
     #[inline]
     pub fn row(&self, j: usize) -> &[(f64, f64)] {
         &self.points[j * self.steps..(j + 1) * self.steps]
@@ -94,11 +109,12 @@ mod tests {
     #[test]
     fn table_matches_closed_form() {
         let ws = [-1.0, -0.3, 0.0, 1e-8, 0.5, 1.2];
-        let mut t = ArcTable::new(ws.len(), 30, 0.1);
+        let mut t = ArcTable::new(ws.len(), 30, 2, 0.1);
         t.fill(&ws);
+        assert_eq!(t.len(), 60);
         for (j, &w) in ws.iter().enumerate() {
             for (k, &(gx, gy)) in t.row(j).iter().enumerate() {
-                let time = 0.1 * (k + 1) as f64;
+                let time = 0.05 * (k + 1) as f64;
                 let (x, y, _) = pose_at(0.7, w, time);
                 assert!(
                     (0.7 * gx - x).abs() < 1e-9 && (0.7 * gy - y).abs() < 1e-9,
