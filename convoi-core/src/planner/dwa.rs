@@ -292,6 +292,11 @@ fn min_clearance(map: &LocalMap, row: &[(f64, f64)], row_reach: f64, v: f64) -> 
     let half = (n / 2) as f64;
     let r = map.inflation_radius() as f32;
     let mut min = f32::INFINITY;
+    if v == 0.0 {
+        // Standing still: every point is the robot's own position.
+        let c = map.clearance(0.0, 0.0);
+        return (c > 0.0).then_some(c);
+    }
     // Fast path: the whole rollout is at least one cell inside the grid, so
     // every point maps to a valid cell without per-axis range checks.
     if (row_reach * scale.abs()) < half - 1.0 {
