@@ -75,7 +75,10 @@ impl DistanceTransform {
     pub fn compute(&mut self, occupied: &[u8], scale: f32, out: &mut [f32]) {
         let (w, h) = (self.w, self.h);
         if occupied.len() != w * h || out.len() != w * h || w == 0 {
-            debug_assert!(false, "distance transform buffer sizes do not match the grid");
+            debug_assert!(
+                false,
+                "distance transform buffer sizes do not match the grid"
+            );
             return;
         }
         self.any_in_column.fill(0);
@@ -236,7 +239,11 @@ fn envelope(line: &[u32], out: &mut [u32], env: &mut [(i64, i64, i64)], bnd: &mu
         while next.0 < p * next.1 {
             k += 1;
             (v, _, f) = env[k];
-            next = if k + 1 < count { bnd[k + 1] } else { (i64::MAX, 1) };
+            next = if k + 1 < count {
+                bnd[k + 1]
+            } else {
+                (i64::MAX, 1)
+            };
         }
         *o = ((p - v) * (p - v) + f) as u32;
     }
@@ -270,7 +277,10 @@ mod tests {
         let mut dt = DistanceTransform::new(w, h);
         let mut out = vec![0.0; w * h];
         dt.compute(occ, 1.0, &mut out);
-        let sq: Vec<u32> = (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).map(|(x, y)| dt.squared_at(x, y)).collect();
+        let sq: Vec<u32> = (0..h)
+            .flat_map(|y| (0..w).map(move |x| (x, y)))
+            .map(|(x, y)| dt.squared_at(x, y))
+            .collect();
         for (o, &sq) in out.iter().zip(&sq) {
             if sq == NONE {
                 assert!(o.is_infinite());
@@ -299,13 +309,20 @@ mod tests {
         for horizontal in [true, false] {
             let mut occ = vec![0u8; w * h];
             for i in 0..w.min(h) * 3 {
-                let (x, y) = if horizontal { (i % w, 5 + 9 * (i / w)) } else { (3 + 11 * (i / h), i % h) };
+                let (x, y) = if horizontal {
+                    (i % w, 5 + 9 * (i / w))
+                } else {
+                    (3 + 11 * (i / h), i % h)
+                };
                 if x < w && y < h {
                     occ[y * w + x] = 1;
                 }
             }
             occ[7 * w + 13] = 1;
-            assert_eq!(run(&occ, w, h), squared_distance_transform_brute_force(&occ, w, h));
+            assert_eq!(
+                run(&occ, w, h),
+                squared_distance_transform_brute_force(&occ, w, h)
+            );
         }
     }
 
