@@ -6,15 +6,19 @@
 //!
 //! - [`frames`]: poses and rigid transforms between the robot, odom and sensor frames.
 //! - [`scan`]: the `sensor_msgs/LaserScan` data and its validity rules (REP 117).
+//! - [`camera`]: the pinhole camera on the robot and the ground-plane homography.
 //! - [`grid`]: the robot-centred occupancy grid O_t, inflation and the exact
 //!   Euclidean distance field.
+//! - [`marking`]: numbered candidate markers on the free space of the camera image.
 //! - [`planner`]: the dynamic window approach with the reference-path cost (Q1, Q2).
 //! - [`config`]: the platform TOML, its validation and the context catalogue.
 //! - [`synthetic`]: analytic scans of simple worlds, for tests and benchmarks.
 
+pub mod camera;
 pub mod config;
 pub mod frames;
 pub mod grid;
+pub mod marking;
 pub mod planner;
 pub mod scan;
 pub mod synthetic;

@@ -27,10 +27,101 @@ pub struct LaserScan {
     /// Largest valid range, metres.
     pub range_max: f32,
     /// One range per beam, metres; NaN, ±inf and out-of-range values have REP 117 meanings.
+    /// In JSON, `null` and the strings `"nan"`, `"inf"`, `"-inf"` stand for the
+    /// values JSON cannot spell.
+    #[serde(deserialize_with = "lenient_floats", serialize_with = "spelled_floats")]
     pub ranges: Vec<f32>,
     /// Intensities (device-specific units), may be empty.
     #[serde(default)]
     pub intensities: Vec<f32>,
+}
+
+/// Writes non-finite ranges as `"nan"`, `"inf"`, `"-inf"` so JSON keeps their meaning.
+fn spelled_floats<S: serde::Serializer>(values: &[f32], s: S) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeSeq;
+    let mut seq = s.serialize_seq(Some(values.len()))?;
+    for &v in values {
+        if v.is_finite() {
+            seq.serialize_element(&v)?;
+        } else if v.is_nan() {
+            seq.serialize_element("nan")?;
+        } else if v > 0.0 {
+            seq.serialize_element("inf")?;
+        } else {
+            seq.serialize_element("-inf")?;
+        }
+    }
+    seq.end()
+}
+
+/// A float, or `null` / `"nan"` / `"inf"` / `"-inf"` (any case) for the values JSON lacks.
+fn lenient_floats<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<f32>, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Value {
+        Number(f64),
+        Text(String),
+        Null(()),
+    }
+    let values: Vec<Option<Value>> = Vec::deserialize(d)?;
+    values
+        .into_iter()
+        .enumerate()
+        .map(|(i, v)| match v {
+            None | Some(Value::Null(())) => Ok(f32::NAN),
+            Some(Value::Number(x)) => Ok(x as f32),
+            Some(Value::Text(t)) => match t.trim().to_ascii_lowercase().as_str() {
+                "nan" => Ok(f32::NAN),
+                "inf" | "+inf" | "infinity" | "+infinity" => Ok(f32::INFINITY),
+                "-inf" | "-infinity" => Ok(f32::NEG_INFINITY),
+                other => Err(serde::de::Error::custom(format!(
+                    "ranges[{i}] = \"{other}\": expected a number, null, \"nan\", \"inf\" or \"-inf\""
+                ))),
+            },
+        })
+        .collect()
+}
+
+/// Makes the JSON that Python's `json.dumps` writes for NaN and ±infinity
+/// (the bare words `NaN`, `Infinity`, `-Infinity`) standard, by quoting them.
+pub fn quote_non_finite_json(text: &str) -> String {
+    let mut out = String::with_capacity(text.len() + 16);
+    let mut in_string = false;
+    let mut escaped = false;
+    let mut rest = text;
+    while let Some(c) = rest.chars().next() {
+        if in_string {
+            out.push(c);
+            if escaped {
+                escaped = false;
+            } else if c == '\\' {
+                escaped = true;
+            } else if c == '"' {
+                in_string = false;
+            }
+            rest = &rest[c.len_utf8()..];
+            continue;
+        }
+        if c == '"' {
+            in_string = true;
+        }
+        let word = ["-Infinity", "Infinity", "NaN"]
+            .into_iter()
+            .find(|w| rest.starts_with(w));
+        match word {
+            Some(w) => {
+                out.push('"');
+                out.push_str(w);
+                out.push('"');
+                rest = &rest[w.len()..];
+            }
+            None => {
+                out.push(c);
+                rest = &rest[c.len_utf8()..];
+            }
+        }
+    }
+    out
 }
 
 /// What one range value says, following REP 117 and `laser_geometry`.
@@ -146,6 +237,40 @@ mod tests {
         assert_eq!(classify(12.0, 0.1, 10.0), Reading::NoReturn);
         assert_eq!(classify(0.1, 0.1, 10.0), Reading::Hit(0.1));
         assert_eq!(classify(3.0, 0.1, 10.0), Reading::Hit(3.0));
+    }
+
+    #[test]
+    fn json_spells_the_special_values() {
+        let text = r#"{"angle_min": -1.0, "angle_increment": 0.5, "range_min": 0.1, "range_max": 10,
+                      "ranges": [1.5, null, "inf", "-INF", "nan", NaN, Infinity, -Infinity]}"#;
+        let scan: LaserScan = serde_json::from_str(&quote_non_finite_json(text)).unwrap();
+        let r = &scan.ranges;
+        assert_eq!(r[0], 1.5);
+        assert!(r[1].is_nan() && r[4].is_nan() && r[5].is_nan());
+        assert_eq!(
+            (r[2], r[3], r[6], r[7]),
+            (
+                f32::INFINITY,
+                f32::NEG_INFINITY,
+                f32::INFINITY,
+                f32::NEG_INFINITY
+            )
+        );
+        // Serialising keeps the special values.
+        let back: LaserScan = serde_json::from_str(&serde_json::to_string(&scan).unwrap()).unwrap();
+        assert_eq!(back.ranges[2], f32::INFINITY);
+        assert_eq!(back.ranges[3], f32::NEG_INFINITY);
+        assert!(back.ranges[1].is_nan());
+        // Inside strings the words stay as they are.
+        assert_eq!(
+            quote_non_finite_json(r#"{"a": "NaN \" Infinity"}"#),
+            r#"{"a": "NaN \" Infinity"}"#
+        );
+        let bad = r#"{"angle_min": 0, "angle_increment": 0.1, "range_min": 0, "range_max": 1, "ranges": ["far"]}"#;
+        let err = serde_json::from_str::<LaserScan>(bad)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("ranges[0]"), "{err}");
     }
 
     #[test]

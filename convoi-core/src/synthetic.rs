@@ -150,6 +150,69 @@ pub fn corridor_with_people() -> Vec<Shape> {
     shapes
 }
 
+/// A camera view of [`corridor`]-like worlds, for marking tests, benchmarks
+/// and documentation images: a tiled floor, walls at y = ±`half_width` (2.5 m
+/// tall), upright cylinders for people, a plain sky. Rendered by casting the
+/// ray of every pixel, with the same camera model marking uses.
+pub fn render_corridor(
+    camera: &crate::camera::CameraModel,
+    half_width: f64,
+    people: &[((f64, f64), f64)],
+) -> image::RgbImage {
+    let k = camera.intrinsics;
+    image::RgbImage::from_fn(k.width, k.height, |u, v| {
+        let (o, d) = camera.pixel_ray(u as f64 + 0.5, v as f64 + 0.5);
+        let mut best = (f64::INFINITY, image::Rgb([150u8, 190, 235]));
+        // Floor.
+        if d.z < -1e-9 {
+            let s = -o.z / d.z;
+            let (x, y) = (o.x + s * d.x, o.y + s * d.y);
+            let tile = ((x / 0.5).floor() as i64 + (y / 0.5).floor() as i64).rem_euclid(2);
+            let shade = if tile == 0 { 178 } else { 156 };
+            best = (s, image::Rgb([shade, shade - 8, shade - 24]));
+        }
+        // Walls.
+        for (wy, tone) in [
+            (half_width, [196u8, 188, 168]),
+            (-half_width, [176u8, 170, 152]),
+        ] {
+            if d.y.abs() > 1e-9 {
+                let s = (wy - o.y) / d.y;
+                let z = o.z + s * d.z;
+                if s > 0.0 && s < best.0 && (0.0..2.5).contains(&z) {
+                    let stripe = if (z * 10.0).floor() as i64 == 9 {
+                        0.8
+                    } else {
+                        1.0
+                    };
+                    best = (s, image::Rgb(tone.map(|c| (c as f64 * stripe) as u8)));
+                }
+            }
+        }
+        // People: cylinders 1.7 m tall.
+        for &((px, py), r) in people {
+            let (ox, oy) = (o.x - px, o.y - py);
+            let a = d.x * d.x + d.y * d.y;
+            let b = ox * d.x + oy * d.y;
+            let c = ox * ox + oy * oy - r * r;
+            let disc = b * b - a * c;
+            if a > 1e-12 && disc >= 0.0 {
+                let s = (-b - disc.sqrt()) / a;
+                let z = o.z + s * d.z;
+                if s > 0.0 && s < best.0 && (0.0..1.7).contains(&z) {
+                    let nx = (ox + s * d.x) / r;
+                    let lit = 0.6 + 0.4 * nx.abs();
+                    best = (
+                        s,
+                        image::Rgb([(40.0 * lit) as u8, (70.0 * lit) as u8, (160.0 * lit) as u8]),
+                    );
+                }
+            }
+        }
+        best.1
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -17,6 +17,8 @@ pub struct Cli {
 pub enum Command {
     /// Validate platform files and context catalogues: prints "ok" or every problem, exit 1 on problems.
     CheckConfig(CheckConfigArgs),
+    /// Number the free space of one camera image (for tuning a camera): writes the marked PNG and its marker table as JSON.
+    Mark(MarkArgs),
 }
 
 /// Arguments of `convoi check-config`.
@@ -25,4 +27,27 @@ pub struct CheckConfigArgs {
     /// Platform TOML files or context catalogues (the kind is recognised from the content).
     #[arg(required = true)]
     pub files: Vec<PathBuf>,
+}
+
+/// Arguments of `convoi mark`.
+#[derive(Debug, clap::Args)]
+pub struct MarkArgs {
+    /// Platform TOML (camera, grid, marking).
+    #[arg(long)]
+    pub config: PathBuf,
+    /// Camera image (PNG or JPEG), rectified.
+    #[arg(long)]
+    pub image: PathBuf,
+    /// LaserScan as JSON with the sensor_msgs/LaserScan field names.
+    #[arg(long)]
+    pub scan: PathBuf,
+    /// Where to write the marked PNG; the marker table goes beside it as .json.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Context whose marker rows to use (default: the platform's).
+    #[arg(long)]
+    pub context: Option<String>,
+    /// The "no MMVM" ablation: number every candidate, obstacles included.
+    #[arg(long)]
+    pub no_mmvm: bool,
 }

@@ -2,6 +2,8 @@
 
 mod check_config;
 mod cli;
+mod config_file;
+mod mark;
 
 use clap::Parser;
 
@@ -16,5 +18,17 @@ fn main() -> std::process::ExitCode {
     let cli = cli::Cli::parse();
     match cli.command {
         cli::Command::CheckConfig(args) => check_config::run(&args),
+        cli::Command::Mark(args) => report(mark::run(&args)),
+    }
+}
+
+/// Prints an error with its whole chain of context and turns it into exit code 1.
+fn report(result: anyhow::Result<std::process::ExitCode>) -> std::process::ExitCode {
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
     }
 }

@@ -5,15 +5,21 @@
 //! type errors name the key and line; value checks name the key, the value
 //! and the allowed range. Parsing is pure: the caller reads the file.
 
+mod camera;
 mod catalogue;
 mod platform;
 mod platform_rules;
 mod validate;
 
-pub use catalogue::{Catalogue, Context, validate_catalogue};
+pub use camera::CameraSection;
+pub use catalogue::{
+    BEHAVIOUR_PLACEHOLDER, Catalogue, Context, MARKERS_PLACEHOLDER, PromptSection,
+    validate_catalogue,
+};
 pub use platform::{
-    ContextsSection, Environment, GridSection, LidarSection, MarkingSection, PlannerSection,
-    PlatformConfig, PlatformSection, ReferenceSection, RobotSection,
+    ContextsSection, Environment, GridSection, LidarSection, MarkingSection, MaxTokensKey,
+    PlannerSection, PlatformConfig, PlatformSection, ProviderKind, ReferenceSection, RobotSection,
+    VlmProviderEntry, VlmSection,
 };
 pub use platform_rules::validate_platform;
 pub use validate::Problem;
@@ -63,8 +69,9 @@ pub fn parse_platform(text: &str) -> Result<PlatformConfig, ConfigError> {
         };
     }
     sections!(
-        platform, robot, lidar, grid, planner, marking, reference, contexts
+        platform, robot, lidar, grid, planner, marking, reference, contexts, vlm, camera
     );
+    platform_rules::explain_secret_keys(&mut problems);
     finish(cfg, problems, validate_platform)
 }
 
@@ -77,6 +84,10 @@ pub fn parse_catalogue(text: &str) -> Result<Catalogue, ConfigError> {
         if key == "context" {
             if let Some(v) = typed(value, "context", text, &mut problems) {
                 cat.context = v;
+            }
+        } else if key == "prompt" {
+            if let Some(v) = typed(value, "prompt", text, &mut problems) {
+                cat.prompt = v;
             }
         } else {
             problems.push(Problem {

@@ -30,6 +30,10 @@ pub struct PlatformConfig {
     pub reference: ReferenceSection,
     /// `[contexts]`: the context catalogue.
     pub contexts: ContextsSection,
+    /// `[vlm]`: the large VLM providers and how queries to them are paced.
+    pub vlm: VlmSection,
+    /// `[camera]`: intrinsics and pose of the camera (or a calibrated homography).
+    pub camera: super::camera::CameraSection,
 }
 
 /// Indoors or outdoors: selects the paper's default number of marker rows.
@@ -274,6 +278,147 @@ impl Default for ContextsSection {
     fn default() -> Self {
         Self {
             catalogue: "contexts/default.toml".into(),
+        }
+    }
+}
+
+/// `[vlm]`: the large VLM of section IV-C, queried over HTTP.
+///
+/// The providers are tried in order (failover). No provider is valid: the
+/// simulator answers with a ground-truth annotator instead. The API key is
+/// never a config value: each provider names where to read it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct VlmSection {
+    /// Per-request timeout, seconds (connect to last byte of the answer).
+    pub timeout_s: f64,
+    /// Least time between the starts of two queries, seconds (rate limit).
+    pub min_interval_s: f64,
+    /// Retries of one provider after a 429 or 5xx answer, before failing over.
+    pub max_retries: u32,
+    /// First backoff after a 429/5xx without Retry-After, seconds; doubles on each retry.
+    pub backoff_initial_s: f64,
+    /// Longest single wait before a retry, seconds: a longer Retry-After fails over instead.
+    pub retry_max_wait_s: f64,
+    /// The "no CbP" ablation: one detailed prompt for every context instead of
+    /// the context's behaviour prompt.
+    pub no_cbp: bool,
+    /// `[[vlm.provider]]`: the providers, in the order they are tried.
+    pub provider: Vec<VlmProviderEntry>,
+}
+
+impl Default for VlmSection {
+    fn default() -> Self {
+        Self {
+            timeout_s: 10.0,
+            min_interval_s: 1.0,
+            max_retries: 2,
+            backoff_initial_s: 0.5,
+            retry_max_wait_s: 10.0,
+            no_cbp: false,
+            provider: Vec::new(),
+        }
+    }
+}
+
+/// Which HTTP API a provider speaks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ProviderKind {
+    /// OpenAI chat completions (`POST {base_url}/chat/completions`); also vLLM,
+    /// Ollama, llama.cpp server and other OpenAI-compatible servers.
+    #[default]
+    Openai,
+    /// Google Gemini (`POST {base_url}/v1beta/models/{model}:generateContent`).
+    Gemini,
+}
+
+impl ProviderKind {
+    /// The public endpoint used when `base_url` is not set.
+    pub fn default_base_url(self) -> &'static str {
+        match self {
+            ProviderKind::Openai => "https://api.openai.com/v1",
+            ProviderKind::Gemini => "https://generativelanguage.googleapis.com",
+        }
+    }
+}
+
+/// Which request field of an OpenAI-compatible server carries `max_tokens`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MaxTokensKey {
+    /// `max_tokens`: vLLM, Ollama, llama.cpp and OpenAI's non-reasoning models.
+    #[default]
+    MaxTokens,
+    /// `max_completion_tokens`: OpenAI's reasoning models, which reject `max_tokens`.
+    MaxCompletionTokens,
+}
+
+/// `[[vlm.provider]]`: one VLM endpoint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct VlmProviderEntry {
+    /// A label for logs and results; default `kind model`.
+    pub name: Option<String>,
+    /// The API this endpoint speaks.
+    pub kind: ProviderKind,
+    /// Endpoint root, e.g. `http://127.0.0.1:8000/v1` for a local vLLM;
+    /// default: the public OpenAI or Gemini endpoint.
+    pub base_url: Option<String>,
+    /// Model name, e.g. `gpt-4o` or `gemini-2.5-flash`.
+    pub model: String,
+    /// Name of the environment variable holding the API key (not the key).
+    pub api_key_env: Option<String>,
+    /// Name of the systemd credential (`LoadCredential=NAME:…`) holding the API
+    /// key, read from `$CREDENTIALS_DIRECTORY/NAME`; tried before `api_key_env`.
+    pub api_key_credential: Option<String>,
+    /// Most tokens the model may generate (thinking models count their thoughts).
+    pub max_tokens: u32,
+    /// Sampling temperature; not sent when unset (some reasoning models accept only their default).
+    pub temperature: Option<f64>,
+    /// OpenAI kind only: the request field for `max_tokens`.
+    pub max_tokens_key: Option<MaxTokensKey>,
+}
+
+impl Default for VlmProviderEntry {
+    fn default() -> Self {
+        Self {
+            name: None,
+            kind: ProviderKind::default(),
+            base_url: None,
+            model: String::new(),
+            api_key_env: None,
+            api_key_credential: None,
+            max_tokens: Self::DEFAULT_MAX_TOKENS,
+            temperature: None,
+            max_tokens_key: None,
+        }
+    }
+}
+
+impl VlmProviderEntry {
+    /// Default of [`VlmProviderEntry::max_tokens`].
+    pub const DEFAULT_MAX_TOKENS: u32 = 512;
+
+    /// The endpoint root without a trailing `/`.
+    pub fn base_url(&self) -> &str {
+        self.base_url
+            .as_deref()
+            .unwrap_or(self.kind.default_base_url())
+            .trim_end_matches('/')
+    }
+
+    /// The label used in logs and results.
+    pub fn label(&self) -> String {
+        match &self.name {
+            Some(n) => n.clone(),
+            None => {
+                let kind = match self.kind {
+                    ProviderKind::Openai => "openai",
+                    ProviderKind::Gemini => "gemini",
+                };
+                format!("{kind} {}", self.model)
+            }
         }
     }
 }

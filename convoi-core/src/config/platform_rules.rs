@@ -1,6 +1,6 @@
 //! The allowed range of every platform key, and the rules that tie keys together.
 
-use super::platform::PlatformConfig;
+use super::platform::{PlatformConfig, ProviderKind, VlmSection};
 use super::validate::{Checker, End::*, Problem};
 
 /// Every problem with the values of `c` (types and unknown keys are checked while parsing).
@@ -182,5 +182,154 @@ pub fn validate_platform(c: &PlatformConfig) -> Vec<Problem> {
     k.count("reference.patch_size", f.patch_size as usize, 8, 2048);
 
     k.non_empty("contexts.catalogue", &c.contexts.catalogue);
+    validate_vlm(&mut k, &c.vlm);
+    super::camera::check_camera(&c.camera, &mut k);
     k.problems
+}
+
+/// `[vlm]` and each `[[vlm.provider]]`. Messages about key sources never echo
+/// the value: a key pasted into the wrong field must not be printed.
+fn validate_vlm(k: &mut Checker, v: &VlmSection) {
+    k.range("vlm.timeout_s", v.timeout_s, Excl(0.0), Incl(300.0));
+    k.range(
+        "vlm.min_interval_s",
+        v.min_interval_s,
+        Incl(0.0),
+        Incl(3600.0),
+    );
+    k.count("vlm.max_retries", v.max_retries as usize, 0, 10);
+    k.range(
+        "vlm.backoff_initial_s",
+        v.backoff_initial_s,
+        Excl(0.0),
+        Incl(60.0),
+    );
+    k.range(
+        "vlm.retry_max_wait_s",
+        v.retry_max_wait_s,
+        Excl(0.0),
+        Incl(300.0),
+    );
+    if v.backoff_initial_s > v.retry_max_wait_s && v.retry_max_wait_s > 0.0 {
+        k.problem(
+            "vlm.backoff_initial_s",
+            format!(
+                "{} is longer than vlm.retry_max_wait_s = {}: the first backoff must fit the longest wait",
+                v.backoff_initial_s, v.retry_max_wait_s
+            ),
+        );
+    }
+    k.count("vlm.provider", v.provider.len(), 0, 16);
+    for (i, p) in v.provider.iter().enumerate() {
+        let key = |f: &str| format!("vlm.provider[{i}].{f}");
+        if let Some(name) = &p.name {
+            k.non_empty(&key("name"), name);
+        }
+        k.non_empty(&key("model"), &p.model);
+        if p.kind == ProviderKind::Gemini
+            && p.model
+                .contains(|c: char| c == '/' || c == '?' || c == '#' || c.is_whitespace())
+        {
+            k.problem(
+                key("model"),
+                format!(
+                    "\"{}\" cannot be a Gemini model name: it goes into the URL path \
+                     (models/{{model}}:generateContent), so no '/', '?', '#' or spaces",
+                    p.model
+                ),
+            );
+        }
+        if let Some(url) = &p.base_url {
+            check_base_url(k, &key("base_url"), url);
+        }
+        if let Some(name) = &p.api_key_env {
+            let valid = name
+                .chars()
+                .next()
+                .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+                && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+                && name.len() <= 128;
+            if !valid {
+                k.problem(
+                    key("api_key_env"),
+                    "must be the NAME of an environment variable (letters, digits and _, \
+                     not starting with a digit, at most 128), not the key itself",
+                );
+            }
+        }
+        if let Some(name) = &p.api_key_credential {
+            let valid = !name.is_empty()
+                && name != "."
+                && name != ".."
+                && name.len() <= 255
+                && !name.contains(|c: char| c == '/' || c.is_control());
+            if !valid {
+                k.problem(
+                    key("api_key_credential"),
+                    "must be the NAME of a systemd credential (a file name in \
+                     $CREDENTIALS_DIRECTORY: no '/', not '.' or '..', at most 255 bytes), \
+                     not the key itself",
+                );
+            }
+        }
+        k.count(&key("max_tokens"), p.max_tokens as usize, 1, 65536);
+        if let Some(t) = p.temperature {
+            k.range(&key("temperature"), t, Incl(0.0), Incl(2.0));
+        }
+        if p.max_tokens_key.is_some() && p.kind != ProviderKind::Openai {
+            k.problem(key("max_tokens_key"), "applies only to kind = \"openai\"");
+        }
+    }
+}
+
+/// `base_url` must be an http(s) URL with a host and without query or fragment.
+fn check_base_url(k: &mut Checker, key: &str, url: &str) {
+    if url.contains(['?', '#']) {
+        // Not echoed: a query string is where a key might have been pasted.
+        k.problem(
+            key,
+            "must not have a query string or fragment: the API key goes in \
+             api_key_env or api_key_credential",
+        );
+        return;
+    }
+    let rest = url
+        .strip_prefix("http://")
+        .or_else(|| url.strip_prefix("https://"));
+    match rest {
+        None => k.problem(
+            key,
+            format!("\"{url}\" must start with http:// or https://"),
+        ),
+        Some(r) if r.is_empty() || r.starts_with('/') => {
+            k.problem(key, format!("\"{url}\" has no host"))
+        }
+        Some(r) if r.split('/').next().is_some_and(|host| host.contains('@')) => k.problem(
+            key,
+            "must not carry credentials (user:password@): the API key goes in \
+             api_key_env or api_key_credential",
+        ),
+        Some(r) if r.contains(char::is_whitespace) => {
+            k.problem(key, format!("\"{url}\" contains whitespace"))
+        }
+        Some(_) => {}
+    }
+}
+
+/// Rewrites "unknown key" problems for keys that look like a pasted API key
+/// (`api_key`, `key`, `token`, …) to say where the key goes instead.
+pub(crate) fn explain_secret_keys(problems: &mut [Problem]) {
+    for p in problems.iter_mut() {
+        let last = p.key.rsplit('.').next().unwrap_or_default();
+        let looks_secret = matches!(
+            last,
+            "api_key" | "apikey" | "key" | "token" | "api_token" | "secret" | "password"
+        );
+        if p.key.starts_with("vlm") && p.message == "unknown key" && looks_secret {
+            p.message = "unknown key: the API key never goes in the config file; set \
+                         api_key_env (an environment variable's name) or api_key_credential \
+                         (a systemd credential's name)"
+                .into();
+        }
+    }
 }

@@ -1,0 +1,47 @@
+//! Loading a platform file and its context catalogue, with the file names in
+//! every error.
+
+use anyhow::{Context, Result};
+use convoi_core::config::{Catalogue, PlatformConfig, parse_catalogue, parse_platform};
+use std::path::{Path, PathBuf};
+
+/// A validated platform file and the catalogue it names.
+#[derive(Debug, Clone)]
+pub struct Loaded {
+    /// The platform config.
+    pub platform: PlatformConfig,
+    /// Its context catalogue.
+    pub catalogue: Catalogue,
+    /// Where the catalogue was read from.
+    pub catalogue_path: PathBuf,
+}
+
+/// Reads and validates `path` and its catalogue (relative to the platform file).
+pub fn load(path: &Path) -> Result<Loaded> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read platform config {}", path.display()))?;
+    let platform = parse_platform(&text)
+        .with_context(|| format!("{} is not a valid platform config", path.display()))?;
+    let catalogue_path = path
+        .parent()
+        .unwrap_or_else(|| Path::new("."))
+        .join(&platform.contexts.catalogue);
+    let text = std::fs::read_to_string(&catalogue_path).with_context(|| {
+        format!(
+            "cannot read the context catalogue {} (contexts.catalogue in {})",
+            catalogue_path.display(),
+            path.display()
+        )
+    })?;
+    let catalogue = parse_catalogue(&text).with_context(|| {
+        format!(
+            "{} is not a valid context catalogue",
+            catalogue_path.display()
+        )
+    })?;
+    Ok(Loaded {
+        platform,
+        catalogue,
+        catalogue_path,
+    })
+}

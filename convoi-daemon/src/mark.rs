@@ -1,0 +1,154 @@
+//! `convoi mark`: the marked image for one camera frame and scan, for a person
+//! tuning a camera or the marking parameters.
+
+use crate::cli::MarkArgs;
+use crate::config_file;
+use anyhow::{Context, Result, bail};
+use convoi_core::grid::GridBuilder;
+use convoi_core::marking::{DropReason, LabelStyle, MarkingParams, mark};
+use convoi_core::scan::{LaserScan, quote_non_finite_json};
+use std::process::ExitCode;
+
+/// Runs the command; errors are printed by the caller.
+pub fn run(args: &MarkArgs) -> Result<ExitCode> {
+    let cfg = config_file::load(&args.config)?;
+    let platform = &cfg.platform;
+    let image = image::open(&args.image)
+        .with_context(|| format!("cannot read image {}", args.image.display()))?
+        .to_rgb8();
+    let (w, h) = image.dimensions();
+
+    // The homography is calibrated for the configured image size; a resized
+    // image (same aspect ratio) gets it scaled, anything else is an error.
+    let cam = &platform.camera;
+    let mut homography = cam
+        .homography()
+        .context("[camera] gives no usable ground homography")?;
+    if (w, h) != (cam.width, cam.height) {
+        let (sx, sy) = (w as f64 / cam.width as f64, h as f64 / cam.height as f64);
+        if (sx - sy).abs() > 0.01 * sx {
+            bail!(
+                "{} is {w}×{h} but [camera] is calibrated for {}×{}: a different aspect ratio \
+                 needs its own calibration",
+                args.image.display(),
+                cam.width,
+                cam.height
+            );
+        }
+        tracing::info!(
+            "image is {w}×{h}, camera calibrated at {}×{}: scaling the homography by {sx:.3}",
+            cam.width,
+            cam.height
+        );
+        homography = homography.scaled(sx, sy)?;
+    }
+
+    let text = std::fs::read_to_string(&args.scan)
+        .with_context(|| format!("cannot read scan {}", args.scan.display()))?;
+    let scan: LaserScan = serde_json::from_str(&quote_non_finite_json(&text)).with_context(|| {
+        format!(
+            "{} is not a LaserScan in JSON (fields angle_min, angle_increment, range_min, range_max, ranges)",
+            args.scan.display()
+        )
+    })?;
+    let mut builder = GridBuilder::new(platform.grid_options());
+    let mut map = builder.new_map();
+    let stats = builder
+        .build(&scan, &mut map)
+        .with_context(|| format!("scan {} is unusable", args.scan.display()))?;
+
+    let rows = match &args.context {
+        Some(name) => {
+            let ctx = cfg.catalogue.get(name).with_context(|| {
+                let names: Vec<_> = cfg
+                    .catalogue
+                    .context
+                    .iter()
+                    .map(|c| c.name.as_str())
+                    .collect();
+                format!(
+                    "no context \"{name}\" in {} (it has: {})",
+                    cfg.catalogue_path.display(),
+                    names.join(", ")
+                )
+            })?;
+            ctx.rows.unwrap_or_else(|| platform.marker_rows())
+        }
+        None => platform.marker_rows(),
+    };
+    let params = MarkingParams {
+        rows,
+        columns: platform.marking.columns,
+        row_spacing: platform.marking.row_spacing,
+        column_spacing: platform.marking.column_spacing,
+        mmvm: !args.no_mmvm,
+    };
+    let marked = mark(&image, &map, &homography, &params, &LabelStyle::default());
+    marked
+        .image
+        .save(&args.out)
+        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    let table_path = args.out.with_extension("json");
+    let json =
+        serde_json::to_string_pretty(&marked.table).context("cannot serialise the marker table")?;
+    std::fs::write(&table_path, json)
+        .with_context(|| format!("cannot write {}", table_path.display()))?;
+
+    println!(
+        "scan: {} hits, {} no return, {} invalid; grid {}×{} at {} m",
+        stats.hits,
+        stats.no_return,
+        stats.invalid,
+        platform.grid.size,
+        platform.grid.size,
+        platform.grid.resolution
+    );
+    println!(
+        "{} markers on {}{}",
+        marked.table.len(),
+        args.out.display(),
+        if params.mmvm {
+            ""
+        } else {
+            " (no MMVM: obstacles not checked)"
+        }
+    );
+    for m in &marked.table.markers {
+        println!(
+            "  {:>2}: row {} column {}  ground ({:.2}, {:.2}) m  pixel ({:.0}, {:.0}){}",
+            m.number,
+            m.row,
+            m.column,
+            m.point.0,
+            m.point.1,
+            m.pixel.0,
+            m.pixel.1,
+            if m.beyond_grid {
+                "  beyond the grid"
+            } else {
+                ""
+            }
+        );
+    }
+    for d in &marked.table.dropped {
+        let why = match d.reason {
+            DropReason::Blocked { cell } => format!("blocked by an obstacle at cell {cell:?}"),
+            DropReason::BehindCamera => "behind the camera".into(),
+            DropReason::OutsideImage { pixel } => {
+                format!("outside the image at ({:.0}, {:.0})", pixel.0, pixel.1)
+            }
+            DropReason::Overlap {
+                with_row,
+                with_column,
+            } => {
+                format!("label would overlap row {with_row} column {with_column}")
+            }
+        };
+        println!(
+            "  --: row {} column {}  ground ({:.2}, {:.2}) m  {why}",
+            d.row, d.column, d.point.0, d.point.1
+        );
+    }
+    println!("marker table: {}", table_path.display());
+    Ok(ExitCode::SUCCESS)
+}
