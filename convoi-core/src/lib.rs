@@ -11,6 +11,8 @@
 //!   Euclidean distance field.
 //! - [`marking`]: numbered candidate markers on the free space of the camera image.
 //! - [`planner`]: the dynamic window approach with the reference-path cost (Q1, Q2).
+//! - [`reference`], [`policy`]: reference paths in the odom frame, extrapolation, and when to query.
+//! - [`metrics`]: the paper's evaluation metrics (Fréchet distance, path error, …).
 //! - [`config`]: the platform TOML, its validation and the context catalogue.
 //! - [`synthetic`]: analytic scans of simple worlds, for tests and benchmarks.
 
@@ -19,6 +21,9 @@ pub mod config;
 pub mod frames;
 pub mod grid;
 pub mod marking;
+pub mod metrics;
 pub mod planner;
+pub mod policy;
+pub mod reference;
 pub mod scan;
 pub mod synthetic;

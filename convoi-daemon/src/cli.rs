@@ -19,6 +19,8 @@ pub enum Command {
     CheckConfig(CheckConfigArgs),
     /// Number the free space of one camera image (for tuning a camera): writes the marked PNG and its marker table as JSON.
     Mark(MarkArgs),
+    /// Compare a candidate path with a reference path (CSV `x,y`): discrete Fréchet distance, lengths, normalised length.
+    ComparePaths(ComparePathsArgs),
 }
 
 /// Arguments of `convoi check-config`.
@@ -50,4 +52,18 @@ pub struct MarkArgs {
     /// The "no MMVM" ablation: number every candidate, obstacles included.
     #[arg(long)]
     pub no_mmvm: bool,
+}
+
+/// Arguments of `convoi compare-paths`.
+#[derive(Debug, clap::Args)]
+pub struct ComparePathsArgs {
+    /// The reference path (e.g. a teleoperated drive), CSV with header `x,y`, metres.
+    #[arg(long)]
+    pub reference: PathBuf,
+    /// The path to compare, same format.
+    #[arg(long)]
+    pub candidate: PathBuf,
+    /// Print one JSON object (keys: frechet, reference_length, candidate_length, normalized_length, …).
+    #[arg(long)]
+    pub json: bool,
 }

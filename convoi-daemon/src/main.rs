@@ -2,6 +2,7 @@
 
 mod check_config;
 mod cli;
+mod compare_paths;
 mod config_file;
 mod mark;
 
@@ -19,6 +20,7 @@ fn main() -> std::process::ExitCode {
     match cli.command {
         cli::Command::CheckConfig(args) => check_config::run(&args),
         cli::Command::Mark(args) => report(mark::run(&args)),
+        cli::Command::ComparePaths(args) => report(compare_paths::run(&args)),
     }
 }
 

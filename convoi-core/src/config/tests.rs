@@ -130,3 +130,102 @@ fn syntax_errors_give_the_line() {
     let err = parse_platform("[robot]\nradius = = 2\n").unwrap_err();
     assert_eq!(err.problems()[0].key, "line 2");
 }
+
+#[test]
+fn vlm_defaults_and_providers() {
+    let c = parse_platform("").unwrap();
+    assert_eq!(
+        (
+            c.vlm.timeout_s,
+            c.vlm.max_retries,
+            c.vlm.no_cbp,
+            c.vlm.provider.len()
+        ),
+        (10.0, 2, false, 0)
+    );
+    let text = "[vlm]\ntimeout_s = 5.0\n\n[[vlm.provider]]\nkind = \"gemini\"\nmodel = \"gemini-2.5-flash\"\napi_key_env = \"GEMINI_API_KEY\"\n\n[[vlm.provider]]\nbase_url = \"http://127.0.0.1:8000/v1/\"\nmodel = \"Qwen/Qwen2.5-VL-7B-Instruct\"\n";
+    let c = parse_platform(text).unwrap();
+    let [g, local] = &c.vlm.provider[..] else {
+        panic!("{:?}", c.vlm.provider)
+    };
+    assert_eq!(g.kind, ProviderKind::Gemini);
+    assert_eq!(g.base_url(), "https://generativelanguage.googleapis.com");
+    assert_eq!(g.label(), "gemini gemini-2.5-flash");
+    assert_eq!(g.max_tokens, VlmProviderEntry::DEFAULT_MAX_TOKENS);
+    assert_eq!(local.kind, ProviderKind::Openai);
+    assert_eq!(local.base_url(), "http://127.0.0.1:8000/v1");
+    assert_eq!(local.api_key_env, None);
+}
+
+#[test]
+fn vlm_problems_name_key_value_and_range() {
+    let text = "[vlm]\ntimeout_s = 0.0\nmax_retries = 11\nbackoff_initial_s = 20.0\nretry_max_wait_s = 5.0\n\n[[vlm.provider]]\nkind = \"gemini\"\nmodel = \"models/gemini\"\nbase_url = \"ftp://x\"\nmax_tokens = 0\ntemperature = 3.0\nmax_tokens_key = \"max_tokens\"\n";
+    let s = parse_platform(text).unwrap_err().to_string();
+    for expected in [
+        "vlm.timeout_s: 0 is out of range: allowed (0, 300]",
+        "vlm.max_retries: 11 is out of range: allowed 0 to 10",
+        "vlm.backoff_initial_s: 20 is longer than vlm.retry_max_wait_s",
+        "vlm.provider[0].model: \"models/gemini\" cannot be a Gemini model name",
+        "vlm.provider[0].base_url: \"ftp://x\" must start with http:// or https://",
+        "vlm.provider[0].max_tokens: 0 is out of range: allowed 1 to 65536",
+        "vlm.provider[0].temperature: 3 is out of range: allowed [0, 2]",
+        "vlm.provider[0].max_tokens_key: applies only to kind = \"openai\"",
+    ] {
+        assert!(s.contains(expected), "missing {expected:?} in:\n{s}");
+    }
+    let err = parse_platform("[[vlm.provider]]\nkind = \"claude\"\nmodel = \"x\"\n").unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("vlm.provider[0].kind: unknown variant `claude`"),
+        "{err}"
+    );
+}
+
+#[test]
+fn an_api_key_in_the_config_is_refused_without_echoing_it() {
+    let key = "sk-proj-ABCdef0123456789";
+    for text in [
+        format!("[[vlm.provider]]\nmodel = \"gpt-4o\"\napi_key = \"{key}\"\n"),
+        format!("[[vlm.provider]]\nmodel = \"gpt-4o\"\napi_key_env = \"{key}\"\n"),
+        format!("[[vlm.provider]]\nmodel = \"gpt-4o\"\napi_key_credential = \"a/{key}\"\n"),
+        format!(
+            "[[vlm.provider]]\nmodel = \"gpt-4o\"\nbase_url = \"https://x.example/v1?key={key}\"\n"
+        ),
+    ] {
+        let s = parse_platform(&text).unwrap_err().to_string();
+        assert!(!s.contains(key), "the key is echoed: {s}");
+        assert!(
+            s.contains("api_key_env") || s.contains("api_key_credential"),
+            "{s}"
+        );
+    }
+    let s = parse_platform("[[vlm.provider]]\nmodel = \"m\"\napi_key = \"x\"\n")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        s.contains("vlm.provider[0].api_key: unknown key: the API key never goes in the config"),
+        "{s}"
+    );
+}
+
+#[test]
+fn prompt_texts_have_defaults_and_are_checked() {
+    let ok = "[[context]]\nname = \"corridor\"\ndescription = \"an indoor corridor\"\nbehaviour = \"stays close to the right wall\"\n";
+    let cat = parse_catalogue(ok).unwrap();
+    assert_eq!(cat.prompt, PromptSection::default());
+    assert!(cat.prompt.template.contains(BEHAVIOUR_PLACEHOLDER));
+    let bad = format!(
+        "{ok}[prompt]\ntemplate = \"Pick numbers.\"\nnew_task = \"\"\nanswer_format = \"Answer with {{format}} for {{markers}} markers, like {{\\\"path\\\": [1]}}.\"\nno_cbp = \"Go {{behaviour}}.\"\ncolour = 1\n"
+    );
+    let s = parse_catalogue(&bad).unwrap_err().to_string();
+    for expected in [
+        "prompt.template: contains {behaviour} 0 times: it must appear exactly once",
+        "prompt.new_task: must not be empty",
+        "prompt.answer_format: unknown placeholder {format}: allowed here {markers}",
+        "prompt.no_cbp: unknown placeholder {behaviour}",
+        "prompt.colour: unknown key",
+    ] {
+        assert!(s.contains(expected), "missing {expected:?} in:\n{s}");
+    }
+    assert!(!s.contains("path"), "JSON braces are not placeholders: {s}");
+}

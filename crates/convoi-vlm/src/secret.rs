@@ -107,7 +107,7 @@ pub fn load_api_key(
         Ok(None)
     } else {
         Err(SetupError::KeyNotFound {
-            provider: key_of(""),
+            provider: format!("vlm.provider[{index}]"),
             tried: tried.join("; "),
         })
     }

@@ -19,7 +19,10 @@ fn only_failure(e: VlmError) -> ProviderFailure {
     }
 }
 
-async fn ask_one(kind: ProviderKind, script: Vec<Reply>) -> (Result<convoi_vlm::VlmAnswer, VlmError>, Server) {
+async fn ask_one(
+    kind: ProviderKind,
+    script: Vec<Reply>,
+) -> (Result<convoi_vlm::VlmAnswer, VlmError>, Server) {
     let server = Server::start(script).await;
     let c = client(vec![provider(kind, &server, Some(KEY))], fast_flow());
     let r = c.ask(query(18)).await;
@@ -78,13 +81,21 @@ async fn empty_answer_is_an_error() {
         for kind in KINDS {
             let (r, _s) = ask_one(kind, vec![ok(kind, "")]).await;
             let f = only_failure(r.unwrap_err());
-            assert!(matches!(f.reason, FailureReason::NoText(_)), "{kind:?}: {f}");
+            assert!(
+                matches!(f.reason, FailureReason::NoText(_)),
+                "{kind:?}: {f}"
+            );
             let (r, _s) = ask_one(kind, vec![ok(kind, "I am not sure.")]).await;
             let f = only_failure(r.unwrap_err());
-            assert_eq!(f.reason, FailureReason::Answer(ParseError::NoNumbers), "{kind:?}");
+            assert_eq!(
+                f.reason,
+                FailureReason::Answer(ParseError::NoNumbers),
+                "{kind:?}"
+            );
         }
         // A Gemini candidate without parts (out of tokens).
-        let body = json!({"candidates": [{"content": {"role": "model"}, "finishReason": "MAX_TOKENS"}]});
+        let body =
+            json!({"candidates": [{"content": {"role": "model"}, "finishReason": "MAX_TOKENS"}]});
         let (r, _s) = ask_one(ProviderKind::Gemini, vec![Reply::json(200, body)]).await;
         let f = only_failure(r.unwrap_err());
         assert!(f.reason.to_string().contains("MAX_TOKENS"), "{f}");
@@ -96,8 +107,11 @@ async fn empty_answer_is_an_error() {
 async fn too_many_requests_honours_retry_after() {
     bounded(async {
         for kind in KINDS {
-            let busy = Reply::json(429, json!({"error": {"message": "Rate limit reached", "code": 429}}))
-                .header("Retry-After", "1");
+            let busy = Reply::json(
+                429,
+                json!({"error": {"message": "Rate limit reached", "code": 429}}),
+            )
+            .header("Retry-After", "1");
             let (r, server) = ask_one(kind, vec![busy, ok(kind, "[6]")]).await;
             let a = r.expect("answer after the retry");
             assert_eq!(a.numbers, [6]);
@@ -105,7 +119,10 @@ async fn too_many_requests_honours_retry_after() {
             let reqs = server.requests();
             assert_eq!(reqs.len(), 2);
             let gap = reqs[1].at.duration_since(reqs[0].at);
-            assert!(gap >= Duration::from_millis(900), "{kind:?}: waited only {gap:?}");
+            assert!(
+                gap >= Duration::from_millis(900),
+                "{kind:?}: waited only {gap:?}"
+            );
             assert!(a.latency >= Duration::from_millis(900));
         }
     })
@@ -136,7 +153,8 @@ async fn server_errors_are_retried_with_backoff_then_reported() {
         for kind in KINDS {
             let boom = Reply::new(500, "upstream exploded");
             // Two 500s, then an answer: three requests, with growing waits.
-            let (r, server) = ask_one(kind, vec![boom.clone(), boom.clone(), ok(kind, "[9, 10]")]).await;
+            let (r, server) =
+                ask_one(kind, vec![boom.clone(), boom.clone(), ok(kind, "[9, 10]")]).await;
             let a = r.expect("answer on the third request");
             assert_eq!((a.numbers.as_slice(), a.attempts), (&[9, 10][..], 3));
             let reqs = server.requests();
@@ -148,7 +166,10 @@ async fn server_errors_are_retried_with_backoff_then_reported() {
             let f = only_failure(r.unwrap_err());
             assert_eq!(
                 f.reason,
-                FailureReason::Status { status: 500, message: "upstream exploded".into() }
+                FailureReason::Status {
+                    status: 500,
+                    message: "upstream exploded".into()
+                }
             );
             assert_eq!(f.attempts, 3);
             assert_eq!(server.requests().len(), 3);
@@ -176,9 +197,16 @@ async fn malformed_json_is_reported() {
         for kind in KINDS {
             let (r, _s) = ask_one(kind, vec![Reply::new(200, "{\"choices\": [ oops")]).await;
             let f = only_failure(r.unwrap_err());
-            assert!(matches!(f.reason, FailureReason::Malformed(_)), "{kind:?}: {f}");
-            let (r, _s) = ask_one(kind, vec![Reply::new(200, "<html>502 Bad Gateway</html>")]).await;
-            assert!(matches!(only_failure(r.unwrap_err()).reason, FailureReason::Malformed(_)));
+            assert!(
+                matches!(f.reason, FailureReason::Malformed(_)),
+                "{kind:?}: {f}"
+            );
+            let (r, _s) =
+                ask_one(kind, vec![Reply::new(200, "<html>502 Bad Gateway</html>")]).await;
+            assert!(matches!(
+                only_failure(r.unwrap_err()).reason,
+                FailureReason::Malformed(_)
+            ));
         }
     })
     .await;
@@ -191,7 +219,10 @@ async fn a_body_cut_short_is_a_transport_error() {
             let cut = ok(kind, "[3, 7, 8]").cut_short(100);
             let (r, server) = ask_one(kind, vec![cut]).await;
             let f = only_failure(r.unwrap_err());
-            assert!(matches!(f.reason, FailureReason::Transport(_)), "{kind:?}: {f}");
+            assert!(
+                matches!(f.reason, FailureReason::Transport(_)),
+                "{kind:?}: {f}"
+            );
             assert_eq!(server.requests().len(), 1, "a broken body is not retried");
         }
     })
@@ -207,14 +238,24 @@ async fn a_reply_slower_than_the_timeout_times_out() {
             let (r, server) = ask_one(kind, vec![slow]).await;
             let took = t0.elapsed();
             let f = only_failure(r.unwrap_err());
-            assert_eq!(f.reason, FailureReason::Timeout(Duration::from_secs(2)), "{kind:?}");
+            assert_eq!(
+                f.reason,
+                FailureReason::Timeout(Duration::from_secs(2)),
+                "{kind:?}"
+            );
             assert!(took >= Duration::from_millis(1900), "{took:?}");
-            assert!(took < Duration::from_secs(8), "waited for the slow reply: {took:?}");
+            assert!(
+                took < Duration::from_secs(8),
+                "waited for the slow reply: {took:?}"
+            );
             // The client hung up instead of leaving the request running.
             server.wait_for_requests(1).await;
             let deadline = Instant::now() + Duration::from_secs(10);
             while !server.requests()[0].hung_up {
-                assert!(Instant::now() < deadline, "client never closed the connection");
+                assert!(
+                    Instant::now() < deadline,
+                    "client never closed the connection"
+                );
                 tokio::time::sleep(Duration::from_millis(20)).await;
             }
         }

@@ -35,7 +35,10 @@ async fn openai_request_shape_and_answer() {
         let r = &reqs[0];
         assert_eq!(r.method, "POST");
         assert_eq!(r.target, "/v1/chat/completions");
-        assert_eq!(r.header("authorization"), Some(format!("Bearer {KEY}").as_str()));
+        assert_eq!(
+            r.header("authorization"),
+            Some(format!("Bearer {KEY}").as_str())
+        );
         assert_eq!(r.header("content-type"), Some("application/json"));
         assert_eq!(r.header("x-goog-api-key"), None);
         let body = r.json();
@@ -103,10 +106,7 @@ async fn gemini_request_shape_and_answer() {
         let r = &server.requests()[0];
         assert_eq!(r.method, "POST");
         // The key travels in the header, never in the URL.
-        assert_eq!(
-            r.target,
-            "/v1beta/models/gemini-2.5-flash:generateContent"
-        );
+        assert_eq!(r.target, "/v1beta/models/gemini-2.5-flash:generateContent");
         assert_eq!(r.header("x-goog-api-key"), Some(KEY));
         assert_eq!(r.header("authorization"), None);
         assert_eq!(r.header("content-type"), Some("application/json"));

@@ -104,7 +104,9 @@ impl Drop for Server {
 impl Server {
     pub async fn start(script: Vec<Reply>) -> Server {
         assert!(!script.is_empty());
-        let listener = TcpListener::bind("127.0.0.1:0").await.expect("bind 127.0.0.1");
+        let listener = TcpListener::bind("127.0.0.1:0")
+            .await
+            .expect("bind 127.0.0.1");
         let addr = listener.local_addr().expect("local addr");
         let requests = Arc::new(Mutex::new(Vec::new()));
         let recorded = requests.clone();
@@ -117,11 +119,9 @@ impl Server {
                 };
                 let (script, next, recorded) = (script.clone(), next.clone(), recorded.clone());
                 tokio::spawn(async move {
-                    let _ = tokio::time::timeout(
-                        TEST_LIMIT,
-                        serve(sock, &script, &next, &recorded),
-                    )
-                    .await;
+                    let _ =
+                        tokio::time::timeout(TEST_LIMIT, serve(sock, &script, &next, &recorded))
+                            .await;
                 });
             }
         });
@@ -258,7 +258,9 @@ async fn read_request(sock: &mut TcpStream) -> Option<Request> {
 
 /// A 64 × 48 gradient, JPEG-encoded.
 pub fn test_jpeg() -> JpegImage {
-    let img = image::RgbImage::from_fn(64, 48, |x, y| image::Rgb([(x * 4) as u8, (y * 5) as u8, 128]));
+    let img = image::RgbImage::from_fn(64, 48, |x, y| {
+        image::Rgb([(x * 4) as u8, (y * 5) as u8, 128])
+    });
     let mut out = Vec::new();
     image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, 80)
         .encode_image(&img)

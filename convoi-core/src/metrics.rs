@@ -1,0 +1,129 @@
+//! The paper's evaluation metrics (section V-C), on plain point lists.
+//!
+//! Navigation: discrete Fréchet distance to the human teleoperation route,
+//! trajectory length normalised by the straight-line distance to the goal,
+//! mean velocity. Reference paths: the distance between the mean points of the
+//! ground-truth and the VLM path, the cosine similarity of their directions.
+
+/// Length of a polyline, metres.
+pub fn path_length(points: &[(f64, f64)]) -> f64 {
+    points
+        .windows(2)
+        .map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1))
+        .sum()
+}
+
+/// The discrete Fréchet distance between two polylines, over their points as
+/// given (Eiter & Mannila 1994). `None` if either is empty.
+pub fn discrete_frechet(p: &[(f64, f64)], q: &[(f64, f64)]) -> Option<f64> {
+    if p.is_empty() || q.is_empty() {
+        return None;
+    }
+    let d = |i: usize, j: usize| (p[i].0 - q[j].0).hypot(p[i].1 - q[j].1);
+    // One row of the coupling table at a time.
+    let mut prev = vec![0.0f64; q.len()];
+    let mut cur = vec![0.0f64; q.len()];
+    for i in 0..p.len() {
+        for j in 0..q.len() {
+            let here = d(i, j);
+            cur[j] = match (i, j) {
+                (0, 0) => here,
+                (0, _) => cur[j - 1].max(here),
+                (_, 0) => prev[0].max(here),
+                _ => prev[j].min(prev[j - 1]).min(cur[j - 1]).max(here),
+            };
+        }
+        std::mem::swap(&mut prev, &mut cur);
+    }
+    Some(prev[q.len() - 1])
+}
+
+/// Trajectory length over the straight-line distance from its start to `goal`
+/// (≈ 1 for a straight drive). `None` when the start is at the goal.
+pub fn normalized_length(trajectory: &[(f64, f64)], goal: (f64, f64)) -> Option<f64> {
+    let start = *trajectory.first()?;
+    let straight = (goal.0 - start.0).hypot(goal.1 - start.1);
+    (straight > 1e-9).then(|| path_length(trajectory) / straight)
+}
+
+/// The mean of the points. `None` if empty.
+pub fn mean_point(points: &[(f64, f64)]) -> Option<(f64, f64)> {
+    let n = points.len() as f64;
+    (!points.is_empty()).then(|| {
+        let (sx, sy) = points
+            .iter()
+            .fold((0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1));
+        (sx / n, sy / n)
+    })
+}
+
+/// Reference path error: the distance between the mean points of the
+/// ground-truth and the candidate reference path, metres.
+pub fn reference_path_error(truth: &[(f64, f64)], candidate: &[(f64, f64)]) -> Option<f64> {
+    let (a, b) = (mean_point(truth)?, mean_point(candidate)?);
+    Some((a.0 - b.0).hypot(a.1 - b.1))
+}
+
+/// Cosine similarity of the two paths' directions, each taken from the robot
+/// (`origin`, where the image was captured) to the path's mean point. 1 for
+/// paths heading the same way, −1 for opposite ones.
+pub fn cosine_similarity(
+    origin: (f64, f64),
+    truth: &[(f64, f64)],
+    candidate: &[(f64, f64)],
+) -> Option<f64> {
+    let (a, b) = (mean_point(truth)?, mean_point(candidate)?);
+    let (ax, ay) = (a.0 - origin.0, a.1 - origin.1);
+    let (bx, by) = (b.0 - origin.0, b.1 - origin.1);
+    let norm = ax.hypot(ay) * bx.hypot(by);
+    (norm > 1e-12).then(|| (ax * bx + ay * by) / norm)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    #[test]
+    fn frechet_of_hand_made_curves() {
+        let a = [(0.0, 0.0), (1.0, 0.0), (2.0, 0.0)];
+        let b = [(0.0, 1.0), (1.0, 1.0), (2.0, 1.0)];
+        assert_eq!(discrete_frechet(&a, &b), Some(1.0));
+        // Walking back along the same line costs: the leash must stretch.
+        let c = [(0.0, 0.0), (2.0, 0.0), (0.0, 0.0)];
+        assert_eq!(discrete_frechet(&a, &c), Some(2.0));
+        assert_eq!(discrete_frechet(&a, &[]), None);
+        assert_eq!(discrete_frechet(&[(0.0, 0.0)], &[(3.0, 4.0)]), Some(5.0));
+    }
+
+    #[test]
+    fn lengths_and_reference_metrics() {
+        let t = [(0.0, 0.0), (3.0, 0.0), (3.0, 4.0)];
+        assert_eq!(path_length(&t), 7.0);
+        assert_eq!(normalized_length(&t, (3.0, 4.0)), Some(7.0 / 5.0));
+        assert_eq!(
+            reference_path_error(&[(2.0, 0.0), (4.0, 0.0)], &[(3.0, 1.0)]),
+            Some(1.0)
+        );
+        let s = cosine_similarity((0.0, 0.0), &[(2.0, 0.0)], &[(2.0, 2.0)]).unwrap();
+        assert!((s - std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-12);
+    }
+
+    proptest! {
+        #[test]
+        fn frechet_is_a_symmetric_bound(
+            p in prop::collection::vec((-10.0f64..10.0, -10.0f64..10.0), 1..12),
+            q in prop::collection::vec((-10.0f64..10.0, -10.0f64..10.0), 1..12),
+        ) {
+            let d = discrete_frechet(&p, &q).unwrap();
+            prop_assert!((d - discrete_frechet(&q, &p).unwrap()).abs() < 1e-12);
+            prop_assert_eq!(discrete_frechet(&p, &p).unwrap(), 0.0);
+            // At least the distance of the end points, at most the largest pairwise distance.
+            let ends = |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).hypot(a.1 - b.1);
+            prop_assert!(d >= ends(p[0], q[0]) - 1e-12);
+            prop_assert!(d >= ends(p[p.len() - 1], q[q.len() - 1]) - 1e-12);
+            let max = p.iter().flat_map(|a| q.iter().map(move |b| ends(*a, *b))).fold(0.0, f64::max);
+            prop_assert!(d <= max + 1e-12);
+        }
+    }
+}

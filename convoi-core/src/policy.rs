@@ -1,0 +1,137 @@
+//! When to ask the large VLM (sections IV-D, IV-E): no path yet; the context
+//! changed and the path is running out; the path runs out in the same context
+//! and extrapolation failed; with an optional lead so the answer arrives in time.
+
+/// What the reference task should do this cycle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Decision {
+    /// Send a query (the reason says why).
+    Query(QueryReason),
+    /// Same context and the path is running out: extrapolate it; query if that fails.
+    Extrapolate,
+    /// Keep following the current path.
+    Keep,
+    /// A query is in flight or a retry is not due yet.
+    Wait,
+}
+
+/// Why a query is sent.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum QueryReason {
+    /// There is no usable reference path.
+    NoPath,
+    /// CLIP's context differs from the path's and the last point is within d_thresh.
+    ContextChanged,
+    /// Extrapolation failed (blocked or unpaved) with the last point within d_thresh.
+    ExtrapolationFailed,
+}
+
+/// What the decision looks at.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PolicyInput {
+    /// Whether a reference path exists.
+    pub has_path: bool,
+    /// Whether the current context equals the path's.
+    pub same_context: bool,
+    /// Distance from the robot to the path's last point, metres.
+    pub last_point_distance: f64,
+    /// d_thresh, metres.
+    pub d_thresh: f64,
+    /// Extra distance for predictive querying: v · expected answer time (0 = the paper's rule).
+    pub lead: f64,
+    /// Whether a query is in flight.
+    pub query_in_flight: bool,
+    /// Whether a failed query's retry is due (true when nothing failed).
+    pub retry_due: bool,
+}
+
+/// The paper's querying rule, with the predictive lead added to d_thresh.
+pub fn decide(i: &PolicyInput) -> Decision {
+    if i.query_in_flight || !i.retry_due {
+        return Decision::Wait;
+    }
+    if !i.has_path {
+        return Decision::Query(QueryReason::NoPath);
+    }
+    let running_out = i.last_point_distance < i.d_thresh + i.lead.max(0.0);
+    match (running_out, i.same_context) {
+        (false, _) => Decision::Keep,
+        (true, false) => Decision::Query(QueryReason::ContextChanged),
+        (true, true) => Decision::Extrapolate,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn input() -> PolicyInput {
+        PolicyInput {
+            has_path: true,
+            same_context: true,
+            last_point_distance: 6.0,
+            d_thresh: 4.0,
+            lead: 0.0,
+            query_in_flight: false,
+            retry_due: true,
+        }
+    }
+
+    #[test]
+    fn the_papers_rule() {
+        assert_eq!(
+            decide(&PolicyInput {
+                has_path: false,
+                ..input()
+            }),
+            Decision::Query(QueryReason::NoPath)
+        );
+        assert_eq!(decide(&input()), Decision::Keep);
+        assert_eq!(
+            decide(&PolicyInput {
+                same_context: false,
+                ..input()
+            }),
+            Decision::Keep
+        );
+        assert_eq!(
+            decide(&PolicyInput {
+                last_point_distance: 3.0,
+                ..input()
+            }),
+            Decision::Extrapolate
+        );
+        assert_eq!(
+            decide(&PolicyInput {
+                last_point_distance: 3.0,
+                same_context: false,
+                ..input()
+            }),
+            Decision::Query(QueryReason::ContextChanged)
+        );
+        assert_eq!(
+            decide(&PolicyInput {
+                query_in_flight: true,
+                has_path: false,
+                ..input()
+            }),
+            Decision::Wait
+        );
+        assert_eq!(
+            decide(&PolicyInput {
+                retry_due: false,
+                has_path: false,
+                ..input()
+            }),
+            Decision::Wait
+        );
+        // Predictive: a lead of v · t_query makes the same path "run out" earlier.
+        assert_eq!(
+            decide(&PolicyInput {
+                lead: 2.5,
+                ..input()
+            }),
+            Decision::Extrapolate
+        );
+    }
+}

@@ -1,0 +1,151 @@
+//! Reference paths (sections IV-C to IV-E): stored in the odom frame with the
+//! pose the image was captured from, seen in the robot frame every control
+//! cycle, and extrapolated along a fitted line.
+
+use crate::frames::Pose2;
+use nalgebra::Point2;
+
+/// A reference path 𝒯_ref in the odom frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReferencePath {
+    /// Waypoints, odom frame, in the order the VLM gave them (extrapolated points appended).
+    pub points: Vec<(f64, f64)>,
+    /// The robot's odom pose when the marked image was captured.
+    pub capture_pose: Pose2,
+    /// The context the path was chosen for.
+    pub context: String,
+    /// How many points were added by extrapolation.
+    pub extrapolated: usize,
+}
+
+impl ReferencePath {
+    /// A path from robot-frame marker points seen from `capture_pose` (odom frame).
+    pub fn from_robot_frame(
+        points: &[(f64, f64)],
+        capture_pose: Pose2,
+        context: impl Into<String>,
+    ) -> Self {
+        Self {
+            points: points
+                .iter()
+                .map(|&(x, y)| {
+                    let p = capture_pose.transform_point(Point2::new(x, y));
+                    (p.x, p.y)
+                })
+                .collect(),
+            capture_pose,
+            context: context.into(),
+            extrapolated: 0,
+        }
+    }
+
+    /// The points in the frame of a robot at odom pose `robot`, into `out` (cleared first).
+    pub fn in_robot_frame(&self, robot: Pose2, out: &mut Vec<(f64, f64)>) {
+        out.clear();
+        out.extend(self.points.iter().map(|&(x, y)| {
+            let p = robot.inverse_transform_point(Point2::new(x, y));
+            (p.x, p.y)
+        }));
+    }
+
+    /// dist((x_ref,last, y_ref,last)) from the robot at odom pose `robot`.
+    pub fn last_point_distance(&self, robot: Pose2) -> Option<f64> {
+        self.points
+            .last()
+            .map(|&(x, y)| (x - robot.x).hypot(y - robot.y))
+    }
+
+    /// The extrapolated point (odom frame): a least-squares line through the
+    /// points (their principal axis, oriented from the capture position toward
+    /// the last point), extended `distance` beyond the last point's projection on it.
+    /// `None` for an empty path.
+    pub fn extrapolate(&self, distance: f64) -> Option<(f64, f64)> {
+        let last = *self.points.last()?;
+        let origin = (self.capture_pose.x, self.capture_pose.y);
+        let (mx, my) = crate::metrics::mean_point(&self.points)?;
+        let (dir, anchor) = if self.points.len() >= 2 {
+            // Principal axis of the 2×2 scatter matrix.
+            let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+            for &(x, y) in &self.points {
+                let (dx, dy) = (x - mx, y - my);
+                sxx += dx * dx;
+                sxy += dx * dy;
+                syy += dy * dy;
+            }
+            let angle = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+            let mut d = (angle.cos(), angle.sin());
+            if sxx + syy < 1e-12 {
+                d = unit((last.0 - origin.0, last.1 - origin.1))?;
+            }
+            // Orient along the path's progress: from its first point (or the robot) to its last.
+            let first = if (last.0 - self.points[0].0).hypot(last.1 - self.points[0].1) > 1e-9 {
+                self.points[0]
+            } else {
+                origin
+            };
+            if d.0 * (last.0 - first.0) + d.1 * (last.1 - first.1) < 0.0 {
+                d = (-d.0, -d.1);
+            }
+            let t = (last.0 - mx) * d.0 + (last.1 - my) * d.1;
+            (d, (mx + t * d.0, my + t * d.1))
+        } else {
+            (unit((last.0 - origin.0, last.1 - origin.1))?, last)
+        };
+        Some((anchor.0 + distance * dir.0, anchor.1 + distance * dir.1))
+    }
+}
+
+fn unit(v: (f64, f64)) -> Option<(f64, f64)> {
+    let n = v.0.hypot(v.1);
+    (n > 1e-9).then(|| (v.0 / n, v.1 / n))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn path_stays_put_in_the_world_while_the_robot_moves() {
+        let capture = Pose2::new(1.0, 2.0, std::f64::consts::FRAC_PI_2);
+        let path = ReferencePath::from_robot_frame(&[(2.5, 0.0), (5.0, -1.0)], capture, "corridor");
+        // Robot-frame (2.5, 0) ahead of a robot facing +y at (1, 2) is odom (1, 4.5).
+        assert!((path.points[0].0 - 1.0).abs() < 1e-12 && (path.points[0].1 - 4.5).abs() < 1e-12);
+        let mut out = Vec::new();
+        path.in_robot_frame(Pose2::new(1.0, 3.0, std::f64::consts::FRAC_PI_2), &mut out);
+        assert!((out[0].0 - 1.5).abs() < 1e-12 && out[0].1.abs() < 1e-12);
+        assert!(
+            (path.last_point_distance(Pose2::new(1.0, 3.0, 0.0)).unwrap() - (1.0f64 + 16.0).sqrt())
+                .abs()
+                < 1e-12
+        );
+    }
+
+    #[test]
+    fn extrapolation_extends_the_fitted_line() {
+        let path = ReferencePath {
+            points: vec![(2.0, 0.9), (4.0, 1.1), (6.0, 0.9), (8.0, 1.1)],
+            capture_pose: Pose2::default(),
+            context: "corridor".into(),
+            extrapolated: 0,
+        };
+        let (x, y) = path.extrapolate(2.5).unwrap();
+        // Least squares: slope 0.02 through (5, 1), so y(10.5) = 1.11.
+        assert!(
+            (y - 1.11).abs() < 0.01 && (x - 10.5).abs() < 0.01,
+            "({x}, {y})"
+        );
+        // A single point extends along the line from the robot through it.
+        let one = ReferencePath {
+            points: vec![(3.0, 4.0)],
+            ..path.clone()
+        };
+        let (x, y) = one.extrapolate(5.0).unwrap();
+        assert!((x - 6.0).abs() < 1e-12 && (y - 8.0).abs() < 1e-12);
+        // A path walked toward the robot extends toward it, not away.
+        let back = ReferencePath {
+            points: vec![(8.0, 0.0), (6.0, 0.0)],
+            ..path
+        };
+        assert!(back.extrapolate(1.0).unwrap().0 < 6.0);
+    }
+}
