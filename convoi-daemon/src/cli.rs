@@ -21,6 +21,8 @@ pub enum Command {
     Mark(MarkArgs),
     /// Compare a candidate path with a reference path (CSV `x,y`): discrete Fréchet distance, lengths, normalised length.
     ComparePaths(ComparePathsArgs),
+    /// Query the large VLM by hand: `convoi vlm ask` prints the marker numbers, latency, provider and raw answer.
+    Vlm(crate::vlm_ask::VlmArgs),
 }
 
 /// Arguments of `convoi check-config`.

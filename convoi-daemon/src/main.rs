@@ -5,6 +5,7 @@ mod cli;
 mod compare_paths;
 mod config_file;
 mod mark;
+mod vlm_ask;
 
 use clap::Parser;
 
@@ -21,6 +22,7 @@ fn main() -> std::process::ExitCode {
         cli::Command::CheckConfig(args) => check_config::run(&args),
         cli::Command::Mark(args) => report(mark::run(&args)),
         cli::Command::ComparePaths(args) => report(compare_paths::run(&args)),
+        cli::Command::Vlm(args) => report(vlm_ask::run(&args)),
     }
 }
 

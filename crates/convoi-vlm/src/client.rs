@@ -34,7 +34,7 @@ pub struct VlmQuery {
 /// is in flight: [`VlmClient::ask`] first supersedes the query in flight (it
 /// returns [`VlmError::Superseded`]), then waits for the minimum interval
 /// since the previous query started. Dropping the future of `ask` cancels
-/// that query too.
+/// that query too. `ask` needs a tokio runtime with time and I/O enabled.
 #[derive(Debug)]
 pub struct VlmClient {
     endpoints: Vec<Endpoint>,

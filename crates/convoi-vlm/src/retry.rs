@@ -115,7 +115,7 @@ pub(crate) async fn ask(
         warn!(
             provider = %ep.settings.label,
             status = status.as_u16(),
-            %message,
+            error = %message,
             wait_ms = wait.as_millis() as u64,
             "VLM request failed; retrying"
         );

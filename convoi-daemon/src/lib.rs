@@ -1,0 +1,5 @@
+//! The convoi daemon as a library: the pipeline above the robot-I/O seam,
+//! shared by the `convoi` binary and the closed-loop tests.
+
+pub mod pipeline;
+pub mod report;

@@ -1,0 +1,11 @@
+//! The CoNVOI pipeline above the robot-I/O seam: the same code whether the
+//! inputs come from DDS, the simulator or an MCAP replay.
+//!
+//! - [`slots`]: the newest inputs, lock-free (arc-swap), written by the I/O side.
+//! - [`control`]: the control step — O_t, Q1/Q2 planning, staleness, goal — which
+//!   never waits on anything and allocates nothing after warm-up.
+//! - [`reference_task`]: when to query the VLM, marking, answers → paths, extrapolation.
+
+pub mod control;
+pub mod reference_task;
+pub mod slots;

@@ -1,0 +1,461 @@
+//! The reference task (sections IV-D, IV-E): decides when to ask the large
+//! VLM, marks the image for it, turns answers into reference paths in the odom
+//! frame, and extrapolates while the context holds.
+//!
+//! It is a synchronous state machine: [`ReferenceTask::tick`] may hand back a
+//! [`QueryRequest`], and whoever runs the VLM (an HTTP client on the robot, the
+//! ground-truth annotator in the simulator) delivers the result later with
+//! [`ReferenceTask::on_answer`]. So the simulator can run it in lockstep with
+//! sim time, and the robot on its async runtime, with the same code.
+
+use super::slots::InputSlots;
+use convoi_core::camera::GroundHomography;
+use convoi_core::config::{Catalogue, PlatformConfig};
+use convoi_core::frames::Pose2;
+use convoi_core::grid::{GridBuilder, LocalMap};
+use convoi_core::marking::{LabelStyle, MarkerTable, MarkingParams, encode_jpeg, mark};
+use convoi_core::policy::{Decision, PolicyInput, QueryReason, decide};
+use convoi_core::reference::ReferencePath;
+use image::RgbImage;
+use nalgebra::Point2;
+use std::sync::Arc;
+
+/// What the pipeline perceives besides geometry: the context (CLIP, or a
+/// stand-in) and whether an image patch shows paved ground.
+pub trait Perception {
+    /// The most likely context of `image` and the probability of each, or
+    /// `None` when context detection is unavailable.
+    fn context(&mut self, image: &RgbImage) -> Option<ContextEstimate>;
+    /// Whether the `size × size` patch of `image` centred on `pixel` is paved;
+    /// `None` when it cannot tell.
+    fn is_paved(&mut self, image: &RgbImage, pixel: (f64, f64), size: u32) -> Option<bool>;
+}
+
+/// A context estimate: c_max and p_i.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContextEstimate {
+    /// The most likely context's name.
+    pub name: String,
+    /// Every context with its probability.
+    pub probabilities: Vec<(String, f64)>,
+}
+
+/// A query for the large VLM: the marked image, its table and the context.
+#[derive(Debug, Clone)]
+pub struct QueryRequest {
+    /// Identifies the answer that belongs to it.
+    pub id: u64,
+    /// Why it was sent.
+    pub reason: QueryReason,
+    /// I^Mark_t as JPEG.
+    pub jpeg: Arc<Vec<u8>>,
+    /// I^Mark_t as an image (for recording).
+    pub marked: Arc<RgbImage>,
+    /// Number → point: how the answer becomes a path.
+    pub table: Arc<MarkerTable>,
+    /// The context the behaviour prompt is for.
+    pub context: String,
+    /// Its behaviour phrase.
+    pub behaviour: String,
+    /// The robot's odom pose at image capture.
+    pub capture_pose: Pose2,
+    /// When it was sent (pipeline clock).
+    pub sent_at: f64,
+}
+
+/// The VLM's verdict on a query.
+pub type Answer = Result<Vec<u32>, String>;
+
+/// One entry of the decision stream (also what gets recorded).
+#[derive(Debug, Clone, PartialEq)]
+pub enum DecisionRecord {
+    /// A query was sent.
+    Query {
+        /// Time sent.
+        t: f64,
+        /// Query id.
+        id: u64,
+        /// Why.
+        reason: QueryReason,
+        /// Context.
+        context: String,
+        /// Markers on the image.
+        markers: usize,
+    },
+    /// An answer became the reference path.
+    Answer {
+        /// Time received.
+        t: f64,
+        /// Query id.
+        id: u64,
+        /// The marker numbers.
+        numbers: Vec<u32>,
+        /// The path, odom frame.
+        path: Vec<(f64, f64)>,
+        /// Seconds from send to answer.
+        latency: f64,
+    },
+    /// A query failed or its answer was unusable; the robot stays on Q1 or its old path.
+    Failure {
+        /// Time.
+        t: f64,
+        /// Query id (0 when no query could be made).
+        id: u64,
+        /// What went wrong.
+        error: String,
+    },
+    /// The path was extended by extrapolation.
+    Extrapolated {
+        /// Time.
+        t: f64,
+        /// The new point, odom frame.
+        point: (f64, f64),
+    },
+    /// Extrapolation was refused.
+    ExtrapolationRefused {
+        /// Time.
+        t: f64,
+        /// Why (blocked, unpaved, off the image).
+        why: &'static str,
+    },
+}
+
+/// Switches of the method (the paper's ablations and our predictive querying).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TaskOptions {
+    /// Multi-modal visual marking (false: the "no MMVM" ablation).
+    pub mmvm: bool,
+    /// Extrapolate while the context holds (false: query every time the path runs out).
+    pub extrapolate: bool,
+    /// Start queries early by v · (expected answer time) so answers arrive in time.
+    pub predictive: bool,
+    /// Seconds before a failed query is retried.
+    pub retry_after: f64,
+}
+
+impl Default for TaskOptions {
+    fn default() -> Self {
+        Self {
+            mmvm: true,
+            extrapolate: true,
+            predictive: false,
+            retry_after: 1.0,
+        }
+    }
+}
+
+struct InFlight {
+    id: u64,
+    sent_at: f64,
+    capture_pose: Pose2,
+    table: Arc<MarkerTable>,
+    context: String,
+}
+
+/// The reference task's state.
+pub struct ReferenceTask {
+    platform: PlatformConfig,
+    catalogue: Catalogue,
+    homography: GroundHomography,
+    options: TaskOptions,
+    builder: GridBuilder,
+    map: LocalMap,
+    style: LabelStyle,
+    path: Option<ReferencePath>,
+    in_flight: Option<InFlight>,
+    next_id: u64,
+    retry_at: f64,
+    expected_latency: f64,
+    records: Vec<DecisionRecord>,
+}
+
+impl ReferenceTask {
+    /// A task for `platform`, with `catalogue`'s behaviours. Fails when the
+    /// camera gives no usable homography.
+    pub fn new(
+        platform: &PlatformConfig,
+        catalogue: &Catalogue,
+        options: TaskOptions,
+    ) -> Result<Self, convoi_core::camera::HomographyError> {
+        let builder = GridBuilder::new(platform.grid_options());
+        let map = builder.new_map();
+        Ok(Self {
+            homography: platform.camera.homography()?,
+            platform: platform.clone(),
+            catalogue: catalogue.clone(),
+            options,
+            builder,
+            map,
+            style: LabelStyle::default(),
+            path: None,
+            in_flight: None,
+            next_id: 1,
+            retry_at: f64::NEG_INFINITY,
+            expected_latency: platform.reference.t_query,
+            records: Vec::new(),
+        })
+    }
+
+    /// The decision stream so far.
+    pub fn records(&self) -> &[DecisionRecord] {
+        &self.records
+    }
+
+    /// The current reference path.
+    pub fn path(&self) -> Option<&ReferencePath> {
+        self.path.as_ref()
+    }
+
+    /// Whether a query is waiting for its answer.
+    pub fn query_in_flight(&self) -> bool {
+        self.in_flight.is_some()
+    }
+
+    /// One decision at time `now` from the newest inputs. Returns a query to
+    /// send, if one is due; the answer goes to [`on_answer`](Self::on_answer).
+    pub fn tick(
+        &mut self,
+        now: f64,
+        slots: &InputSlots,
+        perception: &mut dyn Perception,
+    ) -> Option<QueryRequest> {
+        let image = slots.image.load_full()?;
+        let scan = slots.scan.load_full()?;
+        let odom = slots.odom.load_full()?;
+        let pose = odom.value.pose;
+        let context = perception
+            .context(&image.value)
+            .map(|c| c.name)
+            .unwrap_or_else(|| "unknown".into());
+        let last = self.path.as_ref().and_then(|p| p.last_point_distance(pose));
+        let lead = if self.options.predictive {
+            odom.value.v.max(0.0) * self.expected_latency
+        } else {
+            0.0
+        };
+        let decision = decide(&PolicyInput {
+            has_path: self.path.is_some(),
+            same_context: self.path.as_ref().is_some_and(|p| p.context == context),
+            last_point_distance: last.unwrap_or(0.0),
+            d_thresh: self.platform.reference.d_thresh,
+            lead,
+            query_in_flight: self.in_flight.is_some(),
+            retry_due: now >= self.retry_at,
+        });
+        let reason = match decision {
+            Decision::Wait | Decision::Keep => return None,
+            Decision::Query(reason) => reason,
+            Decision::Extrapolate if !self.options.extrapolate => QueryReason::ExtrapolationFailed,
+            Decision::Extrapolate => {
+                match self.try_extrapolate(now, pose, &scan.value, &image.value, perception) {
+                    Ok(()) => {
+                        slots.put_reference(self.path.clone());
+                        return None;
+                    }
+                    Err(why) => {
+                        self.records
+                            .push(DecisionRecord::ExtrapolationRefused { t: now, why });
+                        QueryReason::ExtrapolationFailed
+                    }
+                }
+            }
+        };
+        self.start_query(now, reason, pose, &scan.value, &image.value, context)
+    }
+
+    fn try_extrapolate(
+        &mut self,
+        now: f64,
+        pose: Pose2,
+        scan: &convoi_core::scan::LaserScan,
+        image: &RgbImage,
+        perception: &mut dyn Perception,
+    ) -> Result<(), &'static str> {
+        let path = self.path.as_ref().ok_or("no path")?;
+        let point = path
+            .extrapolate(self.platform.marking.row_spacing)
+            .ok_or("empty path")?;
+        self.builder
+            .build(scan, &mut self.map)
+            .map_err(|_| "unusable scan")?;
+        let p = pose.inverse_transform_point(Point2::new(point.0, point.1));
+        if !self.map.is_free(p.x, p.y)
+            || matches!(
+                convoi_core::marking::line_of_sight(&self.map, p.x, p.y),
+                convoi_core::marking::Sight::Blocked { .. }
+            )
+        {
+            return Err("blocked on O_t");
+        }
+        let pixel = self
+            .homography
+            .to_pixel(p.x, p.y)
+            .ok_or("behind the camera")?;
+        let (w, h) = image.dimensions();
+        if !(pixel.0 >= 0.0 && pixel.1 >= 0.0 && pixel.0 < w as f64 && pixel.1 < h as f64) {
+            return Err("off the image");
+        }
+        match perception.is_paved(image, pixel, self.platform.reference.patch_size) {
+            Some(true) => {}
+            Some(false) => return Err("unpaved"),
+            None => return Err("paved check unavailable"),
+        }
+        if let Some(path) = self.path.as_mut() {
+            path.points.push(point);
+            path.extrapolated += 1;
+        }
+        self.records
+            .push(DecisionRecord::Extrapolated { t: now, point });
+        Ok(())
+    }
+
+    fn start_query(
+        &mut self,
+        now: f64,
+        reason: QueryReason,
+        pose: Pose2,
+        scan: &convoi_core::scan::LaserScan,
+        image: &RgbImage,
+        context: String,
+    ) -> Option<QueryRequest> {
+        if let Err(e) = self.builder.build(scan, &mut self.map) {
+            self.fail(now, 0, format!("cannot mark: {e}"));
+            return None;
+        }
+        let ctx = self.catalogue.get(&context);
+        let rows = ctx
+            .and_then(|c| c.rows)
+            .unwrap_or_else(|| self.platform.marker_rows());
+        let params = MarkingParams {
+            rows,
+            columns: self.platform.marking.columns,
+            row_spacing: self.platform.marking.row_spacing,
+            column_spacing: self.platform.marking.column_spacing,
+            mmvm: self.options.mmvm,
+        };
+        let homography = match scaled_homography(&self.homography, &self.platform, image) {
+            Ok(h) => h,
+            Err(e) => {
+                self.fail(now, 0, e);
+                return None;
+            }
+        };
+        let marked = mark(image, &self.map, &homography, &params, &self.style);
+        if marked.table.is_empty() {
+            self.fail(
+                now,
+                0,
+                "no free candidate to mark: every one is blocked or off the image".into(),
+            );
+            return None;
+        }
+        let jpeg = match encode_jpeg(&marked.image, 85) {
+            Ok(j) => j,
+            Err(e) => {
+                self.fail(now, 0, e.to_string());
+                return None;
+            }
+        };
+        let id = self.next_id;
+        self.next_id += 1;
+        let table = Arc::new(marked.table);
+        self.in_flight = Some(InFlight {
+            id,
+            sent_at: now,
+            capture_pose: pose,
+            table: table.clone(),
+            context: context.clone(),
+        });
+        self.records.push(DecisionRecord::Query {
+            t: now,
+            id,
+            reason,
+            context: context.clone(),
+            markers: table.len(),
+        });
+        Some(QueryRequest {
+            id,
+            reason,
+            jpeg: Arc::new(jpeg),
+            marked: Arc::new(marked.image),
+            table,
+            behaviour: ctx.map(|c| c.behaviour.clone()).unwrap_or_default(),
+            context,
+            capture_pose: pose,
+            sent_at: now,
+        })
+    }
+
+    /// Delivers the answer to query `id` at time `now`. An answer to a query
+    /// that is no longer in flight is ignored; a failure keeps the old path
+    /// (or none: Q1) and schedules a retry.
+    /// The new path is also published to `slots` for the control step.
+    pub fn on_answer(
+        &mut self,
+        now: f64,
+        id: u64,
+        answer: Answer,
+        slots: &InputSlots,
+    ) -> Option<&ReferencePath> {
+        let flight = self.in_flight.take_if(|f| f.id == id)?;
+        let latency = now - flight.sent_at;
+        // Exponential moving average of answer times, for predictive querying.
+        self.expected_latency = 0.7 * self.expected_latency + 0.3 * latency.max(0.0);
+        let numbers = match answer {
+            Ok(n) if !n.is_empty() => n,
+            Ok(_) => {
+                self.fail(now, id, "the answer named no marker".into());
+                return None;
+            }
+            Err(e) => {
+                self.fail(now, id, e);
+                return None;
+            }
+        };
+        let points = match flight.table.path(&numbers) {
+            Ok(p) => p,
+            Err(e) => {
+                self.fail(now, id, e.to_string());
+                return None;
+            }
+        };
+        let path = ReferencePath::from_robot_frame(&points, flight.capture_pose, flight.context);
+        self.records.push(DecisionRecord::Answer {
+            t: now,
+            id,
+            numbers,
+            path: path.points.clone(),
+            latency,
+        });
+        self.path = Some(path);
+        slots.put_reference(self.path.clone());
+        self.path.as_ref()
+    }
+
+    fn fail(&mut self, now: f64, id: u64, error: String) {
+        self.retry_at = now + self.options.retry_after;
+        self.records
+            .push(DecisionRecord::Failure { t: now, id, error });
+    }
+}
+
+/// The homography for an image that may be a resized copy of the calibrated size.
+fn scaled_homography(
+    h: &GroundHomography,
+    platform: &PlatformConfig,
+    image: &RgbImage,
+) -> Result<GroundHomography, String> {
+    let (w, hh) = image.dimensions();
+    let cam = &platform.camera;
+    if (w, hh) == (cam.width, cam.height) {
+        return Ok(*h);
+    }
+    let (sx, sy) = (w as f64 / cam.width as f64, hh as f64 / cam.height as f64);
+    if (sx - sy).abs() > 0.01 * sx {
+        return Err(format!(
+            "the image is {w}×{hh} but [camera] is calibrated for {}×{}",
+            cam.width, cam.height
+        ));
+    }
+    h.scaled(sx, sy).map_err(|e| e.to_string())
+}

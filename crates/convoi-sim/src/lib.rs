@@ -1,0 +1,1 @@
+//! convoi-sim
