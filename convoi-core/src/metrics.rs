@@ -13,6 +13,37 @@ pub fn path_length(points: &[(f64, f64)]) -> f64 {
         .sum()
 }
 
+/// The polyline through `points` resampled every `spacing` metres along its
+/// length (first and last points kept): the discrete Fréchet distance of
+/// resampled curves approaches the continuous one as `spacing` shrinks,
+/// whatever the original point density.
+pub fn resample(points: &[(f64, f64)], spacing: f64) -> Vec<(f64, f64)> {
+    let Some(&first) = points.first() else {
+        return Vec::new();
+    };
+    if spacing.is_nan() || spacing <= 0.0 {
+        return points.to_vec();
+    }
+    let mut out = vec![first];
+    let mut carry = 0.0; // distance travelled since the last emitted point
+    for w in points.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let len = (b.0 - a.0).hypot(b.1 - a.1);
+        let mut s = spacing - carry;
+        while s <= len {
+            let t = s / len;
+            out.push((a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1)));
+            s += spacing;
+        }
+        carry = len - (s - spacing);
+    }
+    let last = points[points.len() - 1];
+    if out.last() != Some(&last) {
+        out.push(last);
+    }
+    out
+}
+
 /// The discrete Fréchet distance between two polylines, over their points as
 /// given (Eiter & Mannila 1994). `None` if either is empty.
 pub fn discrete_frechet(p: &[(f64, f64)], q: &[(f64, f64)]) -> Option<f64> {
@@ -94,6 +125,20 @@ mod tests {
         assert_eq!(discrete_frechet(&a, &c), Some(2.0));
         assert_eq!(discrete_frechet(&a, &[]), None);
         assert_eq!(discrete_frechet(&[(0.0, 0.0)], &[(3.0, 4.0)]), Some(5.0));
+    }
+
+    #[test]
+    fn resampling_makes_frechet_independent_of_point_density() {
+        let sparse = [(0.0, 0.0), (10.0, 0.0)];
+        let dense: Vec<_> = (0..=100).map(|i| (0.1 * i as f64, 0.5)).collect();
+        // Over the points as given the sparse line's two vertices must cover everything.
+        assert!(discrete_frechet(&sparse, &dense).unwrap() > 4.0);
+        let d = discrete_frechet(&resample(&sparse, 0.05), &resample(&dense, 0.05)).unwrap();
+        assert!((d - 0.5).abs() < 0.03, "{d}");
+        let r = resample(&[(0.0, 0.0), (1.0, 0.0), (1.0, 1.0)], 0.3);
+        assert_eq!(r.first(), Some(&(0.0, 0.0)));
+        assert_eq!(r.last(), Some(&(1.0, 1.0)));
+        assert!(r.windows(2).all(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1) <= 0.3 + 1e-9));
     }
 
     #[test]

@@ -4,7 +4,10 @@ mod check_config;
 mod cli;
 mod compare_paths;
 mod config_file;
+mod demo;
+mod eval;
 mod mark;
+mod sim_render;
 mod vlm_ask;
 
 use clap::Parser;
@@ -22,7 +25,10 @@ fn main() -> std::process::ExitCode {
         cli::Command::CheckConfig(args) => check_config::run(&args),
         cli::Command::Mark(args) => report(mark::run(&args)),
         cli::Command::ComparePaths(args) => report(compare_paths::run(&args)),
+        cli::Command::Demo(args) => report(demo::run(&args)),
+        cli::Command::Eval(args) => report(eval::run(&args)),
         cli::Command::Vlm(args) => report(vlm_ask::run(&args)),
+        cli::Command::Sim(args) => report(sim_render::run(&args)),
     }
 }
 

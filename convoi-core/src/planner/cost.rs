@@ -70,11 +70,37 @@ pub fn reference(target_y: f64, end_y: f64) -> f64 {
 /// The reference point eq. 6 follows: among robot-frame points with x > 0, the
 /// one with the smallest x. `None` when no point lies ahead.
 pub fn reference_target(points: &[(f64, f64)]) -> Option<(f64, f64)> {
+    reference_target_index(points).map(|i| points[i])
+}
+
+/// The index of [`reference_target`] in `points`.
+pub fn reference_target_index(points: &[(f64, f64)]) -> Option<usize> {
     points
         .iter()
-        .copied()
-        .filter(|&(x, y)| x > 0.0 && x.is_finite() && y.is_finite())
-        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .enumerate()
+        .filter(|(_, p)| p.0 > 0.0 && p.0.is_finite() && p.1.is_finite())
+        .min_by(|a, b| a.1.0.total_cmp(&b.1.0))
+        .map(|(i, _)| i)
+}
+
+/// The direction (radians, robot frame) the reference path runs in at point
+/// `i`: toward the next point, or from the previous one at the end, or from
+/// the robot for a single point.
+pub fn path_direction(points: &[(f64, f64)], i: usize) -> f64 {
+    let p = points[i];
+    let (from, to) = match (i.checked_sub(1).map(|j| points[j]), points.get(i + 1)) {
+        (_, Some(&next)) if (next.0 - p.0).hypot(next.1 - p.1) > 1e-6 => (p, next),
+        (Some(prev), _) if (p.0 - prev.0).hypot(p.1 - prev.1) > 1e-6 => (prev, p),
+        _ => ((0.0, 0.0), p),
+    };
+    (to.1 - from.1).atan2(to.0 - from.0)
+}
+
+/// head(v, ω) while following a reference path: how far the rollout's end
+/// heading is from the path's direction, in [0, π] (Nav2's path-align idea).
+#[inline]
+pub fn path_heading(direction: f64, end_heading: f64) -> f64 {
+    wrap_angle(direction - end_heading).abs()
 }
 
 /// Running minimum and maximum of one cost term, for min–max normalisation.

@@ -141,11 +141,13 @@ impl Planner {
             };
         }
         let theta_goal = goal.1.atan2(goal.0);
-        let target = if theta_goal.abs() <= p.theta_fov {
-            cost::reference_target(input.reference)
+        let target_index = if theta_goal.abs() <= p.theta_fov {
+            cost::reference_target_index(input.reference)
         } else {
             None
         };
+        let target = target_index.map(|i| input.reference[i]);
+        let path_direction = target_index.map(|i| cost::path_direction(input.reference, i));
 
         fill_samples(window.v_lo, window.v_hi, &mut self.vs);
         fill_samples(window.w_lo, window.w_hi, &mut self.ws);
@@ -189,7 +191,15 @@ impl Planner {
                 s.admissible = true;
                 admissible += 1;
                 s.end = (v * last.0, v * last.1, w * horizon);
-                s.head = cost::heading(goal, s.end);
+                // Under Q2, head(.) measures alignment with the reference path's
+                // direction rather than the bearing of the goal: the goal is in view
+                // (|θ_goal| ≤ θ_fov) and a head term pulling toward it would make the
+                // robot stop and turn wherever the path bends away from the straight
+                // line to the goal (see docs/planner.md).
+                s.head = match path_direction {
+                    Some(dir) => cost::path_heading(dir, s.end.2),
+                    None => cost::heading(goal, s.end),
+                };
                 s.obs = cost::obstacle(min_clearance, p.clearance_cap);
                 s.vel = cost::velocity(v, p.limits.v_max);
                 head_r.add(s.head);

@@ -115,8 +115,10 @@ proptest! {
     }
 
     #[test]
-    fn ranges_expand_in_the_written_direction(markers in 2u32..=60, a in 1u32..=60, b in 1u32..=60) {
-        prop_assume!(a <= markers && b <= markers && a != b);
+    fn ranges_expand_in_the_written_direction(
+        (markers, a, b) in (2u32..=60).prop_flat_map(|n| (Just(n), 1..=n, 1..=n)),
+    ) {
+        prop_assume!(a != b);
         let expected: Vec<u32> = if a < b { (a..=b).collect() } else { (b..=a).rev().collect() };
         for text in [format!("{a}-{b}"), format!("{a} to {b}"), format!("[{a}..{b}]")] {
             prop_assert_eq!(parse_answer(&text, markers).map(|p| p.numbers), Ok(expected.clone()), "{}", text);

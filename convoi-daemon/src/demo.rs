@@ -1,0 +1,260 @@
+//! `convoi demo`: CoNVOI and plain DWA through one scenario of the built-in
+//! simulator, with a trajectory plot, the marked image of each query, and a
+//! metrics table.
+
+use crate::cli::DemoArgs;
+use crate::config_file;
+use anyhow::{Context, Result, anyhow};
+use convoi_daemon::report::plot::{Series, plot_trajectories};
+use convoi_daemon::simulation::{
+    self, Method, Oracle, RunMetrics, RunOptions, RunResult, summarize,
+};
+use convoi_sim::{Annotator, Scenario};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::fmt::Write as _;
+use std::path::Path;
+use std::process::ExitCode;
+
+/// The scenario `convoi demo` drives without `--scenario`.
+pub const DEFAULT_SCENARIO: &str = "corridor_right";
+
+/// Finds a built-in scenario by name, or loads a scenario file.
+pub fn find_scenario(name: &str) -> Result<Scenario> {
+    let builtin = convoi_sim::builtin_scenarios();
+    if let Some((_, s)) = builtin.iter().find(|(n, _)| n == name) {
+        return Ok(s.clone());
+    }
+    let path = Path::new(name);
+    if path.exists() {
+        return Scenario::load(path)
+            .with_context(|| format!("cannot load scenario {}", path.display()));
+    }
+    let names: Vec<_> = builtin.iter().map(|(n, _)| n.as_str()).collect();
+    Err(anyhow!(
+        "no scenario \"{name}\": built-in ones are {}; or give a path to a scenario file",
+        names.join(", ")
+    ))
+}
+
+/// Runs the demo.
+pub fn run(args: &DemoArgs) -> Result<ExitCode> {
+    let scenario = find_scenario(args.scenario.as_deref().unwrap_or(DEFAULT_SCENARIO))?;
+    let (platform_name, platform, catalogue) = match &args.config {
+        Some(path) => {
+            let loaded = config_file::load(path)?;
+            (
+                path.display().to_string(),
+                loaded.platform,
+                loaded.catalogue,
+            )
+        }
+        None => {
+            let (name, p) = simulation::platform_for(scenario.family()).map_err(|e| anyhow!(e))?;
+            (
+                format!("built-in {name}"),
+                p,
+                simulation::catalogue().map_err(|e| anyhow!(e))?,
+            )
+        }
+    };
+    let oracle = Oracle::Annotator(Annotator::new(
+        args.latency.unwrap_or(platform.reference.t_query),
+    ));
+    println!(
+        "convoi demo: scenario {} ({:?}), platform {platform_name}",
+        scenario.name(),
+        scenario.family()
+    );
+    println!("VLM: {}", oracle.describe());
+    if !platform.vlm.provider.is_empty() {
+        println!(
+            "note: [vlm] lists {} provider(s); the simulator does not call them yet, so the demo uses the annotator",
+            platform.vlm.provider.len()
+        );
+    }
+    println!("context detection: the scenario's ground truth (a stand-in for CLIP)");
+    let out = &args.out;
+    std::fs::create_dir_all(out.join("queries"))
+        .with_context(|| format!("cannot create {}", out.display()))?;
+
+    let options = RunOptions {
+        seed: args.seed,
+        predictive: args.predictive,
+        ..RunOptions::new(oracle)
+    };
+    let bar = ProgressBar::new((2.0 * options.timeout) as u64);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} {msg:28} [{bar:40}] {pos:>4}/{len} sim s ({elapsed})",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let mut results: Vec<RunResult> = Vec::new();
+    for (k, method) in [Method::Convoi, Method::Dwa].into_iter().enumerate() {
+        bar.set_message(format!("{method}"));
+        let base = k as f64 * options.timeout;
+        let r = simulation::run(
+            &scenario,
+            &platform,
+            &catalogue,
+            method,
+            &options,
+            &mut |t| bar.set_position((base + t) as u64),
+        )
+        .map_err(|e| anyhow!(e))?;
+        bar.set_position(((k + 1) as f64 * options.timeout) as u64);
+        results.push(r);
+    }
+    bar.finish_and_clear();
+
+    let metrics: Vec<RunMetrics> = results
+        .iter()
+        .map(|r| summarize(r, &scenario, args.seed))
+        .collect();
+    let plot = out.join("trajectories.png");
+    let series = vec![
+        Series {
+            label: "reference route (careful human)".into(),
+            color: (210, 30, 30),
+            points: scenario.reference_route().to_vec(),
+            dashed: true,
+        },
+        Series {
+            label: "CoNVOI".into(),
+            color: (20, 150, 40),
+            points: results[0].trajectory.clone(),
+            dashed: false,
+        },
+        Series {
+            label: "DWA".into(),
+            color: (30, 80, 220),
+            points: results[1].trajectory.clone(),
+            dashed: false,
+        },
+    ];
+    let regions = scenario_regions(&scenario);
+    let start = scenario.start();
+    plot_trajectories(
+        &plot,
+        &format!("{}: CoNVOI vs DWA", scenario.name()),
+        &regions,
+        &series,
+        &[((start.x, start.y), "start"), (scenario.goal(), "goal")],
+    )
+    .map_err(|e| anyhow!("cannot draw {}: {e}", plot.display()))?;
+    for (i, q) in results[0].queries.iter().enumerate() {
+        let p = out
+            .join("queries")
+            .join(format!("query_{:02}_t{:05.1}.png", i + 1, q.t));
+        q.marked
+            .save(&p)
+            .with_context(|| format!("cannot write {}", p.display()))?;
+    }
+    write_csv(&out.join("reference_route.csv"), scenario.reference_route())?;
+    write_csv(&out.join("convoi.csv"), &results[0].trajectory)?;
+    write_csv(&out.join("dwa.csv"), &results[1].trajectory)?;
+    let table = metrics_markdown(&metrics);
+    std::fs::write(out.join("metrics.md"), &table).context("cannot write metrics.md")?;
+    std::fs::write(
+        out.join("metrics.json"),
+        serde_json::to_string_pretty(&metrics)?,
+    )
+    .context("cannot write metrics.json")?;
+
+    println!("\n{table}");
+    println!("trajectories: {}", plot.display());
+    println!(
+        "marked images of the {} queries: {}",
+        results[0].queries.len(),
+        out.join("queries").display()
+    );
+    println!(
+        "metrics: {} and metrics.json; paths as CSV: convoi.csv, dwa.csv, reference_route.csv",
+        out.join("metrics.md").display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The scenario's terrain and obstacles as plot polygons, in map colours.
+pub fn scenario_regions(scenario: &Scenario) -> Vec<convoi_daemon::report::plot::Region> {
+    use convoi_daemon::report::plot::Region;
+    use convoi_sim::Terrain;
+    let terrain = |t: Terrain| match t {
+        Terrain::IndoorFloor => (236, 230, 214),
+        Terrain::Sidewalk => (212, 212, 212),
+        Terrain::Grass => (178, 214, 150),
+        Terrain::Gravel => (214, 196, 160),
+        Terrain::Road => (120, 120, 128),
+        Terrain::Crosswalk => (245, 245, 245),
+    };
+    let mut out: Vec<Region> = scenario
+        .regions()
+        .iter()
+        .map(|r| Region {
+            polygon: r.polygon.points().to_vec(),
+            color: terrain(r.terrain),
+        })
+        .collect();
+    out.extend(scenario.obstacles().iter().map(|o| Region {
+        polygon: o.polygon.points().to_vec(),
+        color: (o.color[0], o.color[1], o.color[2]),
+    }));
+    // Walls as thin quadrilaterals.
+    for w in scenario.walls() {
+        for seg in w.points.windows(2) {
+            let (a, b) = (seg[0], seg[1]);
+            let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+            let n = dx.hypot(dy).max(1e-9);
+            let (nx, ny) = (-dy / n * 0.05, dx / n * 0.05);
+            out.push(Region {
+                polygon: vec![
+                    (a.0 + nx, a.1 + ny),
+                    (b.0 + nx, b.1 + ny),
+                    (b.0 - nx, b.1 - ny),
+                    (a.0 - nx, a.1 - ny),
+                ],
+                color: (60, 60, 60),
+            });
+        }
+    }
+    out
+}
+
+fn write_csv(path: &Path, points: &[(f64, f64)]) -> Result<()> {
+    let mut s = String::from("x,y\n");
+    for (x, y) in points {
+        let _ = writeln!(s, "{x:.4},{y:.4}");
+    }
+    std::fs::write(path, s).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// The metrics as a Markdown table (one row per run).
+pub fn metrics_markdown(rows: &[RunMetrics]) -> String {
+    let f = |v: Option<f64>| v.map_or("–".to_string(), |x| format!("{x:.3}"));
+    let mut s = String::from(
+        "| scenario | method | Fréchet (m) | norm. length | mean v (m/s) | ref. path error (m) | cosine sim. | % unacceptable | inference (s) | queries | queries/m | collisions | goal | step median / p99 (µs) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for m in rows {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.3} | {:.3} | {:.3} | {} | {} | {} | {} | {} | {:.3} | {} | {} | {:.0} / {:.0} |",
+            m.scenario,
+            m.method,
+            m.frechet,
+            m.normalized_length,
+            m.mean_velocity,
+            f(m.reference_path_error),
+            f(m.cosine_similarity),
+            m.unacceptable_paths
+                .map_or("–".into(), |u| format!("{:.0}", 100.0 * u)),
+            f(m.inference_time),
+            m.queries,
+            m.queries_per_metre,
+            m.collisions,
+            if m.reached_goal { "yes" } else { "no" },
+            m.step_median_us,
+            m.step_p99_us
+        );
+    }
+    s
+}

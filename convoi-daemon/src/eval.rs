@@ -1,0 +1,183 @@
+//! `convoi eval`: every scenario × method × seed in the simulator, tables
+//! shaped like the paper's Table I and Table II, as CSV, JSON and Markdown.
+
+use crate::cli::EvalArgs;
+use crate::demo::{find_scenario, metrics_markdown};
+use anyhow::{Context, Result, anyhow};
+use convoi_daemon::simulation::{self, Method, Oracle, RunMetrics, RunOptions, summarize};
+use convoi_sim::Annotator;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::fmt::Write as _;
+use std::process::ExitCode;
+
+/// Runs the evaluation.
+pub fn run(args: &EvalArgs) -> Result<ExitCode> {
+    let names: Vec<String> = if args.scenarios.is_empty() {
+        convoi_sim::builtin_scenarios()
+            .into_iter()
+            .map(|(n, _)| n)
+            .collect()
+    } else {
+        args.scenarios.clone()
+    };
+    let scenarios = names
+        .iter()
+        .map(|n| find_scenario(n))
+        .collect::<Result<Vec<_>>>()?;
+    let methods: Vec<Method> = if args.methods.is_empty() {
+        Method::ALL.to_vec()
+    } else {
+        args.methods.clone()
+    };
+    let catalogue = simulation::catalogue().map_err(|e| anyhow!(e))?;
+    let total = (scenarios.len() * methods.len() * args.seeds as usize) as u64;
+    println!(
+        "convoi eval: {} scenarios × {} methods × {} seeds; VLM: ground-truth annotator (a stand-in for the VLM); context: scenario ground truth (a stand-in for CLIP)",
+        scenarios.len(),
+        methods.len(),
+        args.seeds
+    );
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} {msg:40} [{bar:40}] {pos}/{len} runs ({elapsed}, eta {eta})",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let mut rows: Vec<RunMetrics> = Vec::new();
+    for scenario in &scenarios {
+        let (_, platform) = simulation::platform_for(scenario.family()).map_err(|e| anyhow!(e))?;
+        for &method in &methods {
+            for seed in 1..=args.seeds {
+                bar.set_message(format!("{} / {method} / seed {seed}", scenario.name()));
+                let options = RunOptions {
+                    seed,
+                    ..RunOptions::new(Oracle::Annotator(Annotator::new(args.latency)))
+                };
+                let r = simulation::run(
+                    scenario,
+                    &platform,
+                    &catalogue,
+                    method,
+                    &options,
+                    &mut |_| {},
+                )
+                .map_err(|e| anyhow!("{}: {e}", scenario.name()))?;
+                rows.push(summarize(&r, scenario, seed));
+                bar.inc(1);
+            }
+        }
+    }
+    bar.finish_and_clear();
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let md = eval_markdown(
+        &rows,
+        &methods,
+        &scenarios
+            .iter()
+            .map(|s| s.name().to_string())
+            .collect::<Vec<_>>(),
+    );
+    std::fs::write(args.out.join("eval.md"), &md).context("cannot write eval.md")?;
+    std::fs::write(
+        args.out.join("eval.json"),
+        serde_json::to_string_pretty(&rows)?,
+    )
+    .context("cannot write eval.json")?;
+    std::fs::write(args.out.join("eval.csv"), csv(&rows)).context("cannot write eval.csv")?;
+    std::fs::write(args.out.join("runs.md"), metrics_markdown(&rows))
+        .context("cannot write runs.md")?;
+    println!("{md}");
+    println!(
+        "tables: {} (and eval.json, eval.csv, runs.md with every run)",
+        args.out.join("eval.md").display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
+    let (s, n) = v
+        .filter(|x| x.is_finite())
+        .fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+    (n > 0).then(|| s / n as f64)
+}
+
+/// The runs of one scenario and method.
+fn runs<'a>(rows: &'a [RunMetrics], scenario: &'a str, method: Method) -> impl Iterator<Item = &'a RunMetrics> + 'a {
+    rows.iter().filter(move |r| r.scenario == scenario && r.method == method)
+}
+
+/// Tables I and II averaged over seeds, one block per scenario.
+fn eval_markdown(rows: &[RunMetrics], methods: &[Method], scenarios: &[String]) -> String {
+    let f = |v: Option<f64>| v.map_or("–".to_string(), |x| format!("{x:.3}"));
+    let mut s = String::from(
+        "### Table I — reference paths (against the ground-truth annotator's pick)\n\n| scenario | method | ref. path error (m) ↓ | cosine sim. ↑ | % unacceptable ↓ | inference (s) ↓ | queries/m |\n|---|---|---|---|---|---|---|\n",
+    );
+    for sc in scenarios {
+        for &m in methods.iter().filter(|m| m.uses_vlm()) {
+            let _ = writeln!(
+                s,
+                "| {sc} | {m} | {} | {} | {} | {} | {} |",
+                f(mean(runs(rows, sc, m).filter_map(|r| r.reference_path_error))),
+                f(mean(runs(rows, sc, m).filter_map(|r| r.cosine_similarity))),
+                mean(runs(rows, sc, m).filter_map(|r| r.unacceptable_paths))
+                    .map_or("–".into(), |u| format!("{:.1}", 100.0 * u)),
+                f(mean(runs(rows, sc, m).filter_map(|r| r.inference_time))),
+                f(mean(runs(rows, sc, m).map(|r| r.queries_per_metre))),
+            );
+        }
+    }
+    s.push_str("\n### Table II — navigation (against the reference route)\n\n| scenario | method | Fréchet (m) ↓ | norm. length ≈ 1 | mean v (m/s) ↑ | collisions | goal reached | step median / p99 (µs) |\n|---|---|---|---|---|---|---|---|\n");
+    for sc in scenarios {
+        for &m in methods {
+            let n = runs(rows, sc, m).count();
+            let _ = writeln!(
+                s,
+                "| {sc} | {m} | {} | {} | {} | {} | {}/{n} | {} / {} |",
+                f(mean(runs(rows, sc, m).map(|r| r.frechet))),
+                f(mean(runs(rows, sc, m).map(|r| r.normalized_length))),
+                f(mean(runs(rows, sc, m).map(|r| r.mean_velocity))),
+                runs(rows, sc, m).map(|r| r.collisions).sum::<usize>(),
+                runs(rows, sc, m).filter(|r| r.reached_goal).count(),
+                mean(runs(rows, sc, m).map(|r| r.step_median_us))
+                    .map_or("–".into(), |x| format!("{x:.0}")),
+                mean(runs(rows, sc, m).map(|r| r.step_p99_us))
+                    .map_or("–".into(), |x| format!("{x:.0}")),
+            );
+        }
+    }
+    s
+}
+
+fn csv(rows: &[RunMetrics]) -> String {
+    let o = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x:.5}"));
+    let mut s = String::from(
+        "scenario,method,seed,frechet,normalized_length,mean_velocity,reference_path_error,cosine_similarity,unacceptable_paths,inference_time,collisions,reached_goal,queries,queries_per_metre,q2_share,step_median_us,step_p99_us,duration\n",
+    );
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "{},{:?},{},{:.5},{:.5},{:.5},{},{},{},{},{},{},{},{:.5},{:.4},{:.1},{:.1},{:.2}",
+            r.scenario,
+            r.method,
+            r.seed,
+            r.frechet,
+            r.normalized_length,
+            r.mean_velocity,
+            o(r.reference_path_error),
+            o(r.cosine_similarity),
+            o(r.unacceptable_paths),
+            o(r.inference_time),
+            r.collisions,
+            r.reached_goal,
+            r.queries,
+            r.queries_per_metre,
+            r.q2_share,
+            r.step_median_us,
+            r.step_p99_us,
+            r.duration
+        );
+    }
+    s
+}

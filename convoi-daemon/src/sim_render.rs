@@ -1,0 +1,70 @@
+//! `convoi sim render`: the camera view and the top-down map of a scenario,
+//! for people writing scenarios and for the docs.
+
+use crate::cli::{SimArgs, SimCommand, SimRenderArgs};
+use crate::config_file;
+use anyhow::{Context, Result};
+use convoi_core::frames::{Pose2, wrap_angle};
+use convoi_sim::{SimOptions, World, resolve};
+use std::process::ExitCode;
+
+/// Runs `convoi sim …`; errors are printed by the caller.
+pub fn run(args: &SimArgs) -> Result<ExitCode> {
+    match &args.command {
+        SimCommand::Render(a) => render(a),
+    }
+}
+
+fn render(args: &SimRenderArgs) -> Result<ExitCode> {
+    let cfg = config_file::load(&args.config)?;
+    let scenario = resolve(&args.scenario)
+        .with_context(|| format!("cannot load scenario {}", args.scenario))?;
+    let name = scenario.name().to_string();
+    let mut world = World::new(scenario, &cfg.platform, SimOptions::default());
+    if args.x.is_some() || args.y.is_some() || args.yaw_deg.is_some() {
+        let s = world.robot_pose();
+        world.set_robot_pose(Pose2::new(
+            args.x.unwrap_or(s.x),
+            args.y.unwrap_or(s.y),
+            args.yaw_deg.map_or(s.yaw, |d| wrap_angle(d.to_radians())),
+        ));
+    }
+    if args.time > 0.0 {
+        // Let the pedestrians walk; the robot stands still.
+        let mut t = 0.0;
+        while t < args.time {
+            let dt = (args.time - t).min(0.1);
+            world.step(0.0, 0.0, dt);
+            t += dt;
+        }
+    }
+    let started = std::time::Instant::now();
+    let frame = world.render();
+    let ms = started.elapsed().as_secs_f64() * 1e3;
+    frame
+        .save(&args.out)
+        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    let p = world.robot_pose();
+    println!(
+        "{name}: camera view {}×{} from ({:.2}, {:.2}, {:.0}°) in {ms:.1} ms -> {}",
+        frame.width(),
+        frame.height(),
+        p.x,
+        p.y,
+        p.yaw.to_degrees(),
+        args.out.display()
+    );
+    if let Some(map_path) = &args.top_down {
+        let map = world.render_top_down(args.px_per_m);
+        map.save(map_path)
+            .with_context(|| format!("cannot write {}", map_path.display()))?;
+        println!(
+            "{name}: top-down map {}×{} at {} px/m -> {}",
+            map.width(),
+            map.height(),
+            args.px_per_m,
+            map_path.display()
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}

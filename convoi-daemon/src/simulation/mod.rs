@@ -1,0 +1,19 @@
+//! Closed-loop runs in the simulator: the simulator side of the robot-I/O
+//! seam, stepped in lockstep with sim time so a run is deterministic.
+//!
+//! The ground-truth annotator (`convoi_sim::Annotator`) stands in for the
+//! large VLM and the scenario's ground truth for CLIP, unless a real provider
+//! or model is configured — every report says which.
+
+mod embedded;
+mod generic_annotator;
+mod method;
+mod perception;
+mod run;
+mod summary;
+
+pub use embedded::{catalogue, platform_for};
+pub use method::Method;
+pub use perception::SimPerception;
+pub use run::{Oracle, QueryLog, RunOptions, RunResult, run};
+pub use summary::{RunMetrics, quantile, summarize};

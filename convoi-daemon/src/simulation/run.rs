@@ -1,0 +1,342 @@
+//! One closed-loop run: world, control step, reference task, oracle.
+
+use super::{Method, SimPerception};
+use crate::pipeline::control::{ControlLoop, ControlStatus};
+use crate::pipeline::reference_task::{DecisionRecord, ReferenceTask, TaskOptions};
+use crate::pipeline::slots::{InputSlots, Odometry};
+use convoi_core::config::{Catalogue, PlatformConfig};
+use convoi_core::frames::Pose2;
+use convoi_core::marking::MarkerTable;
+use convoi_core::planner::PlanOutcome;
+use convoi_sim::{Annotator, Scenario, SimOptions, World};
+use image::RgbImage;
+use nalgebra::Point2;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Who answers the reference-path queries in a simulated run.
+#[derive(Debug, Clone)]
+pub enum Oracle {
+    /// The ground-truth annotator: a stand-in for a VLM that answers what a
+    /// careful human would, after a simulated latency.
+    Annotator(Annotator),
+    /// A VLM that never gives a usable answer (for the failure test), after `latency` s.
+    AlwaysFails {
+        /// Sim seconds until the failure is reported.
+        latency: f64,
+    },
+}
+
+impl Oracle {
+    /// How reports name it.
+    pub fn describe(&self) -> String {
+        match self {
+            Oracle::Annotator(a) => format!(
+                "ground-truth annotator (a stand-in for the VLM, {:.1} s simulated latency)",
+                a.latency()
+            ),
+            Oracle::AlwaysFails { .. } => "a VLM that always fails (test stand-in)".into(),
+        }
+    }
+}
+
+/// How a run is set up.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Seed of the world's noise.
+    pub seed: u64,
+    /// Give up after this much sim time, seconds.
+    pub timeout: f64,
+    /// Start queries early so answers arrive before the path runs out.
+    pub predictive: bool,
+    /// Seconds between reference-task ticks (and camera frames).
+    pub tick_period: f64,
+    /// Seconds between scans.
+    pub scan_period: f64,
+    /// Render the camera at this fraction of the configured resolution (the
+    /// homography is scaled to match); 1.0 renders at full size.
+    pub render_scale: f64,
+    /// Who answers queries.
+    pub oracle: Oracle,
+}
+
+impl RunOptions {
+    /// The defaults of `convoi demo` and `convoi eval` with `oracle`.
+    pub fn new(oracle: Oracle) -> Self {
+        Self {
+            seed: 1,
+            timeout: 120.0,
+            predictive: false,
+            tick_period: 0.5,
+            scan_period: 0.1,
+            render_scale: 0.5,
+            oracle,
+        }
+    }
+}
+
+/// One query as it happened.
+#[derive(Debug, Clone)]
+pub struct QueryLog {
+    /// The reference task's id of the query.
+    pub id: u64,
+    /// Sim time it was sent.
+    pub t: f64,
+    /// The robot's true (world) pose at capture.
+    pub capture_world: Pose2,
+    /// The context it was asked for.
+    pub context: String,
+    /// I^Mark_t.
+    pub marked: Arc<RgbImage>,
+    /// Its marker table.
+    pub table: Arc<MarkerTable>,
+    /// The numbers answered (None: the query failed).
+    pub numbers: Option<Vec<u32>>,
+    /// What the ground-truth annotator (a careful human) picks on the same image.
+    pub truth: Vec<u32>,
+    /// The answer's path in the world frame.
+    pub path_world: Vec<(f64, f64)>,
+    /// Seconds from send to answer.
+    pub latency: Option<f64>,
+}
+
+/// Everything a run produced.
+#[derive(Debug, Clone)]
+pub struct RunResult {
+    /// Scenario name.
+    pub scenario: String,
+    /// Method.
+    pub method: Method,
+    /// Who answered queries.
+    pub oracle: String,
+    /// The robot's true positions, world frame, one per control step.
+    pub trajectory: Vec<(f64, f64)>,
+    /// Forward speed at each step, m/s.
+    pub speeds: Vec<f64>,
+    /// Whether the goal was reached in time.
+    pub reached_goal: bool,
+    /// Collisions of the footprint counted by the world.
+    pub collisions: usize,
+    /// Sim seconds driven.
+    pub duration: f64,
+    /// The queries.
+    pub queries: Vec<QueryLog>,
+    /// The reference task's decision stream.
+    pub records: Vec<DecisionRecord>,
+    /// Wall-clock duration of each control step, microseconds.
+    pub step_times_us: Vec<f64>,
+    /// Control steps that used the reference cost (Q2).
+    pub q2_steps: usize,
+}
+
+struct Pending {
+    at: f64,
+    id: u64,
+    answer: Result<Vec<u32>, String>,
+}
+
+/// Drives `scenario` with `method` until the goal or the timeout.
+/// `progress` is called with the sim time after every control step.
+pub fn run(
+    scenario: &Scenario,
+    platform: &PlatformConfig,
+    catalogue: &Catalogue,
+    method: Method,
+    options: &RunOptions,
+    progress: &mut dyn FnMut(f64),
+) -> Result<RunResult, String> {
+    let mut platform = platform.clone();
+    scale_camera(&mut platform, options.render_scale);
+    let mut world = World::new(
+        scenario.clone(),
+        &platform,
+        SimOptions {
+            seed: options.seed,
+            ..SimOptions::default()
+        },
+    );
+    let slots = InputSlots::default();
+    let mut control = ControlLoop::new(&platform);
+    let mut task = ReferenceTask::new(
+        &platform,
+        catalogue,
+        TaskOptions {
+            mmvm: method != Method::NoMmvm,
+            extrapolate: method != Method::NoExtrapolation,
+            predictive: options.predictive,
+            ..TaskOptions::default()
+        },
+    )
+    .map_err(|e| format!("[camera]: {e}"))?;
+
+    let dt = 1.0 / platform.planner.rate_hz;
+    let goal = scenario.goal();
+    slots.put_goal(0.0, goal);
+    let (mut next_scan, mut next_tick) = (0.0, 0.0);
+    let mut pending: Vec<Pending> = Vec::new();
+    let mut queries: Vec<QueryLog> = Vec::new();
+    let mut result = RunResult {
+        scenario: scenario.name().to_string(),
+        method,
+        oracle: if method.uses_vlm() {
+            options.oracle.describe()
+        } else {
+            "none (plain DWA)".into()
+        },
+        trajectory: vec![(world.robot_pose().x, world.robot_pose().y)],
+        speeds: Vec::new(),
+        reached_goal: false,
+        collisions: 0,
+        duration: 0.0,
+        queries: Vec::new(),
+        records: Vec::new(),
+        step_times_us: Vec::new(),
+        q2_steps: 0,
+    };
+    while world.time() < options.timeout {
+        let t = world.time();
+        if t + 1e-9 >= next_scan {
+            let scan = world.scan();
+            slots.put_scan(t, scan);
+            next_scan += options.scan_period;
+        }
+        let odom = world.odometry();
+        slots.put_odom(
+            t,
+            Odometry {
+                pose: odom.pose,
+                v: odom.v,
+                w: odom.w,
+            },
+        );
+
+        if method.uses_vlm() && t + 1e-9 >= next_tick {
+            next_tick += options.tick_period;
+            slots.put_image(t, world.render());
+            let request = task.tick(t, &slots, &mut SimPerception { world: &world });
+            if let Some(req) = request {
+                let capture_world = world.robot_pose();
+                let (at, answer) = match &options.oracle {
+                    Oracle::Annotator(a) => {
+                        let numbers = if method == Method::NoCbp {
+                            super::generic_annotator::answer_without_context(a, &world, &req.table, capture_world)
+                        } else {
+                            a.answer(&world, &req.table, capture_world)
+                        };
+                        let answer = if numbers.is_empty() {
+                            Err("the annotator found no acceptable marker".to_string())
+                        } else {
+                            Ok(numbers)
+                        };
+                        (t + a.latency(), answer)
+                    }
+                    Oracle::AlwaysFails { latency } => (
+                        t + latency,
+                        Err("the VLM failed (test stand-in)".to_string()),
+                    ),
+                };
+                let truth = Annotator::new(0.0).answer(&world, &req.table, capture_world);
+                queries.push(QueryLog {
+                    id: req.id,
+                    truth,
+                    t,
+                    capture_world,
+                    context: req.context.clone(),
+                    marked: req.marked.clone(),
+                    table: req.table.clone(),
+                    numbers: None,
+                    path_world: Vec::new(),
+                    latency: None,
+                });
+                pending.push(Pending {
+                    at,
+                    id: req.id,
+                    answer,
+                });
+            }
+        }
+        // Deliver answers that are due.
+        let mut i = 0;
+        while i < pending.len() {
+            if pending[i].at <= t + 1e-9 {
+                let p = pending.swap_remove(i);
+                let numbers = p.answer.as_ref().ok().cloned();
+                let delivered = task.on_answer(t, p.id, p.answer, &slots).is_some();
+                if let Some(q) = queries
+                    .iter_mut()
+                    .rev()
+                    .find(|q| q.id == p.id)
+                    .filter(|_| delivered)
+                {
+                    q.numbers = numbers.clone();
+                    q.latency = Some(t - q.t);
+                    if let Some(nums) = &numbers
+                        && let Ok(points) = q.table.path(nums)
+                    {
+                        q.path_world = points
+                            .iter()
+                            .map(|&(x, y)| {
+                                let w = q.capture_world.transform_point(Point2::new(x, y));
+                                (w.x, w.y)
+                            })
+                            .collect();
+                    }
+                }
+            } else {
+                i += 1;
+            }
+        }
+
+        let started = Instant::now();
+        let out = control.step(t, &slots);
+        result
+            .step_times_us
+            .push(started.elapsed().as_secs_f64() * 1e6);
+        result.q2_steps += usize::from(out.used_reference());
+        let pose = world.robot_pose();
+        if matches!(out.status, ControlStatus::Planned(PlanOutcome::GoalReached))
+            || (pose.x - goal.0).hypot(pose.y - goal.1) <= platform.planner.goal_tolerance
+        {
+            result.reached_goal = true;
+            break;
+        }
+        world.step(out.command.v, out.command.w, dt);
+        let pose = world.robot_pose();
+        result.trajectory.push((pose.x, pose.y));
+        result.speeds.push(world.odometry().v);
+        progress(world.time());
+    }
+    result.duration = world.time();
+    result.collisions = world.collisions();
+    result.records = task.records().to_vec();
+    result.queries = queries;
+    Ok(result)
+}
+
+/// Scales the configured camera to `scale` of its resolution (same lens).
+fn scale_camera(platform: &mut PlatformConfig, scale: f64) {
+    if !(scale > 0.0 && scale < 1.0) {
+        return;
+    }
+    let c = &mut platform.camera;
+    let (w, h) = (
+        (c.width as f64 * scale).round() as u32,
+        (c.height as f64 * scale).round() as u32,
+    );
+    let (sx, sy) = (w as f64 / c.width as f64, h as f64 / c.height as f64);
+    c.width = w;
+    c.height = h;
+    c.fx *= sx;
+    c.fy *= sy;
+    c.cx *= sx;
+    c.cy *= sy;
+    let patch = &mut platform.reference.patch_size;
+    *patch = ((*patch as f64 * scale).round() as u32).max(8);
+    if let Some(m) = c.homography.as_mut() {
+        for (row, s) in m.iter_mut().zip([sx, sy, 1.0]) {
+            for v in row.iter_mut() {
+                *v *= s;
+            }
+        }
+    }
+}

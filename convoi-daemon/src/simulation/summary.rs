@@ -1,0 +1,131 @@
+//! The paper's metrics of one run (Tables I and II), plus collisions, goal
+//! reached, VLM queries per metre and control-step timing.
+
+use super::{Method, RunResult};
+use convoi_core::metrics::{
+    cosine_similarity, discrete_frechet, normalized_length, path_length, reference_path_error, resample,
+};
+
+/// Spacing both curves are resampled at before the discrete Fréchet distance, metres.
+pub const FRECHET_SPACING: f64 = 0.05;
+use convoi_sim::Scenario;
+use serde::Serialize;
+
+/// One row of the evaluation tables.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunMetrics {
+    /// Scenario name.
+    pub scenario: String,
+    /// Method.
+    pub method: Method,
+    /// Seed.
+    pub seed: u64,
+    /// Table II: Fréchet distance to the reference route, metres (discrete, both
+    /// curves resampled every 5 cm so it approximates the continuous distance).
+    pub frechet: f64,
+    /// Table II: trajectory length / straight-line distance to the goal.
+    pub normalized_length: f64,
+    /// Table II: mean forward velocity, m/s.
+    pub mean_velocity: f64,
+    /// Table I: mean reference path error against the ground-truth pick, metres (None without queries).
+    pub reference_path_error: Option<f64>,
+    /// Table I: mean cosine similarity with the ground-truth pick.
+    pub cosine_similarity: Option<f64>,
+    /// Table I: share of answered reference paths with a point on unacceptable terrain.
+    pub unacceptable_paths: Option<f64>,
+    /// Table I: mean time from query to answer, seconds.
+    pub inference_time: Option<f64>,
+    /// Collisions counted by the world.
+    pub collisions: usize,
+    /// Whether the goal was reached.
+    pub reached_goal: bool,
+    /// Queries sent.
+    pub queries: usize,
+    /// Queries per metre driven.
+    pub queries_per_metre: f64,
+    /// Control steps that used Q2, as a share of all steps.
+    pub q2_share: f64,
+    /// Median control-step wall time, microseconds.
+    pub step_median_us: f64,
+    /// 99th percentile control-step wall time, microseconds.
+    pub step_p99_us: f64,
+    /// Sim seconds driven.
+    pub duration: f64,
+}
+
+/// The `q` quantile (0–1) of `values` (nearest rank).
+pub fn quantile(values: &[f64], q: f64) -> f64 {
+    if values.is_empty() {
+        return f64::NAN;
+    }
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    let rank = ((q * v.len() as f64).ceil() as usize).clamp(1, v.len());
+    v[rank - 1]
+}
+
+fn mean(values: impl Iterator<Item = f64>) -> Option<f64> {
+    let (sum, n) = values.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
+    (n > 0).then(|| sum / n as f64)
+}
+
+/// Computes the metrics of `run`. The ground truth of each query is what the
+/// ground-truth annotator picked on the same marked image when it was sent.
+pub fn summarize(run: &RunResult, scenario: &Scenario, seed: u64) -> RunMetrics {
+    let route = scenario.reference_route();
+    let driven = path_length(&run.trajectory);
+    let answered: Vec<_> = run.queries.iter().filter(|q| q.numbers.is_some()).collect();
+    let mut errors = Vec::new();
+    let mut cosines = Vec::new();
+    let mut unacceptable = 0usize;
+    for q in &answered {
+        let (Ok(gt), Ok(got)) = (
+            q.table.path(&q.truth),
+            q.table.path(q.numbers.as_deref().unwrap_or(&[])),
+        ) else {
+            continue;
+        };
+        if let Some(e) = reference_path_error(&gt, &got) {
+            errors.push(e);
+        }
+        if let Some(c) = cosine_similarity((0.0, 0.0), &gt, &got) {
+            cosines.push(c);
+        }
+        if q.path_world
+            .iter()
+            .any(|&(x, y)| !scenario.is_acceptable(x, y))
+        {
+            unacceptable += 1;
+        }
+    }
+    RunMetrics {
+        scenario: run.scenario.clone(),
+        method: run.method,
+        seed,
+        frechet: discrete_frechet(&resample(route, FRECHET_SPACING), &resample(&run.trajectory, FRECHET_SPACING))
+            .unwrap_or(f64::NAN),
+        normalized_length: normalized_length(&run.trajectory, scenario.goal()).unwrap_or(f64::NAN),
+        mean_velocity: mean(run.speeds.iter().copied()).unwrap_or(0.0),
+        reference_path_error: mean(errors.into_iter()),
+        cosine_similarity: mean(cosines.into_iter()),
+        unacceptable_paths: (!answered.is_empty())
+            .then(|| unacceptable as f64 / answered.len() as f64),
+        inference_time: mean(answered.iter().filter_map(|q| q.latency)),
+        collisions: run.collisions,
+        reached_goal: run.reached_goal,
+        queries: run.queries.len(),
+        queries_per_metre: if driven > 1e-9 {
+            run.queries.len() as f64 / driven
+        } else {
+            0.0
+        },
+        q2_share: if run.step_times_us.is_empty() {
+            0.0
+        } else {
+            run.q2_steps as f64 / run.step_times_us.len() as f64
+        },
+        step_median_us: quantile(&run.step_times_us, 0.5),
+        step_p99_us: quantile(&run.step_times_us, 0.99),
+        duration: run.duration,
+    }
+}
