@@ -138,7 +138,10 @@ mod tests {
         let r = resample(&[(0.0, 0.0), (1.0, 0.0), (1.0, 1.0)], 0.3);
         assert_eq!(r.first(), Some(&(0.0, 0.0)));
         assert_eq!(r.last(), Some(&(1.0, 1.0)));
-        assert!(r.windows(2).all(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1) <= 0.3 + 1e-9));
+        assert!(
+            r.windows(2)
+                .all(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1) <= 0.3 + 1e-9)
+        );
     }
 
     #[test]

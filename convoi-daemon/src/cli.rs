@@ -164,4 +164,7 @@ pub struct SimRenderArgs {
     /// Let the pedestrians walk this many seconds first.
     #[arg(long, default_value_t = 0.0)]
     pub time: f64,
+    /// Render the camera view this many pixels wide (same lens and aspect ratio) instead of [camera] width.
+    #[arg(long)]
+    pub width: Option<u32>,
 }

@@ -104,8 +104,13 @@ fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
 }
 
 /// The runs of one scenario and method.
-fn runs<'a>(rows: &'a [RunMetrics], scenario: &'a str, method: Method) -> impl Iterator<Item = &'a RunMetrics> + 'a {
-    rows.iter().filter(move |r| r.scenario == scenario && r.method == method)
+fn runs<'a>(
+    rows: &'a [RunMetrics],
+    scenario: &'a str,
+    method: Method,
+) -> impl Iterator<Item = &'a RunMetrics> + 'a {
+    rows.iter()
+        .filter(move |r| r.scenario == scenario && r.method == method)
 }
 
 /// Tables I and II averaged over seeds, one block per scenario.
@@ -119,7 +124,9 @@ fn eval_markdown(rows: &[RunMetrics], methods: &[Method], scenarios: &[String]) 
             let _ = writeln!(
                 s,
                 "| {sc} | {m} | {} | {} | {} | {} | {} |",
-                f(mean(runs(rows, sc, m).filter_map(|r| r.reference_path_error))),
+                f(mean(
+                    runs(rows, sc, m).filter_map(|r| r.reference_path_error)
+                )),
                 f(mean(runs(rows, sc, m).filter_map(|r| r.cosine_similarity))),
                 mean(runs(rows, sc, m).filter_map(|r| r.unacceptable_paths))
                     .map_or("–".into(), |u| format!("{:.1}", 100.0 * u)),

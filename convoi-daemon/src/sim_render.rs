@@ -3,7 +3,7 @@
 
 use crate::cli::{SimArgs, SimCommand, SimRenderArgs};
 use crate::config_file;
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use convoi_core::frames::{Pose2, wrap_angle};
 use convoi_sim::{SimOptions, World, resolve};
 use std::process::ExitCode;
@@ -38,8 +38,17 @@ fn render(args: &SimRenderArgs) -> Result<ExitCode> {
             t += dt;
         }
     }
+    let mut camera = *world.camera();
+    if let Some(w) = args.width {
+        if !(16..=8192).contains(&w) {
+            bail!("--width {w}: allowed 16 to 8192 pixels");
+        }
+        let k = camera.intrinsics;
+        let h = ((k.height as f64 * w as f64 / k.width as f64).round() as u32).max(1);
+        camera.intrinsics = k.scaled_to(w, h);
+    }
     let started = std::time::Instant::now();
-    let frame = world.render();
+    let frame = world.render_with(&camera);
     let ms = started.elapsed().as_secs_f64() * 1e3;
     frame
         .save(&args.out)

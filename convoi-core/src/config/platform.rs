@@ -191,6 +191,8 @@ pub struct PlannerSection {
     pub clearance_cap: f64,
     /// Distance at which the goal counts as reached, metres.
     pub goal_tolerance: f64,
+    /// Cross-track distance to the reference path that costs nothing, metres.
+    pub reference_tolerance: f64,
     /// What to do when no velocity is admissible.
     pub no_admissible: NoAdmissiblePolicy,
     /// Inputs older than this stop the robot, seconds.
@@ -213,6 +215,7 @@ impl Default for PlannerSection {
             theta_fov_deg: p.theta_fov.to_degrees(),
             clearance_cap: p.clearance_cap,
             goal_tolerance: p.goal_tolerance,
+            reference_tolerance: p.reference_tolerance,
             no_admissible: p.no_admissible,
             stale_after: 0.5,
         }
@@ -459,6 +462,7 @@ impl PlatformConfig {
             theta_fov: p.theta_fov_deg.to_radians(),
             clearance_cap: p.clearance_cap,
             goal_tolerance: p.goal_tolerance,
+            reference_tolerance: p.reference_tolerance,
             no_admissible: p.no_admissible,
         }
     }

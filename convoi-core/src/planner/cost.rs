@@ -67,6 +67,17 @@ pub fn reference(target_y: f64, end_y: f64) -> f64 {
     (target_y - end_y).abs()
 }
 
+/// ref(v, ω) measured across the path: the distance from the rollout's end to
+/// the line through the reference point `target` along the path's `direction`.
+/// For a path running along the robot's heading this is exactly eq. 6,
+/// |y_ref,i − y_{t+t_hor}|; for a bending path it does not reward stopping
+/// short of a point the robot is about to pass.
+#[inline]
+pub fn cross_track(target: (f64, f64), direction: f64, end: (f64, f64, f64)) -> f64 {
+    let (s, c) = direction.sin_cos();
+    ((end.0 - target.0) * s - (end.1 - target.1) * c).abs()
+}
+
 /// The reference point eq. 6 follows: among robot-frame points with x > 0, the
 /// one with the smallest x. `None` when no point lies ahead.
 pub fn reference_target(points: &[(f64, f64)]) -> Option<(f64, f64)> {
@@ -101,6 +112,29 @@ pub fn path_direction(points: &[(f64, f64)], i: usize) -> f64 {
 #[inline]
 pub fn path_heading(direction: f64, end_heading: f64) -> f64 {
     wrap_angle(direction - end_heading).abs()
+}
+
+/// Running sum of one cost term, for normalising each sample's share of it
+/// over V_r (Fox et al.'s "normalised to [0, 1]", as DWA implementations
+/// commonly do it: a term whose values barely differ across the window
+/// contributes barely different shares, instead of being stretched to [0, 1]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Total {
+    sum: f64,
+}
+
+impl Total {
+    /// Includes `x` (≥ 0).
+    #[inline]
+    pub fn add(&mut self, x: f64) {
+        self.sum += x;
+    }
+
+    /// `x`'s share of the total; 0 when the total is 0.
+    #[inline]
+    pub fn share(&self, x: f64) -> f64 {
+        if self.sum > 1e-12 { x / self.sum } else { 0.0 }
+    }
 }
 
 /// Running minimum and maximum of one cost term, for min–max normalisation.
@@ -175,6 +209,14 @@ mod tests {
             reference_target(&[(f64::NAN, 0.0), (1.0, 2.0)]),
             Some((1.0, 2.0))
         );
+    }
+
+    #[test]
+    fn cross_track_is_eq6_for_a_straight_path() {
+        let end = (0.9, 0.2, 0.1);
+        assert!((cross_track((2.5, 1.0), 0.0, end) - reference(1.0, 0.2)).abs() < 1e-12);
+        // A path running along +y: the distance across it is in x.
+        assert!((cross_track((2.0, 0.0), FRAC_PI_2, end) - 1.1).abs() < 1e-12);
     }
 
     #[test]

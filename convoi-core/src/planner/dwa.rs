@@ -1,6 +1,6 @@
 //! The planning step: window → samples → rollouts → V_r → Q1/Q2 → command.
 
-use super::cost::{self, Range};
+use super::cost::{self, Range, Total};
 use super::rollout::ArcTable;
 use super::window::{DynamicWindow, fill_samples};
 use super::{NoAdmissiblePolicy, PlannerParams};
@@ -141,8 +141,11 @@ impl Planner {
             };
         }
         let theta_goal = goal.1.atan2(goal.0);
+        // Q2 while the goal is in view (eq. 7) and farther than the reference point
+        // followed: a path never leads the robot past its goal.
         let target_index = if theta_goal.abs() <= p.theta_fov {
             cost::reference_target_index(input.reference)
+                .filter(|&i| input.reference[i].0.hypot(input.reference[i].1) < goal_dist)
         } else {
             None
         };
@@ -164,7 +167,7 @@ impl Planner {
 
         let horizon = p.steps() as f64 * p.dt;
         let (mut head_r, mut obs_r, mut vel_r) =
-            (Range::default(), Range::default(), Range::default());
+            (Total::default(), Total::default(), Total::default());
         let mut admissible = 0;
         let nv = self.vs.len();
         for (j, &w) in self.ws.iter().enumerate() {
@@ -205,8 +208,9 @@ impl Planner {
                 head_r.add(s.head);
                 obs_r.add(s.obs);
                 vel_r.add(s.vel);
-                if let Some((_, ty)) = target {
-                    s.reference = cost::reference(ty, s.end.1);
+                if let (Some(t), Some(dir)) = (target, path_direction) {
+                    s.reference =
+                        (cost::cross_track(t, dir, s.end) - p.reference_tolerance).max(0.0);
                 }
             }
         }
@@ -226,9 +230,9 @@ impl Planner {
         // over V_r into [0, 1].
         let mut q1_r = Range::default();
         for s in self.samples.iter_mut().filter(|s| s.admissible) {
-            s.q1 = wt.heading * head_r.normalise(s.head)
-                + wt.obstacle * obs_r.normalise(s.obs)
-                + wt.velocity * vel_r.normalise(s.vel);
+            s.q1 = wt.heading * head_r.share(s.head)
+                + wt.obstacle * obs_r.share(s.obs)
+                + wt.velocity * vel_r.share(s.vel);
             q1_r.add(s.q1);
         }
         let mut best = (f64::INFINITY, 0usize);

@@ -64,6 +64,11 @@ pub struct PlannerParams {
     pub clearance_cap: f64,
     /// The goal counts as reached within this distance, metres.
     pub goal_tolerance: f64,
+    /// Cross-track distance to the reference path that costs nothing, metres:
+    /// markers are d_col apart, so finer lateral precision means nothing, and
+    /// without a dead band the robot would rather stand next to the path than
+    /// drive past an obstacle slightly off it.
+    pub reference_tolerance: f64,
     /// Fallback when V_r is empty.
     pub no_admissible: NoAdmissiblePolicy,
 }
@@ -101,6 +106,7 @@ impl Default for PlannerParams {
             theta_fov: 55f64.to_radians(),
             clearance_cap: 1.0,
             goal_tolerance: 0.25,
+            reference_tolerance: 0.2,
             no_admissible: NoAdmissiblePolicy::RotateInPlace,
         }
     }

@@ -12,7 +12,12 @@ use convoi_core::marking::MarkerTable;
 use convoi_sim::{Annotator, World};
 
 /// The generic-prompt pick: acceptable markers nearest the line to the goal, near to far.
-pub fn answer_without_context(annotator: &Annotator, world: &World, table: &MarkerTable, capture: Pose2) -> Vec<u32> {
+pub fn answer_without_context(
+    annotator: &Annotator,
+    world: &World,
+    table: &MarkerTable,
+    capture: Pose2,
+) -> Vec<u32> {
     let goal = world.scenario().goal();
     let (ox, oy) = (capture.x, capture.y);
     let (gx, gy) = (goal.0 - ox, goal.1 - oy);
@@ -31,7 +36,11 @@ pub fn answer_without_context(annotator: &Annotator, world: &World, table: &Mark
             verdicts
                 .iter()
                 .filter(|v| v.row == row)
-                .min_by(|a, b| off_line(a.world).total_cmp(&off_line(b.world)).then(a.number.cmp(&b.number)))
+                .min_by(|a, b| {
+                    off_line(a.world)
+                        .total_cmp(&off_line(b.world))
+                        .then(a.number.cmp(&b.number))
+                })
                 .map(|v| v.number)
         })
         .collect()

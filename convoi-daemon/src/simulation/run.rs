@@ -127,6 +127,10 @@ pub struct RunResult {
     pub step_times_us: Vec<f64>,
     /// Control steps that used the reference cost (Q2).
     pub q2_steps: usize,
+    /// Control steps that found no admissible velocity.
+    pub no_admissible_steps: usize,
+    /// The last control status.
+    pub last_status: Option<ControlStatus>,
 }
 
 struct Pending {
@@ -192,6 +196,8 @@ pub fn run(
         records: Vec::new(),
         step_times_us: Vec::new(),
         q2_steps: 0,
+        no_admissible_steps: 0,
+        last_status: None,
     };
     while world.time() < options.timeout {
         let t = world.time();
@@ -219,7 +225,12 @@ pub fn run(
                 let (at, answer) = match &options.oracle {
                     Oracle::Annotator(a) => {
                         let numbers = if method == Method::NoCbp {
-                            super::generic_annotator::answer_without_context(a, &world, &req.table, capture_world)
+                            super::generic_annotator::answer_without_context(
+                                a,
+                                &world,
+                                &req.table,
+                                capture_world,
+                            )
                         } else {
                             a.answer(&world, &req.table, capture_world)
                         };
@@ -293,6 +304,11 @@ pub fn run(
             .step_times_us
             .push(started.elapsed().as_secs_f64() * 1e6);
         result.q2_steps += usize::from(out.used_reference());
+        result.no_admissible_steps += usize::from(matches!(
+            out.status,
+            ControlStatus::Planned(PlanOutcome::NoAdmissible { .. })
+        ));
+        result.last_status = Some(out.status);
         let pose = world.robot_pose();
         if matches!(out.status, ControlStatus::Planned(PlanOutcome::GoalReached))
             || (pose.x - goal.0).hypot(pose.y - goal.1) <= platform.planner.goal_tolerance

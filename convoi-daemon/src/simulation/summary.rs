@@ -3,7 +3,8 @@
 
 use super::{Method, RunResult};
 use convoi_core::metrics::{
-    cosine_similarity, discrete_frechet, normalized_length, path_length, reference_path_error, resample,
+    cosine_similarity, discrete_frechet, normalized_length, path_length, reference_path_error,
+    resample,
 };
 
 /// Spacing both curves are resampled at before the discrete Fréchet distance, metres.
@@ -102,8 +103,11 @@ pub fn summarize(run: &RunResult, scenario: &Scenario, seed: u64) -> RunMetrics 
         scenario: run.scenario.clone(),
         method: run.method,
         seed,
-        frechet: discrete_frechet(&resample(route, FRECHET_SPACING), &resample(&run.trajectory, FRECHET_SPACING))
-            .unwrap_or(f64::NAN),
+        frechet: discrete_frechet(
+            &resample(route, FRECHET_SPACING),
+            &resample(&run.trajectory, FRECHET_SPACING),
+        )
+        .unwrap_or(f64::NAN),
         normalized_length: normalized_length(&run.trajectory, scenario.goal()).unwrap_or(f64::NAN),
         mean_velocity: mean(run.speeds.iter().copied()).unwrap_or(0.0),
         reference_path_error: mean(errors.into_iter()),

@@ -23,6 +23,7 @@ pub enum Body {
 }
 
 /// The robot's footprint.
+#[derive(Clone)]
 pub(crate) enum Footprint {
     Disc(Ball),
     Polygon(ConvexPolygon),
@@ -53,6 +54,7 @@ pub(crate) fn parry_pose(p: Pose2) -> Pose {
 }
 
 /// Walls and obstacles.
+#[derive(Clone)]
 pub(crate) struct StaticBodies {
     /// Every wall segment and obstacle edge, for ray casts.
     all: Option<Polyline>,

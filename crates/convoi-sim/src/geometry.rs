@@ -58,7 +58,10 @@ impl Aabb {
 
     /// Whether the two boxes overlap.
     pub fn overlaps(&self, o: &Aabb) -> bool {
-        self.min.0 <= o.max.0 && o.min.0 <= self.max.0 && self.min.1 <= o.max.1 && o.min.1 <= self.max.1
+        self.min.0 <= o.max.0
+            && o.min.0 <= self.max.0
+            && self.min.1 <= o.max.1
+            && o.min.1 <= self.max.1
     }
 }
 
@@ -289,8 +292,18 @@ mod tests {
 
     #[test]
     fn segments_and_boxes() {
-        assert!(segments_intersect((0.0, 0.0), (2.0, 2.0), (0.0, 2.0), (2.0, 0.0)));
-        assert!(!segments_intersect((0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)));
+        assert!(segments_intersect(
+            (0.0, 0.0),
+            (2.0, 2.0),
+            (0.0, 2.0),
+            (2.0, 0.0)
+        ));
+        assert!(!segments_intersect(
+            (0.0, 0.0),
+            (1.0, 0.0),
+            (0.0, 1.0),
+            (1.0, 1.0)
+        ));
         let b = Aabb {
             min: (0.0, 0.0),
             max: (1.0, 1.0),

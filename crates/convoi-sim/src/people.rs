@@ -159,6 +159,9 @@ mod tests {
             (2.0, 0.0)
         );
         let closed = [(0.0, 0.0), (4.0, 0.0), (0.0, 0.0)];
-        assert_eq!(walker_position(&closed, 8.0, WalkMode::Loop, 9.0), (1.0, 0.0));
+        assert_eq!(
+            walker_position(&closed, 8.0, WalkMode::Loop, 9.0),
+            (1.0, 0.0)
+        );
     }
 }

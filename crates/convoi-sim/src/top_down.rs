@@ -2,7 +2,7 @@
 //! the reference route, start, goal and the robot. [`MapView`] maps world
 //! points to its pixels, so callers can draw their own paths on it.
 
-use crate::camera::ground_color;
+use crate::camera::map_ground_color;
 use crate::geometry::{P2, point_segment_distance};
 use crate::scenario::{Arrow, Scenario};
 use crate::world::World;
@@ -128,17 +128,21 @@ impl World {
         let view = MapView::of(s, px_per_m);
         let mut img = RgbImage::from_fn(view.width, view.height, |i, j| {
             let (x, y) = view.to_world(i, j);
-            Rgb(crate::camera::to_bytes(ground_color(s, x, y)))
+            Rgb(crate::camera::to_bytes(map_ground_color(s, x, y)))
         });
         let ppm = view.px_per_m;
         for o in s.obstacles() {
             let bb = o.polygon.bbox();
-            let (a, b) = (view.to_pixel(bb.min.0, bb.max.1), view.to_pixel(bb.max.0, bb.min.1));
+            let (a, b) = (
+                view.to_pixel(bb.min.0, bb.max.1),
+                view.to_pixel(bb.max.0, bb.min.1),
+            );
             for j in a.1.floor().max(0.0) as u32..(b.1.ceil() as u32).min(view.height) {
                 for i in a.0.floor().max(0.0) as u32..(b.0.ceil() as u32).min(view.width) {
                     let (x, y) = view.to_world(i, j);
                     if o.polygon.contains((x, y)) {
-                        let c = if o.stripes && (((x + y) / 0.25).floor() as i64).rem_euclid(2) == 0 {
+                        let c = if o.stripes && (((x + y) / 0.25).floor() as i64).rem_euclid(2) == 0
+                        {
                             [205, 35, 30]
                         } else if o.stripes {
                             [242, 242, 238]
@@ -157,7 +161,13 @@ impl World {
             draw_path(&mut img, &view, &closed, 1.0, [40, 36, 32]);
         }
         for w in s.walls() {
-            draw_path(&mut img, &view, &w.points, (0.06 * ppm).max(1.5), [45, 45, 50]);
+            draw_path(
+                &mut img,
+                &view,
+                &w.points,
+                (0.06 * ppm).max(1.5),
+                [45, 45, 50],
+            );
         }
         for sign in s.signs() {
             let (sf, cf) = sign.facing.sin_cos();
@@ -176,16 +186,34 @@ impl World {
             let tip = (base.0 + dir.0 * 0.6, base.1 + dir.1 * 0.6);
             let tail = (base.0 - dir.0 * 0.3, base.1 - dir.1 * 0.3);
             let r = (0.04 * ppm).max(1.5);
-            draw_thick_line(&mut img, view.to_pixel(tail.0, tail.1), view.to_pixel(tip.0, tip.1), r, [20, 20, 20]);
+            draw_thick_line(
+                &mut img,
+                view.to_pixel(tail.0, tail.1),
+                view.to_pixel(tip.0, tip.1),
+                r,
+                [20, 20, 20],
+            );
             for side in [1.0, -1.0] {
                 let barb = (
                     tip.0 - dir.0 * 0.25 + side * dir.1 * 0.18,
                     tip.1 - dir.1 * 0.25 - side * dir.0 * 0.18,
                 );
-                draw_thick_line(&mut img, view.to_pixel(tip.0, tip.1), view.to_pixel(barb.0, barb.1), r, [20, 20, 20]);
+                draw_thick_line(
+                    &mut img,
+                    view.to_pixel(tip.0, tip.1),
+                    view.to_pixel(barb.0, barb.1),
+                    r,
+                    [20, 20, 20],
+                );
             }
         }
-        draw_path(&mut img, &view, s.reference_route(), (0.05 * ppm).max(1.5), [220, 30, 40]);
+        draw_path(
+            &mut img,
+            &view,
+            s.reference_route(),
+            (0.05 * ppm).max(1.5),
+            [220, 30, 40],
+        );
         for p in self.people() {
             let c = view.to_pixel(p.position.0, p.position.1);
             draw_disc(&mut img, c, p.radius * ppm, p.color, false);

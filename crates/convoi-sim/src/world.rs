@@ -98,7 +98,8 @@ struct Limits {
     a_w: f64,
 }
 
-/// The simulated world.
+/// The simulated world (cloning it forks the run, random streams included).
+#[derive(Clone)]
 pub struct World {
     pub(crate) scenario: Scenario,
     pub(crate) options: SimOptions,
@@ -288,9 +289,10 @@ impl World {
     /// [`Scenario::is_acceptable`], and not inside a walker as they are now.
     pub fn is_acceptable_now(&self, x: f64, y: f64) -> bool {
         self.scenario.is_acceptable(x, y)
-            && !self.people.iter().any(|p| {
-                p.group.is_none() && (p.position.0 - x).hypot(p.position.1 - y) < p.radius
-            })
+            && !self
+                .people
+                .iter()
+                .any(|p| p.group.is_none() && (p.position.0 - x).hypot(p.position.1 - y) < p.radius)
     }
 
     /// Distance from the robot to the goal, metres.
@@ -369,10 +371,9 @@ impl World {
     /// Distance from the footprint to `body` now, metres.
     fn distance_to(&self, body: Body) -> f64 {
         match body {
-            Body::Person(i) => self
-                .people
-                .get(i)
-                .map_or(f64::INFINITY, |p| distance_to_person(&self.footprint, self.pose, p)),
+            Body::Person(i) => self.people.get(i).map_or(f64::INFINITY, |p| {
+                distance_to_person(&self.footprint, self.pose, p)
+            }),
             b => self.statics.distance_to(&self.footprint, self.pose, b),
         }
     }

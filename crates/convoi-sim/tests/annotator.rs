@@ -13,7 +13,10 @@ fn is_labelled_as_a_stand_in() {
     let a = Annotator::default();
     assert_eq!(a.latency(), 5.0);
     let dbg = format!("{a:?}");
-    assert!(dbg.contains("ground-truth annotator") && dbg.contains("stand-in for a VLM"), "{dbg}");
+    assert!(
+        dbg.contains("ground-truth annotator") && dbg.contains("stand-in for a VLM"),
+        "{dbg}"
+    );
     assert!(a.label().contains("stand-in for a VLM"));
     assert_eq!(Annotator::new(-1.0).latency(), 0.0);
 }
@@ -41,10 +44,15 @@ fn picks_lie_on_acceptable_ground_in_every_scenario() {
             assert_eq!(image.width(), 320);
             let picks = annotator.answer(&world, &table, pose);
             if k == 0 {
-                assert!(!picks.is_empty(), "{name}: no picks at the start; table {table:?}");
+                assert!(
+                    !picks.is_empty(),
+                    "{name}: no picks at the start; table {table:?}"
+                );
             }
             for n in picks {
-                let m = table.get(n).unwrap_or_else(|| panic!("{name}: {n} not on the image"));
+                let m = table
+                    .get(n)
+                    .unwrap_or_else(|| panic!("{name}: {n} not on the image"));
                 let w = pose.transform_point(Point2::new(m.point.0, m.point.1));
                 assert!(
                     world.scenario().is_acceptable(w.x, w.y),
@@ -93,7 +101,10 @@ fn a_follower_of_its_answers_reaches_every_goal() {
                     }
                 }
                 last_query = world.time();
-                if path.last().is_some_and(|q| (q.0 - goal.0).hypot(q.1 - goal.1) < 3.0) {
+                if path
+                    .last()
+                    .is_some_and(|q| (q.0 - goal.0).hypot(q.1 - goal.1) < 3.0)
+                {
                     path.push(goal);
                 }
             }
@@ -101,7 +112,11 @@ fn a_follower_of_its_answers_reaches_every_goal() {
                 path.remove(0);
             }
             let target = path.first().copied().unwrap_or(goal);
-            let target = if world.distance_to_goal() < 1.0 { goal } else { target };
+            let target = if world.distance_to_goal() < 1.0 {
+                goal
+            } else {
+                target
+            };
             let err = wrap_angle((target.1 - p.y).atan2(target.0 - p.x) - p.yaw);
             let v = if err.abs() > 0.8 { 0.05 } else { 0.3 };
             world.step(v, 2.0 * err, 0.1);
@@ -120,8 +135,14 @@ fn a_follower_of_its_answers_reaches_every_goal() {
             world.time()
         );
         assert_eq!(world.collisions(), 0, "{name}: collided");
-        assert!(bad * 50 <= samples, "{name}: {bad} of {samples} samples on unacceptable ground");
+        assert!(
+            bad * 50 <= samples,
+            "{name}: {bad} of {samples} samples on unacceptable ground"
+        );
         assert!(worst < 1.6, "{name}: {worst:.2} m from the reference route");
-        eprintln!("{name}: goal in {:.0} s, {bad}/{samples} unacceptable, worst {worst:.2} m", world.time());
+        eprintln!(
+            "{name}: goal in {:.0} s, {bad}/{samples} unacceptable, worst {worst:.2} m",
+            world.time()
+        );
     }
 }

@@ -60,7 +60,10 @@ fn magenta_centroid(img: &image::RgbImage) -> Option<(f64, f64)> {
 #[test]
 fn a_ground_point_lands_where_the_homography_says() {
     let platform = common::turtlebot();
-    let homography = platform.camera.homography().unwrap_or_else(|e| panic!("{e}"));
+    let homography = platform
+        .camera
+        .homography()
+        .unwrap_or_else(|e| panic!("{e}"));
     let poses = [Pose2::new(0.0, 0.0, 0.0), Pose2::new(1.0, 2.0, 0.5)];
     let spots = [(3.0, 0.5), (2.2, -1.0), (5.0, 1.6)];
     let mut checked = 0;
@@ -78,7 +81,8 @@ fn a_ground_point_lands_where_the_homography_says() {
             }
             let img = world.render();
             assert_eq!(img.dimensions(), (1280, 720));
-            let (cu, cv) = magenta_centroid(&img).unwrap_or_else(|| panic!("{spot:?}: no patch seen"));
+            let (cu, cv) =
+                magenta_centroid(&img).unwrap_or_else(|| panic!("{spot:?}: no patch seen"));
             assert!(
                 (cu - u).abs() < 1.0 && (cv - v).abs() < 1.0,
                 "{spot:?} from {pose:?}: rendered at ({cu:.1}, {cv:.1}), homography ({u:.1}, {v:.1})"
@@ -96,7 +100,10 @@ fn a_ground_point_lands_where_the_homography_says() {
 #[test]
 fn pixels_know_what_they_show() {
     let platform = common::turtlebot();
-    let homography = platform.camera.homography().unwrap_or_else(|e| panic!("{e}"));
+    let homography = platform
+        .camera
+        .homography()
+        .unwrap_or_else(|e| panic!("{e}"));
     let world = World::new(patches(&[]), &platform, SimOptions::default());
     // Sidewalk right ahead is paved; the grass patch up-left is not.
     let (u, v) = homography.to_pixel(2.0, 0.0).unwrap_or_default();

@@ -61,8 +61,16 @@ fn ranges_match_the_geometry() {
     assert!(near(at(0), 4.0), "ahead: {}", at(0));
     assert!(near(at(90), 2.0), "left: {}", at(90));
     assert!(near(at(45), 2.0 * 2f64.sqrt()), "45°: {}", at(45));
-    assert!(near(at(-180), 2.0), "behind (box face at x = −2): {}", at(-180));
-    assert!(near(at(-90), 2.75), "person at 3 m, radius 0.25: {}", at(-90));
+    assert!(
+        near(at(-180), 2.0),
+        "behind (box face at x = −2): {}",
+        at(-180)
+    );
+    assert!(
+        near(at(-90), 2.75),
+        "person at 3 m, radius 0.25: {}",
+        at(-90)
+    );
     // 30° to the right: the wall x = 4 at 4 / cos 30°.
     assert!(near(at(-30), 4.0 / 30f64.to_radians().cos()), "{}", at(-30));
     // Down-left: nothing at all (no wall closes the room there).

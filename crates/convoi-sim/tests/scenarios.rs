@@ -31,7 +31,11 @@ fn every_shipped_scenario_loads() {
         let loaded = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(loaded.reference_route(), s.reference_route());
         for r in s.regions() {
-            assert!(contexts.contains(&r.context), "{name}: context {}", r.context);
+            assert!(
+                contexts.contains(&r.context),
+                "{name}: context {}",
+                r.context
+            );
         }
         let st = s.start();
         let g = s.goal();
@@ -39,7 +43,10 @@ fn every_shipped_scenario_loads() {
         assert!((8.0..=15.0).contains(&d), "{name}: goal {d:.1} m away");
         // Drivable at 0.3 m/s in 20–60 s.
         let t = s.reference_length() / 0.3;
-        assert!((20.0..=60.0).contains(&t), "{name}: {t:.0} s along the route");
+        assert!(
+            (20.0..=60.0).contains(&t),
+            "{name}: {t:.0} s along the route"
+        );
         assert_eq!(s.context_at(st.x, st.y), Some(s.family().name()));
     }
 }
@@ -65,7 +72,10 @@ fn the_straight_line_breaks_the_rule() {
                 right > 0.5
             }
         };
-        assert!(broken, "{name}: plain goal-seeking would not break the rule");
+        assert!(
+            broken,
+            "{name}: plain goal-seeking would not break the rule"
+        );
     }
 }
 
@@ -95,20 +105,52 @@ fn bad_files_name_the_key() {
     let cases: &[(&str, &str, &str)] = &[
         ("name = \"tiny\"", "name = \"\"", "name"),
         ("family = \"corridor\"", "family = \"hallway\"", "family"),
-        ("terrain = \"indoor_floor\"", "terrain = \"lava\"", "region[0].terrain"),
-        ("context = \"corridor\"\n", "context = \"corridor\"\nspeed = 3\n", "region[0].speed"),
+        (
+            "terrain = \"indoor_floor\"",
+            "terrain = \"lava\"",
+            "region[0].terrain",
+        ),
+        (
+            "context = \"corridor\"\n",
+            "context = \"corridor\"\nspeed = 3\n",
+            "region[0].speed",
+        ),
         (
             "[[-1.0, -2.0], [6.0, -2.0], [6.0, 2.0], [-1.0, 2.0]]",
             "[[-1.0, -2.0], [6.0, -2.0]]",
             "region[0].polygon",
         ),
-        ("goal = { x = 5.0, y = 0.0 }", "goal = { x = 9.0, y = 0.0 }", "goal"),
-        ("[[0.0, 0.0], [5.0, 0.0]]", "[[1.0, 1.0], [5.0, 0.0]]", "reference_route[0]"),
+        (
+            "goal = { x = 5.0, y = 0.0 }",
+            "goal = { x = 9.0, y = 0.0 }",
+            "goal",
+        ),
+        (
+            "[[0.0, 0.0], [5.0, 0.0]]",
+            "[[1.0, 1.0], [5.0, 0.0]]",
+            "reference_route[0]",
+        ),
         ("yaw_deg = 0.0", "yaw_deg = \"east\"", "start.yaw_deg"),
-        ("[[region]]", "[[walker]]\npath = [[0.0, 1.0], [4.0, 1.0]]\nspeed = -1.0\n\n[[region]]", "walker[0].speed"),
-        ("[[region]]", "[[obstacle]]\npolygon = [[2.0, -0.5], [3.0, -0.5], [3.0, 0.5], [2.0, 0.5]]\n\n[[region]]", "reference_route[1]"),
-        ("[[region]]", "[[group]]\nmembers = [[2.5, 1.0], [2.5, -1.0]]\n\n[[region]]", "reference_route[1]"),
-        ("[[region]]", "[[sign]]\nx = 1.0\ny = 1.0\nfacing_deg = 0\narrow = \"up\"\n\n[[region]]", "sign[0].arrow"),
+        (
+            "[[region]]",
+            "[[walker]]\npath = [[0.0, 1.0], [4.0, 1.0]]\nspeed = -1.0\n\n[[region]]",
+            "walker[0].speed",
+        ),
+        (
+            "[[region]]",
+            "[[obstacle]]\npolygon = [[2.0, -0.5], [3.0, -0.5], [3.0, 0.5], [2.0, 0.5]]\n\n[[region]]",
+            "reference_route[1]",
+        ),
+        (
+            "[[region]]",
+            "[[group]]\nmembers = [[2.5, 1.0], [2.5, -1.0]]\n\n[[region]]",
+            "reference_route[1]",
+        ),
+        (
+            "[[region]]",
+            "[[sign]]\nx = 1.0\ny = 1.0\nfacing_deg = 0\narrow = \"up\"\n\n[[region]]",
+            "sign[0].arrow",
+        ),
     ];
     for (from, to, key) in cases {
         assert!(GOOD.contains(from), "{from}");
@@ -117,18 +159,33 @@ fn bad_files_name_the_key() {
             Ok(_) => panic!("accepted with {to}"),
             Err(e) => e,
         };
-        assert!(err.names_key(key), "{to}: expected a problem with {key}, got:\n{err}");
+        assert!(
+            err.names_key(key),
+            "{to}: expected a problem with {key}, got:\n{err}"
+        );
     }
     let syntax = problems("name = \n");
     assert!(syntax[0].starts_with("line 1"), "{syntax:?}");
     let missing = problems("");
-    for key in ["name", "family", "start", "goal", "region", "reference_route"] {
-        assert!(missing.iter().any(|p| p.starts_with(key)), "{key}: {missing:?}");
+    for key in [
+        "name",
+        "family",
+        "start",
+        "goal",
+        "region",
+        "reference_route",
+    ] {
+        assert!(
+            missing.iter().any(|p| p.starts_with(key)),
+            "{key}: {missing:?}"
+        );
     }
 }
 
 #[test]
 fn unreadable_file_names_it() {
-    let err = Scenario::load(Path::new("/nonexistent/x.toml")).err().map(|e| e.to_string());
+    let err = Scenario::load(Path::new("/nonexistent/x.toml"))
+        .err()
+        .map(|e| e.to_string());
     assert!(err.is_some_and(|e| e.contains("/nonexistent/x.toml")));
 }

@@ -84,7 +84,10 @@ fn walkers_follow_their_paths() {
     assert!(at(&world).0.abs() < 1e-9, "waits for start_delay");
     run(&mut world, 0.0, 0.0, 2.0);
     let p = at(&world);
-    assert!((p.0 - 2.0).abs() < 1e-6 && (p.1 - 3.0).abs() < 1e-12, "{p:?}");
+    assert!(
+        (p.0 - 2.0).abs() < 1e-6 && (p.1 - 3.0).abs() < 1e-12,
+        "{p:?}"
+    );
     assert!((world.people()[0].velocity.0 - 1.0).abs() < 1e-6);
     // 4 m out, then back: at t = 7 s it has walked 6 m and is at x = 2 again.
     run(&mut world, 0.0, 0.0, 4.0);
@@ -103,7 +106,10 @@ fn walkers_wait_for_the_robot_or_bump_into_it() {
     assert!(p.0 < 3.0 - 0.25 - 0.18, "{p:?}");
     assert_eq!(world.collisions(), 0);
 
-    let rude = HALL.replace("start_delay = 1.0", "start_delay = 1.0\nstop_for_robot = false");
+    let rude = HALL.replace(
+        "start_delay = 1.0",
+        "start_delay = 1.0\nstop_for_robot = false",
+    );
     let scenario = Scenario::from_toml(&rude).unwrap_or_else(|e| panic!("{e}"));
     let mut world = World::new(scenario, &platform, SimOptions::default());
     world.set_robot_pose(Pose2::new(3.0, 3.0, 0.0));
@@ -118,11 +124,23 @@ fn walkers_wait_for_the_robot_or_bump_into_it() {
 #[test]
 fn standing_groups_stand() {
     let platform = common::turtlebot();
-    let scenario = builtin("people_group").and_then(Result::ok).unwrap_or_else(|| panic!("people_group"));
+    let scenario = builtin("people_group")
+        .and_then(Result::ok)
+        .unwrap_or_else(|| panic!("people_group"));
     let mut world = World::new(scenario, &platform, SimOptions::default());
-    let before: Vec<_> = world.people().iter().filter(|p| p.group.is_some()).map(|p| p.position).collect();
+    let before: Vec<_> = world
+        .people()
+        .iter()
+        .filter(|p| p.group.is_some())
+        .map(|p| p.position)
+        .collect();
     run(&mut world, 0.0, 0.0, 5.0);
-    let after: Vec<_> = world.people().iter().filter(|p| p.group.is_some()).map(|p| p.position).collect();
+    let after: Vec<_> = world
+        .people()
+        .iter()
+        .filter(|p| p.group.is_some())
+        .map(|p| p.position)
+        .collect();
     assert_eq!(before.len(), 2);
     assert_eq!(before, after);
     assert_eq!(world.context(), Some("people"));
@@ -154,7 +172,9 @@ fn odometry_is_exact_unless_it_drifts() {
 /// One run of a shipped scenario with noise and drift: scans, poses, odometry.
 fn trace(seed: u64) -> (Vec<Vec<f32>>, Vec<Pose2>, Vec<Pose2>) {
     let platform = common::turtlebot();
-    let scenario = builtin("people_group").and_then(Result::ok).unwrap_or_else(|| panic!("people_group"));
+    let scenario = builtin("people_group")
+        .and_then(Result::ok)
+        .unwrap_or_else(|| panic!("people_group"));
     let options = SimOptions {
         seed,
         odom_drift: Some(OdomDrift {

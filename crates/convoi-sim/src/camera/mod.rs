@@ -48,6 +48,22 @@ pub(crate) fn ground_color(s: &Scenario, x: f64, y: f64) -> [f64; 3] {
     }
 }
 
+/// The colour of the ground at (x, y) on the top-down map.
+pub(crate) fn map_ground_color(s: &Scenario, x: f64, y: f64) -> [f64; 3] {
+    let (region, line) = s.ground.lookup(&s.regions, &s.lines, (x, y));
+    if let Some(l) = line {
+        let c = s.lines[l].color;
+        return [c[0] as f64, c[1] as f64, c[2] as f64];
+    }
+    match region {
+        Some(r) => {
+            let r = &s.regions[r];
+            texture::map_color(r.terrain, x, y, r.crossing)
+        }
+        None => texture::VOID,
+    }
+}
+
 /// Follows one ray: what it meets and its colour.
 #[inline]
 fn trace(
@@ -100,6 +116,32 @@ fn trace(
     (PixelHit::Sky, texture::sky(d.z / d.norm()))
 }
 
+/// Most threads one render uses.
+const RENDER_THREADS: usize = 2;
+
+/// Renders the rows from `first_row` on into `out` (whole rows of RGB bytes).
+fn render_rows(s: &Scenario, objs: &[Object], view: &View, first_row: usize, out: &mut [u8]) {
+    let w = view.width as usize;
+    let mut row_objs: Vec<usize> = Vec::with_capacity(objs.len());
+    let du = view.a.column(0).into_owned();
+    for (k, row) in out.chunks_exact_mut(w * 3).enumerate() {
+        let vf = (first_row + k) as f64 + 0.5;
+        row_objs.clear();
+        row_objs.extend(
+            objs.iter()
+                .enumerate()
+                .filter(|(_, o)| o.v0 <= vf && vf <= o.v1)
+                .map(|(i, _)| i),
+        );
+        let mut d = view.ray(0.5, vf);
+        for (u, px) in row.chunks_exact_mut(3).enumerate() {
+            let (_, c) = trace(s, objs, &row_objs, view, u as f64 + 0.5, &d);
+            px.copy_from_slice(&texture::to_bytes(c));
+            d += du;
+        }
+    }
+}
+
 impl World {
     /// The camera image now, with the platform's `[camera]` model.
     pub fn render(&self) -> RgbImage {
@@ -113,24 +155,22 @@ impl World {
         let objs = objects(self, &view);
         let (w, h) = (view.width as usize, view.height as usize);
         let mut buf = vec![0u8; w * h * 3];
-        let mut row_objs: Vec<usize> = Vec::with_capacity(objs.len());
-        let du = view.a.column(0).into_owned();
+        // Bands of rows on up to RENDER_THREADS threads (the image is the
+        // same whatever the number: every pixel is computed on its own).
+        let threads = std::thread::available_parallelism()
+            .map_or(1, |n| n.get())
+            .clamp(1, RENDER_THREADS);
+        let band_rows = h.div_ceil(threads).max(1);
         let s = self.scenario();
-        for (v, row) in buf.chunks_exact_mut(w * 3).enumerate() {
-            let vf = v as f64 + 0.5;
-            row_objs.clear();
-            row_objs.extend(
-                objs.iter()
-                    .enumerate()
-                    .filter(|(_, o)| o.v0 <= vf && vf <= o.v1)
-                    .map(|(i, _)| i),
-            );
-            let mut d = view.ray(0.5, vf);
-            for (u, px) in row.chunks_exact_mut(3).enumerate() {
-                let (_, c) = trace(s, &objs, &row_objs, &view, u as f64 + 0.5, &d);
-                px.copy_from_slice(&texture::to_bytes(c));
-                d += du;
-            }
+        if threads == 1 || h < 2 * threads {
+            render_rows(s, &objs, &view, 0, &mut buf);
+        } else {
+            std::thread::scope(|scope| {
+                for (i, band) in buf.chunks_mut(band_rows * w * 3).enumerate() {
+                    let (objs, view) = (&objs, &view);
+                    scope.spawn(move || render_rows(s, objs, view, i * band_rows, band));
+                }
+            });
         }
         // The buffer has exactly w × h × 3 bytes.
         RgbImage::from_raw(view.width, view.height, buf)
@@ -150,7 +190,11 @@ impl World {
     /// sidewalk, crosswalk) now; `None` when it does not show ground at all.
     pub fn is_paved_pixel(&self, u: f64, v: f64) -> Option<bool> {
         match self.pixel_hit(u, v) {
-            PixelHit::Ground(x, y) => Some(self.scenario().terrain_at(x, y).is_some_and(|t| t.is_paved())),
+            PixelHit::Ground(x, y) => Some(
+                self.scenario()
+                    .terrain_at(x, y)
+                    .is_some_and(|t| t.is_paved()),
+            ),
             _ => None,
         }
     }
@@ -172,7 +216,9 @@ impl World {
                 if !(pu >= 0.0 && pv >= 0.0 && pu < view.width as f64 && pv < view.height as f64) {
                     continue;
                 }
-                if let (PixelHit::Ground(x, y), _) = trace(s, &objs, &all, &view, pu, &view.ray(pu, pv)) {
+                if let (PixelHit::Ground(x, y), _) =
+                    trace(s, &objs, &all, &view, pu, &view.ray(pu, pv))
+                {
                     ground += 1;
                     if s.terrain_at(x, y).is_some_and(|t| t.is_paved()) {
                         paved += 1;

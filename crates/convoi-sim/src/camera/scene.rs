@@ -127,7 +127,12 @@ impl View {
     /// to the part in front of the camera; `None` when none of it is on screen.
     fn screen_box(&self, verts: &[[f64; 3]], edges: &[(usize, usize)]) -> Option<[f64; 4]> {
         let c: Vec<Vector3<f64>> = verts.iter().map(|&p| self.to_optical(p)).collect();
-        let mut b = [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY];
+        let mut b = [
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
         let mut add = |p: (f64, f64)| {
             b[0] = b[0].min(p.0);
             b[1] = b[1].max(p.0);
@@ -151,7 +156,12 @@ impl View {
             }
         }
         let (w, h) = (self.width as f64, self.height as f64);
-        if !(b[0] <= b[1]) || b[1] < -1.0 || b[0] > w + 1.0 || b[3] < -1.0 || b[2] > h + 1.0 {
+        if b[0].partial_cmp(&b[1]).is_none_or(|o| o.is_gt())
+            || b[1] < -1.0
+            || b[0] > w + 1.0
+            || b[3] < -1.0
+            || b[2] > h + 1.0
+        {
             return None;
         }
         Some([b[0] - 1.0, b[1] + 1.0, b[2] - 1.0, b[3] + 1.0])
@@ -191,7 +201,12 @@ fn quad(a: P2, b: P2, z0: f64, z1: f64, style: QuadStyle) -> Option<(Shape, [[f6
     };
     Some((
         shape,
-        [[a.0, a.1, z0], [b.0, b.1, z0], [b.0, b.1, z1], [a.0, a.1, z1]],
+        [
+            [a.0, a.1, z0],
+            [b.0, b.1, z0],
+            [b.0, b.1, z1],
+            [a.0, a.1, z1],
+        ],
     ))
 }
 
@@ -281,8 +296,14 @@ pub(crate) fn objects(world: &World, view: &View) -> Vec<Object> {
         // Seen from the front, the viewer's right is (−sin φ, cos φ).
         let right = (-sf, cf);
         let hw = 0.5 * sign.width;
-        let a = (sign.position.0 - right.0 * hw, sign.position.1 - right.1 * hw);
-        let b = (sign.position.0 + right.0 * hw, sign.position.1 + right.1 * hw);
+        let a = (
+            sign.position.0 - right.0 * hw,
+            sign.position.1 - right.1 * hw,
+        );
+        let b = (
+            sign.position.0 + right.0 * hw,
+            sign.position.1 + right.1 * hw,
+        );
         let style = QuadStyle::Sign {
             facing: (cf, sf),
             right: sign.arrow == Arrow::Right,
@@ -298,7 +319,11 @@ pub(crate) fn objects(world: &World, view: &View) -> Vec<Object> {
 #[inline]
 fn lambert(n: P2, d: &Vector3<f64>) -> f64 {
     // Face the normal towards the viewer.
-    let s = if n.0 * d.x + n.1 * d.y > 0.0 { -1.0 } else { 1.0 };
+    let s = if n.0 * d.x + n.1 * d.y > 0.0 {
+        -1.0
+    } else {
+        1.0
+    };
     0.74 + 0.26 * s * (n.0 * LIGHT.0 + n.1 * LIGHT.1)
 }
 
@@ -416,7 +441,11 @@ impl Object {
                 if !ob.polygon.contains(p) {
                     return None;
                 }
-                let c = if ob.stripes { [236, 236, 230] } else { ob.color };
+                let c = if ob.stripes {
+                    [236, 236, 230]
+                } else {
+                    ob.color
+                };
                 Some((t, scale(c, 1.08)))
             }
             Shape::Person { c, r, h, color } => {
@@ -435,7 +464,11 @@ impl Object {
                     let z = o.z + t * d.z;
                     if (torso..=h).contains(&z) {
                         let f = 0.55 + 0.45 * (n.0 * LIGHT.0 + n.1 * LIGHT.1).max(0.0);
-                        let base = if z > 0.95 * h { [58, 42, 30] } else { [222, 184, 150] };
+                        let base = if z > 0.95 * h {
+                            [58, 42, 30]
+                        } else {
+                            [222, 184, 150]
+                        };
                         best = Some((t, scale(base, f)));
                     }
                 }

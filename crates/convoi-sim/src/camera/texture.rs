@@ -55,7 +55,10 @@ pub(crate) fn terrain_color(terrain: Terrain, x: f64, y: f64, crossing: f64) -> 
             } else {
                 rgb(190.0, 184.0, 170.0)
             };
-            add(base, 5.0 * noise(x, y, 1.0 / TILE) + 3.0 * noise(x, y, 25.0))
+            add(
+                base,
+                5.0 * noise(x, y, 1.0 / TILE) + 3.0 * noise(x, y, 25.0),
+            )
         }
         Terrain::Sidewalk => {
             const SLAB: f64 = 1.0;
@@ -80,7 +83,7 @@ pub(crate) fn terrain_color(terrain: Terrain, x: f64, y: f64, crossing: f64) -> 
         Terrain::Gravel => {
             let h = hash((x * 40.0).floor() as i64, (y * 40.0).floor() as i64);
             let speck = h as f64 * (2.0 / u32::MAX as f64) - 1.0;
-            let dark = if h % 7 == 0 { 0.62 } else { 1.0 };
+            let dark = if h.is_multiple_of(7) { 0.62 } else { 1.0 };
             let c = add(rgb(156.0, 146.0, 128.0), 34.0 * speck);
             [c[0] * dark, c[1] * dark, c[2] * dark]
         }
@@ -92,6 +95,41 @@ pub(crate) fn terrain_color(terrain: Terrain, x: f64, y: f64, crossing: f64) -> 
                 add(rgb(232.0, 232.0, 226.0), 6.0 * noise(x, y, 25.0))
             } else {
                 asphalt(x, y)
+            }
+        }
+    }
+}
+
+/// The flatter colours of the top-down map: the same tiles, slabs and
+/// stripes, without the fine noise (which would only make the PNG large).
+pub(crate) fn map_color(terrain: Terrain, x: f64, y: f64, crossing: f64) -> [f64; 3] {
+    match terrain {
+        Terrain::Grass => rgb(84.0, 146.0, 62.0),
+        Terrain::Gravel => rgb(170.0, 156.0, 132.0),
+        Terrain::Road => rgb(72.0, 72.0, 76.0),
+        Terrain::IndoorFloor => {
+            const TILE: f64 = 0.6;
+            let (fx, fy) = ((x / TILE).rem_euclid(1.0), (y / TILE).rem_euclid(1.0));
+            if fx < 0.04 || fy < 0.04 {
+                rgb(160.0, 155.0, 145.0)
+            } else {
+                rgb(210.0, 205.0, 193.0)
+            }
+        }
+        Terrain::Sidewalk => {
+            let (fx, fy) = (x.rem_euclid(1.0), y.rem_euclid(1.0));
+            if fx < 0.03 || fy < 0.03 {
+                rgb(140.0, 139.0, 135.0)
+            } else {
+                rgb(190.0, 188.0, 182.0)
+            }
+        }
+        Terrain::Crosswalk => {
+            let q = x * crossing.cos() + y * crossing.sin();
+            if (q / 0.5).floor() as i64 % 2 == 0 {
+                rgb(236.0, 236.0, 230.0)
+            } else {
+                rgb(72.0, 72.0, 76.0)
             }
         }
     }

@@ -68,6 +68,10 @@ pub fn resolve(name_or_path: &str) -> Result<Scenario, ScenarioError> {
     }
     Err(ScenarioError::Unknown {
         name: name_or_path.to_string(),
-        known: BUILTIN.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", "),
+        known: BUILTIN
+            .iter()
+            .map(|(n, _)| *n)
+            .collect::<Vec<_>>()
+            .join(", "),
     })
 }

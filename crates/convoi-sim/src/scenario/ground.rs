@@ -190,7 +190,8 @@ impl GroundIndex {
 
     #[inline]
     fn region_in(&self, c: &Cell, regions: &[Region], p: P2) -> Option<usize> {
-        let list = &self.region_lists[c.regions as usize..c.regions as usize + c.n_regions as usize];
+        let list =
+            &self.region_lists[c.regions as usize..c.regions as usize + c.n_regions as usize];
         if c.uniform {
             return list.first().map(|&r| r as usize);
         }

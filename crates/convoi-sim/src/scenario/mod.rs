@@ -460,7 +460,9 @@ impl Scenario {
         }) || self.obstacles.iter().any(|o| {
             o.polygon.contains(a)
                 || o.polygon.contains(b)
-                || o.polygon.edges().any(|(c, d)| segments_intersect(a, b, c, d))
+                || o.polygon
+                    .edges()
+                    .any(|(c, d)| segments_intersect(a, b, c, d))
         })
     }
 

@@ -12,6 +12,8 @@ use convoi_core::frames::{Pose2, wrap_angle};
 
 /// Default of the top-level `unacceptable`.
 const DEFAULT_UNACCEPTABLE: [Terrain; 3] = [Terrain::Grass, Terrain::Gravel, Terrain::Road];
+/// Most regions, and most painted-line segments, in one scenario.
+const MAX_ITEMS: usize = 10_000;
 /// Largest coordinate accepted, metres.
 const MAX_COORD: f64 = 1000.0;
 /// Least clearance of the start and the reference route from walls, obstacles and groups, metres.
@@ -67,11 +69,19 @@ impl Checker {
 
     fn polygon(&mut self, key: &str, pts: &[[f64; 2]]) -> Polygon {
         let poly = Polygon::new(self.points(key, pts, 3));
-        if pts.len() >= 3 && poly.points().iter().all(|p| p.0.is_finite() && p.1.is_finite()) {
+        if pts.len() >= 3
+            && poly
+                .points()
+                .iter()
+                .all(|p| p.0.is_finite() && p.1.is_finite())
+        {
             if poly.signed_area().abs() < 1e-4 {
                 self.problem(key, "encloses no area (its points lie on a line)");
             } else if poly.self_intersects() {
-                self.problem(key, "crosses itself: list the corners in order around the outline");
+                self.problem(
+                    key,
+                    "crosses itself: list the corners in order around the outline",
+                );
             }
         }
         poly
@@ -97,7 +107,10 @@ pub(crate) fn validate(raw: FileScenario) -> Result<Scenario, ScenarioError> {
     let mut k = Checker::default();
     let name = match raw.name.as_deref().map(str::trim) {
         None | Some("") => {
-            k.problem("name", "missing: give the scenario a name, e.g. name = \"corridor_right\"");
+            k.problem(
+                "name",
+                "missing: give the scenario a name, e.g. name = \"corridor_right\"",
+            );
             String::new()
         }
         Some(n) => {
@@ -149,8 +162,29 @@ pub(crate) fn validate(raw: FileScenario) -> Result<Scenario, ScenarioError> {
         .clone()
         .unwrap_or_else(|| DEFAULT_UNACCEPTABLE.to_vec());
 
+    // The ground raster indexes regions and line segments with 16 bits.
+    if raw.region.len() > MAX_ITEMS {
+        k.problem(
+            "region",
+            format!("has {} regions: at most {MAX_ITEMS}", raw.region.len()),
+        );
+    }
+    let segments: usize = raw
+        .line
+        .iter()
+        .map(|l| l.points.len().saturating_sub(1))
+        .sum();
+    if segments > MAX_ITEMS {
+        k.problem(
+            "line",
+            format!("has {segments} line segments: at most {MAX_ITEMS}"),
+        );
+    }
     if raw.region.is_empty() {
-        k.problem("region", "missing: at least one [[region]] of ground is needed");
+        k.problem(
+            "region",
+            "missing: at least one [[region]] of ground is needed",
+        );
     }
     let regions: Vec<Region> = raw
         .region
@@ -199,7 +233,13 @@ pub(crate) fn validate(raw: FileScenario) -> Result<Scenario, ScenarioError> {
             let key = format!("wall[{i}]");
             Wall {
                 points: k.points(&format!("{key}.points"), &w.points, 2),
-                height: k.range(&format!("{key}.height"), w.height.unwrap_or(2.5), 0.0, false, 20.0),
+                height: k.range(
+                    &format!("{key}.height"),
+                    w.height.unwrap_or(2.5),
+                    0.0,
+                    false,
+                    20.0,
+                ),
                 color: w.color.unwrap_or([200, 194, 178]),
             }
         })
@@ -214,7 +254,13 @@ pub(crate) fn validate(raw: FileScenario) -> Result<Scenario, ScenarioError> {
             Obstacle {
                 name: o.name.clone().unwrap_or_else(|| key.clone()),
                 polygon: k.polygon(&format!("{key}.polygon"), &o.polygon),
-                height: k.range(&format!("{key}.height"), o.height.unwrap_or(1.0), 0.0, false, 20.0),
+                height: k.range(
+                    &format!("{key}.height"),
+                    o.height.unwrap_or(1.0),
+                    0.0,
+                    false,
+                    20.0,
+                ),
                 color: o.color.unwrap_or([125, 112, 96]),
                 stripes: o.stripes,
             }
@@ -231,7 +277,10 @@ pub(crate) fn validate(raw: FileScenario) -> Result<Scenario, ScenarioError> {
             let speed = match w.speed {
                 Some(s) => k.range(&format!("{key}.speed"), s, 0.0, false, 3.0),
                 None => {
-                    k.problem(format!("{key}.speed"), "missing: walking speed in m/s, e.g. 0.8");
+                    k.problem(
+                        format!("{key}.speed"),
+                        "missing: walking speed in m/s, e.g. 0.8",
+                    );
                     1.0
                 }
             };
@@ -239,9 +288,27 @@ pub(crate) fn validate(raw: FileScenario) -> Result<Scenario, ScenarioError> {
                 path,
                 speed,
                 mode: w.mode,
-                start_delay: k.range(&format!("{key}.start_delay"), w.start_delay, 0.0, true, 3600.0),
-                radius: k.range(&format!("{key}.radius"), w.radius.unwrap_or(0.25), 0.05, true, 1.0),
-                height: k.range(&format!("{key}.height"), w.height.unwrap_or(1.7), 0.3, true, 2.5),
+                start_delay: k.range(
+                    &format!("{key}.start_delay"),
+                    w.start_delay,
+                    0.0,
+                    true,
+                    3600.0,
+                ),
+                radius: k.range(
+                    &format!("{key}.radius"),
+                    w.radius.unwrap_or(0.25),
+                    0.05,
+                    true,
+                    1.0,
+                ),
+                height: k.range(
+                    &format!("{key}.height"),
+                    w.height.unwrap_or(1.7),
+                    0.3,
+                    true,
+                    2.5,
+                ),
                 color: w.color.unwrap_or(SHIRTS[i % SHIRTS.len()]),
                 stop_for_robot: w.stop_for_robot.unwrap_or(true),
             }
@@ -255,7 +322,13 @@ pub(crate) fn validate(raw: FileScenario) -> Result<Scenario, ScenarioError> {
         .map(|(i, g)| {
             let key = format!("group[{i}]");
             let members = k.points(&format!("{key}.members"), &g.members, 2);
-            let radius = k.range(&format!("{key}.radius"), g.radius.unwrap_or(0.25), 0.05, true, 1.0);
+            let radius = k.range(
+                &format!("{key}.radius"),
+                g.radius.unwrap_or(0.25),
+                0.05,
+                true,
+                1.0,
+            );
             for a in 0..members.len() {
                 for b in a + 1..members.len() {
                     let d = (members[a].0 - members[b].0).hypot(members[a].1 - members[b].1);
@@ -270,7 +343,13 @@ pub(crate) fn validate(raw: FileScenario) -> Result<Scenario, ScenarioError> {
             Group {
                 members,
                 radius,
-                height: k.range(&format!("{key}.height"), g.height.unwrap_or(1.7), 0.3, true, 2.5),
+                height: k.range(
+                    &format!("{key}.height"),
+                    g.height.unwrap_or(1.7),
+                    0.3,
+                    true,
+                    2.5,
+                ),
             }
         })
         .collect();
@@ -287,9 +366,16 @@ pub(crate) fn validate(raw: FileScenario) -> Result<Scenario, ScenarioError> {
                     0.0
                 })
             };
-            let (x, y, facing) = (need("x", s.x), need("y", s.y), need("facing_deg", s.facing_deg));
+            let (x, y, facing) = (
+                need("x", s.x),
+                need("y", s.y),
+                need("facing_deg", s.facing_deg),
+            );
             let arrow = s.arrow.unwrap_or_else(|| {
-                k.problem(format!("{key}.arrow"), "missing: \"left\" or \"right\" (as seen facing the sign)");
+                k.problem(
+                    format!("{key}.arrow"),
+                    "missing: \"left\" or \"right\" (as seen facing the sign)",
+                );
                 super::Arrow::Left
             });
             k.range(&format!("{key}.x"), x, -MAX_COORD, true, MAX_COORD);
@@ -299,9 +385,27 @@ pub(crate) fn validate(raw: FileScenario) -> Result<Scenario, ScenarioError> {
                 position: (x, y),
                 facing: wrap_angle(facing.to_radians()),
                 arrow,
-                width: k.range(&format!("{key}.width"), s.width.unwrap_or(0.9), 0.0, false, 5.0),
-                height: k.range(&format!("{key}.height"), s.height.unwrap_or(0.6), 0.0, false, 5.0),
-                bottom: k.range(&format!("{key}.bottom"), s.bottom.unwrap_or(1.0), 0.0, true, 5.0),
+                width: k.range(
+                    &format!("{key}.width"),
+                    s.width.unwrap_or(0.9),
+                    0.0,
+                    false,
+                    5.0,
+                ),
+                height: k.range(
+                    &format!("{key}.height"),
+                    s.height.unwrap_or(0.6),
+                    0.0,
+                    false,
+                    5.0,
+                ),
+                bottom: k.range(
+                    &format!("{key}.bottom"),
+                    s.bottom.unwrap_or(1.0),
+                    0.0,
+                    true,
+                    5.0,
+                ),
             }
         })
         .collect();
@@ -315,10 +419,22 @@ pub(crate) fn validate(raw: FileScenario) -> Result<Scenario, ScenarioError> {
             let dash = k.range(&format!("{key}.dash"), l.dash, 0.0, true, 100.0);
             PaintedLine {
                 points: k.points(&format!("{key}.points"), &l.points, 2),
-                width: k.range(&format!("{key}.width"), l.width.unwrap_or(0.12), 0.0, false, 5.0),
+                width: k.range(
+                    &format!("{key}.width"),
+                    l.width.unwrap_or(0.12),
+                    0.0,
+                    false,
+                    5.0,
+                ),
                 color: l.color.unwrap_or([235, 235, 230]),
                 dash,
-                gap: k.range(&format!("{key}.gap"), l.gap.unwrap_or(dash), 0.0, true, 100.0),
+                gap: k.range(
+                    &format!("{key}.gap"),
+                    l.gap.unwrap_or(dash),
+                    0.0,
+                    true,
+                    100.0,
+                ),
             }
         })
         .collect();
@@ -365,7 +481,11 @@ fn check_placement(s: &Scenario, k: &mut Checker) {
         match s.region_at(p.0, p.1) {
             None => "outside every region".into(),
             Some(r) if !r.acceptable() => {
-                format!("on {} in {}, which is unacceptable there", r.terrain.name(), r.name)
+                format!(
+                    "on {} in {}, which is unacceptable there",
+                    r.terrain.name(),
+                    r.name
+                )
             }
             Some(_) => {
                 let c = s.clearance(p.0, p.1);
@@ -388,7 +508,10 @@ fn check_placement(s: &Scenario, k: &mut Checker) {
     }
     let d = (s.goal.0 - start.0).hypot(s.goal.1 - start.1);
     if d < 1.0 {
-        k.problem("goal", format!("is {d:.2} m from the start: at least 1 m is needed"));
+        k.problem(
+            "goal",
+            format!("is {d:.2} m from the start: at least 1 m is needed"),
+        );
     }
     let route = &s.route;
     if let (Some(first), Some(last)) = (route.first(), route.last()) {
@@ -410,15 +533,24 @@ fn check_placement(s: &Scenario, k: &mut Checker) {
     for (i, p) in route.iter().enumerate() {
         let why = describe(*p);
         if !why.is_empty() {
-            k.problem(format!("reference_route[{i}]"), format!("({:.2}, {:.2}) is {why}", p.0, p.1));
+            k.problem(
+                format!("reference_route[{i}]"),
+                format!("({:.2}, {:.2}) is {why}", p.0, p.1),
+            );
         }
     }
     for (i, w) in route.windows(2).enumerate() {
         let key = format!("reference_route[{}]", i + 1);
         if s.segment_blocked(w[0], w[1]) {
-            k.problem(&key, "the segment from the previous point crosses a wall or an obstacle");
+            k.problem(
+                &key,
+                "the segment from the previous point crosses a wall or an obstacle",
+            );
         } else if s.passes_between_group(w[0], w[1]) {
-            k.problem(&key, "the segment from the previous point passes between the members of a group");
+            k.problem(
+                &key,
+                "the segment from the previous point passes between the members of a group",
+            );
         } else {
             let bad = s.unacceptable_length(w[0], w[1]);
             if bad > ROUTE_UNACCEPTABLE_SLACK {

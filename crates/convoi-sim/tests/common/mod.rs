@@ -89,6 +89,12 @@ pub fn marked_frame(
     let cam = small_camera(platform, width);
     let h = GroundHomography::from_camera(&cam).unwrap_or_else(|e| panic!("homography: {e}"));
     let frame = world.render_with(&cam);
-    let marked = mark(&frame, &map, &h, &params(world, platform, cat), &LabelStyle::default());
+    let marked = mark(
+        &frame,
+        &map,
+        &h,
+        &params(world, platform, cat),
+        &LabelStyle::default(),
+    );
     (marked.image, marked.table, pose)
 }
