@@ -24,6 +24,9 @@ pub enum QueryReason {
     ContextChanged,
     /// Extrapolation failed (blocked or unpaved) with the last point within d_thresh.
     ExtrapolationFailed,
+    /// The robot made no progress along its path for a while: the path is dropped
+    /// (the planner falls back to Q1) and a new one is asked for.
+    Stuck,
 }
 
 /// What the decision looks at.

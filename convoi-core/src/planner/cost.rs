@@ -107,6 +107,17 @@ pub fn path_direction(points: &[(f64, f64)], i: usize) -> f64 {
     (to.1 - from.1).atan2(to.0 - from.0)
 }
 
+/// The pursuit point of a reference path: the robot's foot point on the
+/// path's line (through `target` along `direction`), moved `lookahead` metres
+/// along it. Steering toward it turns the robot onto the path at an angle that
+/// shrinks as it gets there, and it never lies inside the rollouts' reach.
+pub fn carrot(target: (f64, f64), direction: f64, lookahead: f64) -> (f64, f64) {
+    let (s, c) = direction.sin_cos();
+    let along = -(target.0 * c + target.1 * s); // foot point: target + along · d
+    let t = along + lookahead;
+    (target.0 + t * c, target.1 + t * s)
+}
+
 /// head(v, ω) while following a reference path: how far the rollout's end
 /// heading is from the path's direction, in [0, π] (Nav2's path-align idea).
 #[inline]
@@ -209,6 +220,15 @@ mod tests {
             reference_target(&[(f64::NAN, 0.0), (1.0, 2.0)]),
             Some((1.0, 2.0))
         );
+    }
+
+    #[test]
+    fn carrot_lies_ahead_on_the_path_line() {
+        // Path along y = 1 (direction 0): the foot point is (0, 1), the carrot 2 m on.
+        let c = carrot((3.0, 1.0), 0.0, 2.0);
+        assert!((c.0 - 2.0).abs() < 1e-12 && (c.1 - 1.0).abs() < 1e-12);
+        let c = carrot((1.0, 1.0), FRAC_PI_2, 1.0);
+        assert!((c.0 - 1.0).abs() < 1e-12 && (c.1 - 1.0).abs() < 1e-12);
     }
 
     #[test]

@@ -151,6 +151,11 @@ impl Planner {
         };
         let target = target_index.map(|i| input.reference[i]);
         let path_direction = target_index.map(|i| cost::path_direction(input.reference, i));
+        // Pursue a point beyond the rollouts' reach on the path's line.
+        let lookahead = 1.5 * (p.limits.v_max * p.horizon).max(0.5);
+        let pursuit = target
+            .zip(path_direction)
+            .map(|(t, dir)| cost::carrot(t, dir, lookahead));
 
         fill_samples(window.v_lo, window.v_hi, &mut self.vs);
         fill_samples(window.w_lo, window.w_hi, &mut self.ws);
@@ -166,6 +171,8 @@ impl Planner {
         self.arcs.fill(&self.ws);
 
         let horizon = p.steps() as f64 * p.dt;
+        let goal_near =
+            goal_dist < p.limits.v_max.abs().max(p.limits.v_min.abs()) * horizon + p.goal_tolerance;
         let (mut head_r, mut obs_r, mut vel_r) =
             (Total::default(), Total::default(), Total::default());
         let mut admissible = 0;
@@ -194,15 +201,22 @@ impl Planner {
                 s.admissible = true;
                 admissible += 1;
                 s.end = (v * last.0, v * last.1, w * horizon);
-                // Under Q2, head(.) measures alignment with the reference path's
-                // direction rather than the bearing of the goal: the goal is in view
-                // (|θ_goal| ≤ θ_fov) and a head term pulling toward it would make the
-                // robot stop and turn wherever the path bends away from the straight
-                // line to the goal (see docs/planner.md).
-                s.head = match path_direction {
-                    Some(dir) => cost::path_heading(dir, s.end.2),
-                    None => cost::heading(goal, s.end),
-                };
+                // Under Q2, head(.) measures the bearing of the path's pursuit point
+                // rather than of the goal: the goal is in view (|θ_goal| ≤ θ_fov) and a
+                // head term pulling toward it would make the robot stop and turn
+                // wherever the path bends away from the straight line to the goal
+                // (see docs/planner.md).
+                s.head = cost::heading(pursuit.unwrap_or(goal), s.end);
+                // A rollout that passes through the goal region reaches the goal: its
+                // end heading no longer matters (else a goal nearer than the horizon's
+                // reach is never driven into, since every rollout overshoots it).
+                if goal_near
+                    && row.iter().any(|&(gx, gy)| {
+                        (v * gx - goal.0).hypot(v * gy - goal.1) <= p.goal_tolerance
+                    })
+                {
+                    s.head = 0.0;
+                }
                 s.obs = cost::obstacle(min_clearance, p.clearance_cap);
                 s.vel = cost::velocity(v, p.limits.v_max);
                 head_r.add(s.head);

@@ -131,6 +131,13 @@ pub struct TaskOptions {
     pub predictive: bool,
     /// Seconds before a failed query is retried.
     pub retry_after: f64,
+    /// Extrapolated points allowed on one VLM answer before asking again.
+    pub max_extrapolations: usize,
+    /// Seconds without `stuck_distance` of progress after which the path is
+    /// dropped and a new one asked for (0 disables).
+    pub stuck_after: f64,
+    /// Metres the robot must cover in `stuck_after` seconds.
+    pub stuck_distance: f64,
 }
 
 impl Default for TaskOptions {
@@ -140,6 +147,9 @@ impl Default for TaskOptions {
             extrapolate: true,
             predictive: false,
             retry_after: 1.0,
+            max_extrapolations: 3,
+            stuck_after: 6.0,
+            stuck_distance: 0.25,
         }
     }
 }
@@ -167,6 +177,8 @@ pub struct ReferenceTask {
     retry_at: f64,
     expected_latency: f64,
     records: Vec<DecisionRecord>,
+    /// Where the robot was, and when, at the start of the current progress window.
+    progress_mark: Option<(f64, Pose2)>,
 }
 
 impl ReferenceTask {
@@ -193,6 +205,7 @@ impl ReferenceTask {
             retry_at: f64::NEG_INFINITY,
             expected_latency: platform.reference.t_query,
             records: Vec::new(),
+            progress_mark: None,
         })
     }
 
@@ -227,7 +240,31 @@ impl ReferenceTask {
             .context(&image.value)
             .map(|c| c.name)
             .unwrap_or_else(|| "unknown".into());
+        if self.stuck(now, pose) && self.in_flight.is_none() && now >= self.retry_at {
+            self.path = None;
+            slots.put_reference(None);
+            self.records.push(DecisionRecord::ExtrapolationRefused {
+                t: now,
+                why: "no progress: path dropped",
+            });
+            return self.start_query(
+                now,
+                QueryReason::Stuck,
+                pose,
+                &scan.value,
+                &image.value,
+                context,
+            );
+        }
         let last = self.path.as_ref().and_then(|p| p.last_point_distance(pose));
+        // A path whose end is within d_row of the goal already leads there.
+        let goal = slots.goal.load().as_deref().map(|g| g.value);
+        let path_reaches_goal = match (self.path.as_ref().and_then(|p| p.points.last()), goal) {
+            (Some(&(x, y)), Some((gx, gy))) => {
+                (x - gx).hypot(y - gy) < self.platform.marking.row_spacing
+            }
+            _ => false,
+        };
         let lead = if self.options.predictive {
             odom.value.v.max(0.0) * self.expected_latency
         } else {
@@ -244,10 +281,11 @@ impl ReferenceTask {
         });
         let reason = match decision {
             Decision::Wait | Decision::Keep => return None,
+            Decision::Extrapolate if path_reaches_goal => return None,
             Decision::Query(reason) => reason,
             Decision::Extrapolate if !self.options.extrapolate => QueryReason::ExtrapolationFailed,
             Decision::Extrapolate => {
-                match self.try_extrapolate(now, pose, &scan.value, &image.value, perception) {
+                match self.try_extrapolate(now, pose, goal, &scan.value, &image.value, perception) {
                     Ok(()) => {
                         slots.put_reference(self.path.clone());
                         return None;
@@ -267,14 +305,25 @@ impl ReferenceTask {
         &mut self,
         now: f64,
         pose: Pose2,
+        goal: Option<(f64, f64)>,
         scan: &convoi_core::scan::LaserScan,
         image: &RgbImage,
         perception: &mut dyn Perception,
     ) -> Result<(), &'static str> {
         let path = self.path.as_ref().ok_or("no path")?;
+        if path.extrapolated >= self.options.max_extrapolations {
+            return Err("extrapolated often enough: ask again");
+        }
         let point = path
             .extrapolate(self.platform.marking.row_spacing)
             .ok_or("empty path")?;
+        // A line that leads away from the goal is not the way there (the crossing,
+        // the turn, the detour lie ahead): ask the VLM instead.
+        if let (Some(g), Some(&last)) = (goal, path.points.last())
+            && (point.0 - g.0).hypot(point.1 - g.1) >= (last.0 - g.0).hypot(last.1 - g.1)
+        {
+            return Err("leads away from the goal");
+        }
         self.builder
             .build(scan, &mut self.map)
             .map_err(|_| "unusable scan")?;
@@ -430,6 +479,31 @@ impl ReferenceTask {
         self.path = Some(path);
         slots.put_reference(self.path.clone());
         self.path.as_ref()
+    }
+
+    /// Whether the robot, following a path, covered less than `stuck_distance`
+    /// in the last `stuck_after` seconds (the window restarts when it moves on).
+    fn stuck(&mut self, now: f64, pose: Pose2) -> bool {
+        let o = self.options;
+        if o.stuck_after <= 0.0 || self.path.is_none() {
+            self.progress_mark = None;
+            return false;
+        }
+        match self.progress_mark {
+            Some((_, p0)) if (pose.x - p0.x).hypot(pose.y - p0.y) >= o.stuck_distance => {
+                self.progress_mark = Some((now, pose));
+                false
+            }
+            Some((t0, _)) if now - t0 >= o.stuck_after => {
+                self.progress_mark = Some((now, pose));
+                true
+            }
+            Some(_) => false,
+            None => {
+                self.progress_mark = Some((now, pose));
+                false
+            }
+        }
     }
 
     fn fail(&mut self, now: f64, id: u64, error: String) {
