@@ -26,13 +26,7 @@ fn marking(c: &mut Criterion) {
         0.0,
     );
     let image = render_corridor(&cam, 1.25, &[((2.0, 0.5), 0.25), ((3.5, -0.6), 0.25)]);
-    let mut builder = GridBuilder::new(GridOptions {
-        n: 200,
-        resolution: 0.05,
-        inflation_radius: 0.25,
-        lidar_extrinsic: Pose2::default(),
-        too_close_is_obstacle: false,
-    });
+    let mut builder = GridBuilder::new(GridOptions::paper(0.25));
     let mut map = builder.new_map();
     builder
         .build(

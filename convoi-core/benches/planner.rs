@@ -14,13 +14,7 @@ fn planner(c: &mut Criterion) {
         Pose2::default(),
         &LidarModel::full_circle(720),
     );
-    let mut builder = GridBuilder::new(GridOptions {
-        n: 200,
-        resolution: 0.05,
-        inflation_radius: 0.25,
-        lidar_extrinsic: Pose2::default(),
-        too_close_is_obstacle: false,
-    });
+    let mut builder = GridBuilder::new(GridOptions::paper(0.25));
     let mut map = builder.new_map();
     builder
         .build(&scan, &mut map)

@@ -19,6 +19,20 @@ pub struct GridOptions {
     pub too_close_is_obstacle: bool,
 }
 
+impl GridOptions {
+    /// The paper's grid (200 × 0.05 m), lidar at the robot centre, −inf dropped,
+    /// obstacles inflated by `inflation_radius`: what the tests and benchmarks use.
+    pub fn paper(inflation_radius: f64) -> Self {
+        Self {
+            n: 200,
+            resolution: 0.05,
+            inflation_radius,
+            lidar_extrinsic: Pose2::default(),
+            too_close_is_obstacle: false,
+        }
+    }
+}
+
 /// Builds O_t from scans: rasterize, distance transform, inflate. After the
 /// first scan of a given beam layout it allocates nothing.
 #[derive(Debug, Clone)]

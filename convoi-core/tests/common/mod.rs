@@ -9,13 +9,7 @@ use convoi_core::synthetic::{LidarModel, Shape, scan};
 
 /// Grid options of the paper: 200 × 0.05 m, inflated by `radius`.
 pub fn options(radius: f64) -> GridOptions {
-    GridOptions {
-        n: 200,
-        resolution: 0.05,
-        inflation_radius: radius,
-        lidar_extrinsic: Pose2::default(),
-        too_close_is_obstacle: false,
-    }
+    GridOptions::paper(radius)
 }
 
 /// O_t seen from `pose` in a world of `shapes`, with a 720-beam lidar.
