@@ -64,18 +64,20 @@ fn convoi_reaches_the_goal_closer_to_the_route_than_dwa() {
 }
 
 #[test]
-fn extrapolation_cuts_queries_on_a_straight_corridor() {
-    let (with, _) = drive("corridor_right", Method::Convoi, annotator());
-    let (without, _) = drive("corridor_right", Method::NoExtrapolation, annotator());
-    assert!(with.reached_goal && without.reached_goal);
-    let saved = 1.0 - with.queries.len() as f64 / without.queries.len() as f64;
-    assert!(
-        saved >= 0.5,
-        "extrapolation saved {:.0} % of the queries ({} vs {})",
-        100.0 * saved,
-        with.queries.len(),
-        without.queries.len()
-    );
+fn extrapolation_cuts_queries_on_a_straight_corridor_and_a_sidewalk() {
+    for name in ["corridor_right", "terrain_mirrored"] {
+        let (with, _) = drive(name, Method::Convoi, annotator());
+        let (without, _) = drive(name, Method::NoExtrapolation, annotator());
+        assert!(with.reached_goal && without.reached_goal);
+        let saved = 1.0 - with.queries.len() as f64 / without.queries.len() as f64;
+        assert!(
+            saved >= 0.5,
+            "{name}: extrapolation saved {:.0} % of the queries ({} vs {})",
+            100.0 * saved,
+            with.queries.len(),
+            without.queries.len()
+        );
+    }
 }
 
 #[test]

@@ -1,0 +1,107 @@
+//! CLIP's image preprocessing (`clip.load(...)[1]`): resize the shorter side to
+//! 224 with Pillow's bicubic, centre crop 224 × 224, RGB, scale to [0, 1],
+//! normalise with CLIP's mean and std, NCHW float32.
+
+use crate::bicubic::resize_rgb8;
+use crate::error::ClipError;
+use image::RgbImage;
+use std::path::Path;
+
+/// CLIP's input side, pixels.
+pub const INPUT_SIZE: usize = 224;
+/// CLIP's per-channel mean (RGB).
+pub const MEAN: [f32; 3] = [0.481_454_66, 0.457_827_5, 0.408_210_73];
+/// CLIP's per-channel standard deviation (RGB).
+pub const STD: [f32; 3] = [0.268_629_54, 0.261_302_58, 0.275_777_11];
+
+/// One preprocessed image: `[1, 3, 224, 224]` float32, channel-major.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PixelValues {
+    /// `3 × 224 × 224` values, channel, row, column.
+    pub data: Vec<f32>,
+}
+
+impl PixelValues {
+    /// The tensor shape, `[1, 3, 224, 224]`.
+    pub const SHAPE: [usize; 4] = [1, 3, INPUT_SIZE, INPUT_SIZE];
+}
+
+/// The resized size for a shorter side of 224, as torchvision's `Resize(224)` computes it.
+pub fn resized_size(width: usize, height: usize) -> (usize, usize) {
+    let s = INPUT_SIZE;
+    if width <= height {
+        (s, (s * height) / width)
+    } else {
+        ((s * width) / height, s)
+    }
+}
+
+/// torchvision's `CenterCrop` offset: `int(round((size - crop) / 2))`, with Python's round-half-to-even.
+fn crop_offset(size: usize) -> usize {
+    let d = size - INPUT_SIZE;
+    let half = d / 2;
+    if d % 2 == 1 && half % 2 == 1 {
+        half + 1
+    } else {
+        half
+    }
+}
+
+/// Preprocess a decoded image.
+pub fn preprocess(img: &RgbImage) -> Result<PixelValues, ClipError> {
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    if w == 0 || h == 0 {
+        return Err(ClipError::EmptyImage {
+            width: img.width(),
+            height: img.height(),
+        });
+    }
+    let (rw, rh) = resized_size(w, h);
+    let resized = resize_rgb8(img.as_raw(), w, h, rw, rh);
+    let (x0, y0) = (crop_offset(rw), crop_offset(rh));
+    let plane = INPUT_SIZE * INPUT_SIZE;
+    let mut data = vec![0f32; 3 * plane];
+    for y in 0..INPUT_SIZE {
+        for x in 0..INPUT_SIZE {
+            let p = ((y0 + y) * rw + x0 + x) * 3;
+            for ch in 0..3 {
+                let v = f32::from(resized[p + ch]) / 255.0;
+                data[ch * plane + y * INPUT_SIZE + x] = (v - MEAN[ch]) / STD[ch];
+            }
+        }
+    }
+    Ok(PixelValues { data })
+}
+
+/// Read an image file (any format the `image` crate was built with), convert to RGB and preprocess it.
+pub fn preprocess_file(path: &Path) -> Result<PixelValues, ClipError> {
+    let img = image::open(path).map_err(|source| ClipError::Image {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    preprocess(&img.to_rgb8())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_and_offsets_follow_torchvision() {
+        assert_eq!(resized_size(450, 655), (224, 326));
+        assert_eq!(resized_size(1280, 720), (398, 224));
+        assert_eq!(crop_offset(326), 51);
+        // (281 - 224) / 2 = 28.5 rounds to 28, (283 - 224) / 2 = 29.5 to 30.
+        assert_eq!(crop_offset(281), 28);
+        assert_eq!(crop_offset(283), 30);
+        assert_eq!(crop_offset(224), 0);
+    }
+
+    #[test]
+    fn empty_image_is_an_error() {
+        assert!(matches!(
+            preprocess(&RgbImage::new(0, 5)),
+            Err(ClipError::EmptyImage { .. })
+        ));
+    }
+}
