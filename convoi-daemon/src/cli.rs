@@ -29,6 +29,8 @@ pub enum Command {
     Vlm(crate::vlm_ask::VlmArgs),
     /// The built-in simulator's tools: `convoi sim render` writes a scenario's camera view and top-down map.
     Sim(SimArgs),
+    /// CLIP by hand: `convoi clip tokenize TEXT`, `convoi clip preprocess IMAGE --npy OUT`.
+    Clip(crate::clip_cmd::ClipArgs),
 }
 
 /// Arguments of `convoi check-config`.

@@ -2,6 +2,7 @@
 
 mod check_config;
 mod cli;
+mod clip_cmd;
 mod compare_paths;
 mod config_file;
 mod demo;
@@ -29,6 +30,7 @@ fn main() -> std::process::ExitCode {
         cli::Command::Eval(args) => report(eval::run(&args)),
         cli::Command::Vlm(args) => report(vlm_ask::run(&args)),
         cli::Command::Sim(args) => report(sim_render::run(&args)),
+        cli::Command::Clip(args) => report(clip_cmd::run(&args)),
     }
 }
 

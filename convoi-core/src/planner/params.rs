@@ -103,7 +103,7 @@ impl Default for PlannerParams {
             horizon: 3.0,
             dt: 0.1,
             control_period: 0.1,
-            theta_fov: 55f64.to_radians(),
+            theta_fov: 100f64.to_radians(),
             clearance_cap: 1.0,
             goal_tolerance: 0.25,
             reference_tolerance: 0.2,

@@ -1,0 +1,80 @@
+//! Finding and loading the ONNX Runtime shared library (`ort` with
+//! `load-dynamic`). ort panics on a missing or too old library, so the path is
+//! checked here first and the loading is guarded.
+
+use crate::error::ClipError;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+/// The oldest ONNX Runtime whose C API this build asks for (ort's API level 17).
+pub const MIN_VERSION: &str = "1.17";
+
+/// Where to look when neither the config nor `ORT_DYLIB_PATH` names the library.
+const USUAL_LOCATIONS: &[&str] = &[
+    "/usr/local/lib/libonnxruntime.so",
+    "/usr/lib/libonnxruntime.so",
+    "/usr/lib/x86_64-linux-gnu/libonnxruntime.so",
+    "/usr/lib/aarch64-linux-gnu/libonnxruntime.so",
+    "/opt/onnxruntime/lib/libonnxruntime.so",
+];
+
+/// The library to load: `configured` if given, else `$ORT_DYLIB_PATH`, else the first usual location that exists.
+pub fn find_library(configured: Option<&Path>) -> Result<PathBuf, ClipError> {
+    let candidate = configured
+        .map(Path::to_path_buf)
+        .or_else(|| std::env::var_os("ORT_DYLIB_PATH").filter(|v| !v.is_empty()).map(PathBuf::from));
+    if let Some(path) = candidate {
+        return if path.is_file() {
+            Ok(path)
+        } else {
+            Err(ClipError::Runtime(format!(
+                "ONNX Runtime library {} does not exist (set [clip] onnxruntime or ORT_DYLIB_PATH to libonnxruntime.so, version {MIN_VERSION} or newer)",
+                path.display()
+            )))
+        };
+    }
+    USUAL_LOCATIONS.iter().map(PathBuf::from).find(|p| p.is_file()).ok_or_else(|| {
+        ClipError::Runtime(format!(
+            "no ONNX Runtime library found: set [clip] onnxruntime or ORT_DYLIB_PATH to libonnxruntime.so (version {MIN_VERSION} or newer; the PyPI onnxruntime wheel ships one in onnxruntime/capi/); looked in {}",
+            USUAL_LOCATIONS.join(", ")
+        ))
+    })
+}
+
+/// The process-wide environment (ort loads one library per process).
+static ENVIRONMENT: OnceLock<Result<(ort::environment::Environment, PathBuf), String>> = OnceLock::new();
+
+/// Load ONNX Runtime from [`find_library`]`(configured)` once per process and return its environment.
+/// A later call with another path gets the first library (ort cannot load two).
+pub fn environment(configured: Option<&Path>) -> Result<&'static ort::environment::Environment, ClipError> {
+    let path = find_library(configured)?;
+    let loaded = ENVIRONMENT.get_or_init(|| {
+        let builder = ort::init_from(&path).map_err(|e| format!("cannot load {}: {e}", path.display()))?;
+        // ort panics when the library's C API is older than it needs: turn that into an error.
+        let built = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| builder.with_name("convoi").build()));
+        match built {
+            Ok(Ok(env)) => Ok((env, path.clone())),
+            Ok(Err(e)) => Err(format!("{}: {e}", path.display())),
+            Err(_) => Err(format!(
+                "{} is not a usable ONNX Runtime (too old? version {MIN_VERSION} or newer is needed)",
+                path.display()
+            )),
+        }
+    });
+    match loaded {
+        Ok((env, _)) => Ok(env),
+        Err(message) => Err(ClipError::Runtime(message.clone())),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn missing_configured_library_is_a_clear_error() {
+        let err = find_library(Some(Path::new("/nonexistent/libonnxruntime.so"))).expect_err("missing file");
+        let text = err.to_string();
+        assert!(text.contains("/nonexistent/libonnxruntime.so") && text.contains("does not exist"), "{text}");
+    }
+}
