@@ -48,13 +48,21 @@ pub fn run(args: &ClipArgs) -> Result<ExitCode> {
         ClipCommand::Tokenize(a) => {
             let tokenizer = Tokenizer::new().context("loading the CLIP tokenizer")?;
             let ids = tokenizer.tokenize(&a.text);
-            println!("{}", serde_json::to_string(&ids).context("encoding the ids")?);
+            println!(
+                "{}",
+                serde_json::to_string(&ids).context("encoding the ids")?
+            );
         }
         ClipCommand::Preprocess(a) => {
-            let pixels = preprocess_file(&a.image).with_context(|| format!("preprocessing {}", a.image.display()))?;
+            let pixels = preprocess_file(&a.image)
+                .with_context(|| format!("preprocessing {}", a.image.display()))?;
             npy::write_f32(&a.npy, &PixelValues::SHAPE, &pixels.data)
                 .with_context(|| format!("writing {}", a.npy.display()))?;
-            eprintln!("wrote {} (float32 {:?})", a.npy.display(), PixelValues::SHAPE);
+            eprintln!(
+                "wrote {} (float32 {:?})",
+                a.npy.display(),
+                PixelValues::SHAPE
+            );
         }
     }
     Ok(ExitCode::SUCCESS)

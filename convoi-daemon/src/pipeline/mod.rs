@@ -4,8 +4,10 @@
 //! - [`slots`]: the newest inputs, lock-free (arc-swap), written by the I/O side.
 //! - [`control`]: the control step — O_t, Q1/Q2 planning, staleness, goal — which
 //!   never waits on anything and allocates nothing after warm-up.
+//! - [`realtime`]: the control step on a wall-clock timer (the robot side).
 //! - [`reference_task`]: when to query the VLM, marking, answers → paths, extrapolation.
 
 pub mod control;
+pub mod realtime;
 pub mod reference_task;
 pub mod slots;

@@ -12,3 +12,5 @@ pub mod tokenizer;
 pub use error::ClipError;
 pub use preprocess::{PixelValues, preprocess, preprocess_file};
 pub use tokenizer::Tokenizer;
+pub mod encoder;
+pub mod runtime;

@@ -20,9 +20,11 @@ const USUAL_LOCATIONS: &[&str] = &[
 
 /// The library to load: `configured` if given, else `$ORT_DYLIB_PATH`, else the first usual location that exists.
 pub fn find_library(configured: Option<&Path>) -> Result<PathBuf, ClipError> {
-    let candidate = configured
-        .map(Path::to_path_buf)
-        .or_else(|| std::env::var_os("ORT_DYLIB_PATH").filter(|v| !v.is_empty()).map(PathBuf::from));
+    let candidate = configured.map(Path::to_path_buf).or_else(|| {
+        std::env::var_os("ORT_DYLIB_PATH")
+            .filter(|v| !v.is_empty())
+            .map(PathBuf::from)
+    });
     if let Some(path) = candidate {
         return if path.is_file() {
             Ok(path)
@@ -42,11 +44,14 @@ pub fn find_library(configured: Option<&Path>) -> Result<PathBuf, ClipError> {
 }
 
 /// The process-wide environment (ort loads one library per process).
-static ENVIRONMENT: OnceLock<Result<(ort::environment::Environment, PathBuf), String>> = OnceLock::new();
+static ENVIRONMENT: OnceLock<Result<(ort::environment::Environment, PathBuf), String>> =
+    OnceLock::new();
 
 /// Load ONNX Runtime from [`find_library`]`(configured)` once per process and return its environment.
 /// A later call with another path gets the first library (ort cannot load two).
-pub fn environment(configured: Option<&Path>) -> Result<&'static ort::environment::Environment, ClipError> {
+pub fn environment(
+    configured: Option<&Path>,
+) -> Result<&'static ort::environment::Environment, ClipError> {
     let path = find_library(configured)?;
     let loaded = ENVIRONMENT.get_or_init(|| {
         let builder = ort::init_from(&path).map_err(|e| format!("cannot load {}: {e}", path.display()))?;
@@ -73,8 +78,12 @@ mod tests {
 
     #[test]
     fn missing_configured_library_is_a_clear_error() {
-        let err = find_library(Some(Path::new("/nonexistent/libonnxruntime.so"))).expect_err("missing file");
+        let err = find_library(Some(Path::new("/nonexistent/libonnxruntime.so")))
+            .expect_err("missing file");
         let text = err.to_string();
-        assert!(text.contains("/nonexistent/libonnxruntime.so") && text.contains("does not exist"), "{text}");
+        assert!(
+            text.contains("/nonexistent/libonnxruntime.so") && text.contains("does not exist"),
+            "{text}"
+        );
     }
 }
