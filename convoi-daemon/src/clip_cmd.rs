@@ -6,7 +6,11 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 use clap::Subcommand;
+use convoi_clip::classify::Classifier;
+use convoi_clip::encoder::{ClipEncoder, EncoderOptions, IoNames};
 use convoi_clip::{PixelValues, Tokenizer, npy, preprocess_file};
+
+use crate::config_file;
 
 /// `convoi clip …`
 #[derive(Debug, clap::Args)]
@@ -23,6 +27,33 @@ pub enum ClipCommand {
     Tokenize(TokenizeArgs),
     /// Preprocess an image as CLIP does and write the [1, 3, 224, 224] float32 tensor as .npy.
     Preprocess(PreprocessArgs),
+    /// Classify an image against the platform's context catalogue: one line per context with p_i.
+    Classify(ClassifyArgs),
+}
+
+/// Arguments of `convoi clip classify`.
+#[derive(Debug, clap::Args)]
+pub struct ClassifyArgs {
+    /// Platform TOML: its context catalogue gives the prompts "This is a picture of {description}".
+    #[arg(long)]
+    pub config: PathBuf,
+    /// The camera image (PNG or JPEG).
+    pub image: PathBuf,
+    /// CLIP vision model (ONNX: pixel_values → image_embeds).
+    #[arg(long)]
+    pub vision_model: PathBuf,
+    /// CLIP text model (ONNX: input_ids[, attention_mask] → text_embeds).
+    #[arg(long)]
+    pub text_model: PathBuf,
+    /// libonnxruntime.so (default: $ORT_DYLIB_PATH, then the usual library locations).
+    #[arg(long)]
+    pub onnxruntime: Option<PathBuf>,
+    /// ONNX Runtime intra-op threads.
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
+    /// Print one JSON object {context: p} instead of the table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Arguments of `convoi clip tokenize`.
@@ -64,6 +95,53 @@ pub fn run(args: &ClipArgs) -> Result<ExitCode> {
                 PixelValues::SHAPE
             );
         }
+        ClipCommand::Classify(a) => classify(a)?,
     }
     Ok(ExitCode::SUCCESS)
+}
+
+fn classify(args: &ClassifyArgs) -> Result<()> {
+    let cfg = config_file::load(&args.config)?;
+    let options = EncoderOptions {
+        vision_model: args.vision_model.clone(),
+        text_model: args.text_model.clone(),
+        onnxruntime: args.onnxruntime.clone(),
+        intra_threads: args.threads,
+        names: IoNames::default(),
+    };
+    let mut encoder = ClipEncoder::load(&options).context("loading the CLIP models")?;
+    let names: Vec<&str> = cfg
+        .catalogue
+        .context
+        .iter()
+        .map(|c| c.name.as_str())
+        .collect();
+    let descriptions: Vec<String> = cfg
+        .catalogue
+        .context
+        .iter()
+        .map(|c| c.description.clone())
+        .collect();
+    let classifier =
+        Classifier::new(&mut encoder, &descriptions).context("embedding the context prompts")?;
+    let pixels = preprocess_file(&args.image)
+        .with_context(|| format!("preprocessing {}", args.image.display()))?;
+    let p = classifier
+        .classify(&mut encoder, &pixels)
+        .context("classifying the image")?;
+    if args.json {
+        let map: serde_json::Map<String, serde_json::Value> = names
+            .iter()
+            .zip(&p)
+            .map(|(n, p)| (n.to_string(), serde_json::json!(p)))
+            .collect();
+        println!("{}", serde_json::Value::Object(map));
+    } else {
+        let width = names.iter().map(|n| n.len()).max().unwrap_or(7).max(7);
+        println!("{:width$}  {:>8}  description", "context", "p");
+        for ((name, prob), d) in names.iter().zip(&p).zip(&descriptions) {
+            println!("{name:width$}  {prob:>8.4}  This is a picture of {d}");
+        }
+    }
+    Ok(())
 }

@@ -75,51 +75,68 @@ fn clip8(acc: i32) -> u8 {
 
 /// Resize an interleaved RGB8 image (`width × height × 3`) to `out_w × out_h` like Pillow's BICUBIC.
 pub fn resize_rgb8(src: &[u8], width: usize, height: usize, out_w: usize, out_h: usize) -> Vec<u8> {
+    resize_crop_rgb8(src, (width, height), (out_w, out_h), (0, 0, out_w, out_h))
+}
+
+/// The `crop = (x0, y0, w, h)` window of [`resize_rgb8`]'s output, computing only
+/// the pixels inside it (each output pixel depends only on its own row and
+/// column weights, so this is exact).
+pub fn resize_crop_rgb8(
+    src: &[u8],
+    (width, height): (usize, usize),
+    (out_w, out_h): (usize, usize),
+    (cx, cy, cw, ch): (usize, usize, usize, usize),
+) -> Vec<u8> {
     let half = 1i32 << (PRECISION_BITS - 1);
-    // Horizontal pass (skipped when the width does not change, as in Pillow).
+    let cols = cx..cx + cw;
+    // Horizontal pass (skipped when the width does not change, as in Pillow), only the crop's columns.
     let horizontal: Vec<u8> = if out_w != width {
         let c = coeffs(width, out_w);
-        let mut out = vec![0u8; out_w * height * 3];
-        for y in 0..height {
+        let mut out = vec![0u8; cw * height * 3];
+        for (y, out_row) in out.chunks_exact_mut(cw * 3).enumerate() {
             let row = &src[y * width * 3..(y + 1) * width * 3];
-            for (xx, &(xmin, count)) in c.bounds.iter().enumerate() {
+            for (o, xx) in out_row.chunks_exact_mut(3).zip(cols.clone()) {
+                let (xmin, count) = c.bounds[xx];
                 let k = &c.weights[xx * c.ksize..xx * c.ksize + count];
+                let px = &row[xmin * 3..(xmin + count) * 3];
                 let mut acc = [half; 3];
-                for (i, &w) in k.iter().enumerate() {
-                    let p = &row[(xmin + i) * 3..(xmin + i) * 3 + 3];
-                    for ch in 0..3 {
-                        acc[ch] += i32::from(p[ch]) * w;
-                    }
+                for (p, &w) in px.chunks_exact(3).zip(k) {
+                    acc[0] += i32::from(p[0]) * w;
+                    acc[1] += i32::from(p[1]) * w;
+                    acc[2] += i32::from(p[2]) * w;
                 }
-                let o = (y * out_w + xx) * 3;
-                for ch in 0..3 {
-                    out[o + ch] = clip8(acc[ch]);
-                }
+                o[0] = clip8(acc[0]);
+                o[1] = clip8(acc[1]);
+                o[2] = clip8(acc[2]);
             }
         }
         out
     } else {
-        src.to_vec()
+        let mut out = Vec::with_capacity(cw * height * 3);
+        for y in 0..height {
+            out.extend_from_slice(&src[(y * width + cx) * 3..(y * width + cx + cw) * 3]);
+        }
+        out
     };
     if out_h == height {
-        return horizontal;
+        return horizontal[cy * cw * 3..(cy + ch) * cw * 3].to_vec();
     }
     let c = coeffs(height, out_h);
-    let mut out = vec![0u8; out_w * out_h * 3];
-    for (yy, &(ymin, count)) in c.bounds.iter().enumerate() {
+    let mut out = vec![0u8; cw * ch * 3];
+    let stride = cw * 3;
+    let mut acc = vec![0i32; stride];
+    for (out_row, yy) in out.chunks_exact_mut(stride).zip(cy..cy + ch) {
+        let (ymin, count) = c.bounds[yy];
         let k = &c.weights[yy * c.ksize..yy * c.ksize + count];
-        for x in 0..out_w {
-            let mut acc = [half; 3];
-            for (i, &w) in k.iter().enumerate() {
-                let o = ((ymin + i) * out_w + x) * 3;
-                for ch in 0..3 {
-                    acc[ch] += i32::from(horizontal[o + ch]) * w;
-                }
+        acc.fill(half);
+        for (i, &w) in k.iter().enumerate() {
+            let row = &horizontal[(ymin + i) * stride..(ymin + i + 1) * stride];
+            for (a, &p) in acc.iter_mut().zip(row) {
+                *a += i32::from(p) * w;
             }
-            let o = (yy * out_w + x) * 3;
-            for ch in 0..3 {
-                out[o + ch] = clip8(acc[ch]);
-            }
+        }
+        for (o, &a) in out_row.iter_mut().zip(&acc) {
+            *o = clip8(a);
         }
     }
     out
@@ -134,6 +151,20 @@ mod tests {
         let src = vec![77u8; 40 * 30 * 3];
         let out = resize_rgb8(&src, 40, 30, 13, 9);
         assert!(out.iter().all(|&v| v == 77));
+    }
+
+    #[test]
+    fn crop_equals_the_window_of_the_full_resize() {
+        let (w, h) = (37, 23);
+        let src: Vec<u8> = (0..w * h * 3).map(|i| ((i * 7919) % 256) as u8).collect();
+        let full = resize_rgb8(&src, w, h, 15, 11);
+        let crop = resize_crop_rgb8(&src, (w, h), (15, 11), (3, 2, 9, 7));
+        for y in 0..7 {
+            assert_eq!(
+                &crop[y * 27..(y + 1) * 27],
+                &full[((y + 2) * 15 + 3) * 3..((y + 2) * 15 + 12) * 3]
+            );
+        }
     }
 
     #[test]

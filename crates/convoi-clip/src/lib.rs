@@ -12,5 +12,6 @@ pub mod tokenizer;
 pub use error::ClipError;
 pub use preprocess::{PixelValues, preprocess, preprocess_file};
 pub use tokenizer::Tokenizer;
+pub mod classify;
 pub mod encoder;
 pub mod runtime;

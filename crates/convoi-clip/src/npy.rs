@@ -95,7 +95,8 @@ mod tests {
     fn round_trip() {
         let data = [1.0f32, -2.5, 3.25, 0.0, 7.0, 8.0];
         let bytes = encode_f32(&[1, 2, 3], &data);
-        assert_eq!(bytes.len() % 64, 24 % 64);
+        // The header is padded to 64 bytes; 6 values of 4 bytes follow.
+        assert_eq!(bytes.len() % 64, 24);
         let (shape, back) = decode_f32(&bytes).expect("valid npy");
         assert_eq!(shape, vec![1, 2, 3]);
         assert_eq!(back, data);

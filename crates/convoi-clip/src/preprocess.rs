@@ -2,7 +2,7 @@
 //! 224 with Pillow's bicubic, centre crop 224 × 224, RGB, scale to [0, 1],
 //! normalise with CLIP's mean and std, NCHW float32.
 
-use crate::bicubic::resize_rgb8;
+use crate::bicubic::resize_crop_rgb8;
 use crate::error::ClipError;
 use image::RgbImage;
 use std::path::Path;
@@ -12,6 +12,7 @@ pub const INPUT_SIZE: usize = 224;
 /// CLIP's per-channel mean (RGB).
 pub const MEAN: [f32; 3] = [0.481_454_66, 0.457_827_5, 0.408_210_73];
 /// CLIP's per-channel standard deviation (RGB).
+#[allow(clippy::excessive_precision)] // CLIP's constants, digit for digit.
 pub const STD: [f32; 3] = [0.268_629_54, 0.261_302_58, 0.275_777_11];
 
 /// One preprocessed image: `[1, 3, 224, 224]` float32, channel-major.
@@ -57,15 +58,21 @@ pub fn preprocess(img: &RgbImage) -> Result<PixelValues, ClipError> {
         });
     }
     let (rw, rh) = resized_size(w, h);
-    let resized = resize_rgb8(img.as_raw(), w, h, rw, rh);
     let (x0, y0) = (crop_offset(rw), crop_offset(rh));
+    // Only the centre crop is computed: 224 × 224 × 3, row-major.
+    let crop = resize_crop_rgb8(
+        img.as_raw(),
+        (w, h),
+        (rw, rh),
+        (x0, y0, INPUT_SIZE, INPUT_SIZE),
+    );
     let plane = INPUT_SIZE * INPUT_SIZE;
     let mut data = vec![0f32; 3 * plane];
     for y in 0..INPUT_SIZE {
         for x in 0..INPUT_SIZE {
-            let p = ((y0 + y) * rw + x0 + x) * 3;
+            let p = (y * INPUT_SIZE + x) * 3;
             for ch in 0..3 {
-                let v = f32::from(resized[p + ch]) / 255.0;
+                let v = f32::from(crop[p + ch]) / 255.0;
                 data[ch * plane + y * INPUT_SIZE + x] = (v - MEAN[ch]) / STD[ch];
             }
         }

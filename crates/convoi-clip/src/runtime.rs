@@ -30,14 +30,14 @@ pub fn find_library(configured: Option<&Path>) -> Result<PathBuf, ClipError> {
             Ok(path)
         } else {
             Err(ClipError::Runtime(format!(
-                "ONNX Runtime library {} does not exist (set [clip] onnxruntime or ORT_DYLIB_PATH to libonnxruntime.so, version {MIN_VERSION} or newer)",
+                "ONNX Runtime library {} does not exist (pass its path or set ORT_DYLIB_PATH to a libonnxruntime.so of version {MIN_VERSION} or newer)",
                 path.display()
             )))
         };
     }
     USUAL_LOCATIONS.iter().map(PathBuf::from).find(|p| p.is_file()).ok_or_else(|| {
         ClipError::Runtime(format!(
-            "no ONNX Runtime library found: set [clip] onnxruntime or ORT_DYLIB_PATH to libonnxruntime.so (version {MIN_VERSION} or newer; the PyPI onnxruntime wheel ships one in onnxruntime/capi/); looked in {}",
+            "no ONNX Runtime library found: pass its path or set ORT_DYLIB_PATH to libonnxruntime.so (version {MIN_VERSION} or newer; the PyPI onnxruntime wheel ships one in onnxruntime/capi/); looked in {}",
             USUAL_LOCATIONS.join(", ")
         ))
     })

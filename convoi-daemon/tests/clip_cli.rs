@@ -1,0 +1,109 @@
+//! `convoi clip tokenize | preprocess | classify` end to end.
+
+use std::path::Path;
+use std::process::Command;
+
+fn convoi() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_convoi"))
+}
+
+fn repo() -> &'static Path {
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+}
+
+#[test]
+fn tokenize_prints_the_ids_as_json() {
+    let out = convoi()
+        .args(["clip", "tokenize", "This is a picture of a corridor"])
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        String::from_utf8_lossy(&out.stdout).trim(),
+        "[49406,589,533,320,1674,539,320,20592,49407]"
+    );
+}
+
+#[test]
+fn preprocess_writes_an_npy_tensor() {
+    let dir = std::env::temp_dir().join(format!("convoi-clip-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let npy = dir.join("kafka.npy");
+    let image = repo().join("crates/convoi-clip/tests/fixtures/franz-kafka.jpg");
+    let out = convoi()
+        .arg("clip")
+        .arg("preprocess")
+        .arg(&image)
+        .arg("--npy")
+        .arg(&npy)
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let bytes = std::fs::read(&npy).expect("npy written");
+    let (shape, data) = convoi_clip::npy::decode_f32(&bytes).expect("valid npy");
+    assert_eq!(shape, vec![1, 3, 224, 224]);
+    assert_eq!(data.len(), 3 * 224 * 224);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn classify_prints_one_probability_per_context() {
+    let Some(models) = std::env::var_os("CONVOI_CLIP_TEST_MODELS") else {
+        eprintln!("CONVOI_CLIP_TEST_MODELS is not set (scripts/test-all sets it): not run");
+        return;
+    };
+    let models = Path::new(&models);
+    let out = convoi()
+        .args(["clip", "classify", "--json", "--config"])
+        .arg(repo().join("config/turtlebot2.toml"))
+        .arg(repo().join("crates/convoi-clip/tests/fixtures/franz-kafka.jpg"))
+        .arg("--vision-model")
+        .arg(models.join("vision.onnx"))
+        .arg("--text-model")
+        .arg(models.join("text.onnx"))
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let map = v.as_object().expect("object");
+    assert_eq!(map.len(), 5);
+    // The tiny text model knows only "red", "green", "blue": every context prompt embeds to zero → uniform.
+    for p in map.values() {
+        assert!((p.as_f64().expect("number") - 0.2).abs() < 1e-6, "{v}");
+    }
+}
+
+#[test]
+fn classify_without_onnxruntime_is_a_clear_error() {
+    let out = convoi()
+        .env("ORT_DYLIB_PATH", "/nonexistent/libonnxruntime.so")
+        .args(["clip", "classify", "--config"])
+        .arg(repo().join("config/turtlebot2.toml"))
+        .arg(repo().join("crates/convoi-clip/tests/fixtures/franz-kafka.jpg"))
+        .args([
+            "--vision-model",
+            "/nonexistent/v.onnx",
+            "--text-model",
+            "/nonexistent/t.onnx",
+        ])
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("does not exist") || err.contains("v.onnx"),
+        "{err}"
+    );
+}

@@ -1,0 +1,18 @@
+# Sourced by scripts/test-all: ONNX Runtime from the PyPI wheel and the tiny
+# CLIP test models, in .venv/ and target/clip-test-models/ (both git-ignored).
+# Idempotent: does nothing that is already done. Exports ORT_DYLIB_PATH and
+# CONVOI_CLIP_TEST_MODELS for the convoi-clip tests.
+CLIP_PIP_PACKAGES="onnxruntime==1.22.1 onnx==1.18.0 numpy==2.2.6"
+CLIP_STAMP=.venv/.convoi-clip-packages
+if [ "$(cat "$CLIP_STAMP" 2>/dev/null)" != "$CLIP_PIP_PACKAGES" ]; then
+    [ -x .venv/bin/python ] || python3 -m venv .venv
+    # shellcheck disable=SC2086
+    .venv/bin/python -m pip install --quiet --disable-pip-version-check $CLIP_PIP_PACKAGES
+    echo "$CLIP_PIP_PACKAGES" > "$CLIP_STAMP"
+fi
+ORT_DYLIB_PATH="$(ls "$PWD"/.venv/lib/python3*/site-packages/onnxruntime/capi/libonnxruntime.so.1.* | head -n 1)"
+export ORT_DYLIB_PATH
+export CONVOI_CLIP_TEST_MODELS="$PWD/target/clip-test-models"
+if [ ! -f "$CONVOI_CLIP_TEST_MODELS/text.onnx" ] || [ models/gen_test_models.py -nt "$CONVOI_CLIP_TEST_MODELS/text.onnx" ]; then
+    .venv/bin/python models/gen_test_models.py "$CONVOI_CLIP_TEST_MODELS"
+fi
