@@ -218,7 +218,7 @@ mod tests {
         assert!(is_loopback("http://localhost:11434/v1"));
         assert!(is_loopback("http://[::1]:8080"));
         assert!(!is_loopback("https://api.openai.com/v1"));
-        assert!(!is_loopback("http://10.0.0.5:8000/v1"));
+        assert!(!is_loopback("http://192.0.2.5:8000/v1")); // TEST-NET-1, never contacted
     }
 
     #[test]
