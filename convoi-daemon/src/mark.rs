@@ -3,7 +3,7 @@
 
 use crate::cli::MarkArgs;
 use crate::config_file;
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use convoi_core::grid::GridBuilder;
 use convoi_core::marking::{DropReason, LabelStyle, MarkingParams, mark};
 use convoi_core::scan::{LaserScan, quote_non_finite_json};
@@ -21,27 +21,18 @@ pub fn run(args: &MarkArgs) -> Result<ExitCode> {
     // The homography is calibrated for the configured image size; a resized
     // image (same aspect ratio) gets it scaled, anything else is an error.
     let cam = &platform.camera;
-    let mut homography = cam
+    let homography = cam
         .homography()
-        .context("[camera] gives no usable ground homography")?;
-    if (w, h) != (cam.width, cam.height) {
-        let (sx, sy) = (w as f64 / cam.width as f64, h as f64 / cam.height as f64);
-        if (sx - sy).abs() > 0.01 * sx {
-            bail!(
-                "{} is {w}×{h} but [camera] is calibrated for {}×{}: a different aspect ratio \
-                 needs its own calibration",
+        .context("[camera] gives no usable ground homography")?
+        .for_image_size((cam.width, cam.height), (w, h))
+        .with_context(|| {
+            format!(
+                "{} ({w}×{h}, [camera] {}×{})",
                 args.image.display(),
                 cam.width,
                 cam.height
-            );
-        }
-        tracing::info!(
-            "image is {w}×{h}, camera calibrated at {}×{}: scaling the homography by {sx:.3}",
-            cam.width,
-            cam.height
-        );
-        homography = homography.scaled(sx, sy)?;
-    }
+            )
+        })?;
 
     let text = std::fs::read_to_string(&args.scan)
         .with_context(|| format!("cannot read scan {}", args.scan.display()))?;

@@ -22,6 +22,17 @@ pub enum HomographyError {
     /// A coefficient is NaN or infinite.
     #[error("the homography has a coefficient that is not finite")]
     NotFinite,
+    /// The image is not a resized copy of the calibrated one.
+    #[error(
+        "the image is {image:?} pixels but the camera is calibrated for {calibrated:?}: \
+         a different aspect ratio needs its own calibration"
+    )]
+    AspectRatio {
+        /// Width and height of the image.
+        image: (u32, u32),
+        /// Width and height the homography was calibrated for.
+        calibrated: (u32, u32),
+    },
 }
 
 /// Ground plane (robot frame, metres) ↔ image (pixels).
@@ -62,6 +73,25 @@ impl GroundHomography {
     /// The same homography for the image resized by `sx` across and `sy` down.
     pub fn scaled(&self, sx: f64, sy: f64) -> Result<Self, HomographyError> {
         Self::from_matrix(Matrix3::new(sx, 0.0, 0.0, 0.0, sy, 0.0, 0.0, 0.0, 1.0) * self.h)
+    }
+
+    /// The homography for an image of size `image`, when this one was
+    /// calibrated at `calibrated`: itself for the same size, scaled for a
+    /// resized copy (same aspect ratio within 1 %), an error otherwise.
+    pub fn for_image_size(
+        &self,
+        calibrated: (u32, u32),
+        image: (u32, u32),
+    ) -> Result<Self, HomographyError> {
+        if image == calibrated {
+            return Ok(*self);
+        }
+        let sx = image.0 as f64 / calibrated.0.max(1) as f64;
+        let sy = image.1 as f64 / calibrated.1.max(1) as f64;
+        if (sx - sy).abs() > 0.01 * sx {
+            return Err(HomographyError::AspectRatio { image, calibrated });
+        }
+        self.scaled(sx, sy)
     }
 
     /// The matrix T^RGB_O.
@@ -125,6 +155,18 @@ mod tests {
         let h = GroundHomography::from_camera(&cam).unwrap();
         // The same matrix, given explicitly (scaled: homographies are up to scale), agrees.
         let explicit = GroundHomography::from_matrix(h.matrix() * 3.0).unwrap();
+        // A half-size image gets half the pixel coordinates; another aspect ratio is refused.
+        let half = h.for_image_size((640, 480), (320, 240)).unwrap();
+        let (p, q) = (
+            h.to_pixel(3.0, 0.5).unwrap(),
+            half.to_pixel(3.0, 0.5).unwrap(),
+        );
+        assert!((p.0 / 2.0 - q.0).abs() < 1e-9 && (p.1 / 2.0 - q.1).abs() < 1e-9);
+        assert_eq!(h.for_image_size((640, 480), (640, 480)), Ok(h));
+        assert!(matches!(
+            h.for_image_size((640, 480), (300, 300)),
+            Err(HomographyError::AspectRatio { .. })
+        ));
         let (a, b) = (
             h.to_pixel(3.0, 0.5).unwrap(),
             explicit.to_pixel(3.0, 0.5).unwrap(),

@@ -118,13 +118,6 @@ pub fn carrot(target: (f64, f64), direction: f64, lookahead: f64) -> (f64, f64) 
     (target.0 + t * c, target.1 + t * s)
 }
 
-/// head(v, ω) while following a reference path: how far the rollout's end
-/// heading is from the path's direction, in [0, π] (Nav2's path-align idea).
-#[inline]
-pub fn path_heading(direction: f64, end_heading: f64) -> f64 {
-    wrap_angle(direction - end_heading).abs()
-}
-
 /// Running sum of one cost term, for normalising each sample's share of it
 /// over V_r (Fox et al.'s "normalised to [0, 1]", as DWA implementations
 /// commonly do it: a term whose values barely differ across the window

@@ -382,10 +382,14 @@ impl ReferenceTask {
             column_spacing: self.platform.marking.column_spacing,
             mmvm: self.options.mmvm,
         };
-        let homography = match scaled_homography(&self.homography, &self.platform, image) {
+        let cam = &self.platform.camera;
+        let homography = match self
+            .homography
+            .for_image_size((cam.width, cam.height), image.dimensions())
+        {
             Ok(h) => h,
             Err(e) => {
-                self.fail(now, 0, e);
+                self.fail(now, 0, e.to_string());
                 return None;
             }
         };
@@ -511,25 +515,4 @@ impl ReferenceTask {
         self.records
             .push(DecisionRecord::Failure { t: now, id, error });
     }
-}
-
-/// The homography for an image that may be a resized copy of the calibrated size.
-fn scaled_homography(
-    h: &GroundHomography,
-    platform: &PlatformConfig,
-    image: &RgbImage,
-) -> Result<GroundHomography, String> {
-    let (w, hh) = image.dimensions();
-    let cam = &platform.camera;
-    if (w, hh) == (cam.width, cam.height) {
-        return Ok(*h);
-    }
-    let (sx, sy) = (w as f64 / cam.width as f64, hh as f64 / cam.height as f64);
-    if (sx - sy).abs() > 0.01 * sx {
-        return Err(format!(
-            "the image is {w}×{hh} but [camera] is calibrated for {}×{}",
-            cam.width, cam.height
-        ));
-    }
-    h.scaled(sx, sy).map_err(|e| e.to_string())
 }
