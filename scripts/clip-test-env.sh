@@ -13,6 +13,6 @@ fi
 ORT_DYLIB_PATH="$(ls "$PWD"/.venv/lib/python3*/site-packages/onnxruntime/capi/libonnxruntime.so.1.* | head -n 1)"
 export ORT_DYLIB_PATH
 export CONVOI_CLIP_TEST_MODELS="$PWD/target/clip-test-models"
-if [ ! -f "$CONVOI_CLIP_TEST_MODELS/text.onnx" ] || [ models/gen_test_models.py -nt "$CONVOI_CLIP_TEST_MODELS/text.onnx" ]; then
+if [ ! -f "$CONVOI_CLIP_TEST_MODELS/model.onnx" ] || [ models/gen_test_models.py -nt "$CONVOI_CLIP_TEST_MODELS/model.onnx" ]; then
     .venv/bin/python models/gen_test_models.py "$CONVOI_CLIP_TEST_MODELS"
 fi

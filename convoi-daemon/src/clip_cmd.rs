@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use clap::Subcommand;
 use convoi_clip::classify::Classifier;
-use convoi_clip::encoder::{ClipEncoder, EncoderOptions, IoNames};
+use convoi_clip::encoder::{ClipEncoder, EncoderOptions, IoNames, ModelFiles};
 use convoi_clip::{PixelValues, Tokenizer, npy, preprocess_file};
 
 use crate::config_file;
@@ -39,12 +39,16 @@ pub struct ClassifyArgs {
     pub config: PathBuf,
     /// The camera image (PNG or JPEG).
     pub image: PathBuf,
-    /// CLIP vision model (ONNX: pixel_values → image_embeds).
-    #[arg(long)]
-    pub vision_model: PathBuf,
-    /// CLIP text model (ONNX: input_ids[, attention_mask] → text_embeds).
-    #[arg(long)]
-    pub text_model: PathBuf,
+    /// CLIP vision model (ONNX: pixel_values → image_embeds); with --text-model.
+    #[arg(long, requires = "text_model", conflicts_with = "model")]
+    pub vision_model: Option<PathBuf>,
+    /// CLIP text model (ONNX: input_ids[, attention_mask] → text_embeds); with --vision-model.
+    #[arg(long, requires = "vision_model", conflicts_with = "model")]
+    pub text_model: Option<PathBuf>,
+    /// Combined CLIP model (ONNX: input_ids, pixel_values, attention_mask → text_embeds, image_embeds),
+    /// instead of --vision-model and --text-model.
+    #[arg(long, required_unless_present = "vision_model")]
+    pub model: Option<PathBuf>,
     /// libonnxruntime.so (default: $ORT_DYLIB_PATH, then the usual library locations).
     #[arg(long)]
     pub onnxruntime: Option<PathBuf>,
@@ -102,9 +106,18 @@ pub fn run(args: &ClipArgs) -> Result<ExitCode> {
 
 fn classify(args: &ClassifyArgs) -> Result<()> {
     let cfg = config_file::load(&args.config)?;
+    let models = match (&args.model, &args.vision_model, &args.text_model) {
+        (Some(model), _, _) => ModelFiles::Combined {
+            model: model.clone(),
+        },
+        (None, Some(vision), Some(text)) => ModelFiles::Separate {
+            vision: vision.clone(),
+            text: text.clone(),
+        },
+        _ => anyhow::bail!("give --model, or --vision-model and --text-model"),
+    };
     let options = EncoderOptions {
-        vision_model: args.vision_model.clone(),
-        text_model: args.text_model.clone(),
+        models,
         onnxruntime: args.onnxruntime.clone(),
         intra_threads: args.threads,
         names: IoNames::default(),

@@ -86,6 +86,29 @@ fn classify_prints_one_probability_per_context() {
 }
 
 #[test]
+fn classify_with_the_combined_model() {
+    let Some(models) = std::env::var_os("CONVOI_CLIP_TEST_MODELS") else {
+        eprintln!("CONVOI_CLIP_TEST_MODELS is not set (scripts/test-all sets it): not run");
+        return;
+    };
+    let out = convoi()
+        .args(["clip", "classify", "--json", "--config"])
+        .arg(repo().join("config/turtlebot2.toml"))
+        .arg(repo().join("crates/convoi-clip/tests/fixtures/franz-kafka.jpg"))
+        .arg("--model")
+        .arg(Path::new(&models).join("model.onnx"))
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(v.as_object().expect("object").len(), 5, "{v}");
+}
+
+#[test]
 fn classify_without_onnxruntime_is_a_clear_error() {
     let out = convoi()
         .env("ORT_DYLIB_PATH", "/nonexistent/libonnxruntime.so")
