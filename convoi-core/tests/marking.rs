@@ -65,6 +65,45 @@ fn homography_round_trips_within_a_centimetre_at_five_metres() {
 }
 
 #[test]
+fn a_passage_narrower_than_the_column_spacing_still_gets_numbers() {
+    // A 1.4 m passage, free (after 0.25 m inflation) only for |y| < 0.45: the
+    // lattice points at y = ±1 m lie in the walls.
+    let walls = [
+        Shape::Segment {
+            a: (0.5, 0.7),
+            b: (12.0, 0.7),
+        },
+        Shape::Segment {
+            a: (0.5, -0.7),
+            b: (12.0, -0.7),
+        },
+    ];
+    let map = grid(&walls);
+    let h = GroundHomography::from_camera(&zed(10.0, 0.5)).unwrap();
+    let params = MarkingParams::default();
+    let table = place_markers(&map, &h, (1280, 720), &params, &LabelStyle::default());
+    for row in 1..=2 {
+        let in_row: Vec<_> = table.markers.iter().filter(|m| m.row == row).collect();
+        assert!(!in_row.is_empty(), "row {row}: {:#?}", table.dropped);
+        for m in in_row {
+            // Moved sideways inside its own column band onto a free, visible point.
+            let lattice_y = (3.5 - m.column as f64) * params.column_spacing;
+            assert!((m.point.1 - lattice_y).abs() < 0.5 * params.column_spacing);
+            assert!(m.point.1.abs() < 0.45, "{m:?}");
+            assert_eq!(m.point.0, row as f64 * params.row_spacing);
+            assert!(map.is_free(m.point.0, m.point.1), "{m:?}");
+        }
+    }
+    // The lattice points at ±3 m and ±5 m cannot move into the passage.
+    assert!(
+        table
+            .dropped
+            .iter()
+            .all(|d| matches!(d.reason, DropReason::Blocked { .. }) || d.row == 3)
+    );
+}
+
+#[test]
 fn a_wall_blocks_the_candidates_behind_it() {
     let wall = [Shape::Segment {
         a: (4.0, -6.0),

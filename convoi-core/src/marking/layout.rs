@@ -10,6 +10,25 @@ use crate::grid::LocalMap;
 /// Label sizes tried, as fractions of the style's size, before a label is dropped.
 const SHRINK: [f64; 3] = [1.0, 0.8, 0.65];
 
+/// The point nearest `point` on its row (same x, lateral offset below half the
+/// column spacing, searched one grid cell at a time, nearest first) that the
+/// robot can see, or `None`. A lattice point that lands on an obstacle or
+/// behind a post moves sideways onto the free cells of its own column band, so
+/// a passage narrower than the column spacing (a gap beside a barricade, a
+/// door) still gets a number; its neighbours' bands do not overlap it.
+fn snap_along_row(map: &LocalMap, point: (f64, f64), column_spacing: f64) -> Option<(f64, f64)> {
+    let step = map.geometry().resolution();
+    let max_k = ((0.5 * column_spacing / step).ceil() as usize).saturating_sub(1);
+    (1..=max_k).find_map(|k| {
+        // Ties go toward the robot's heading line.
+        let d = k as f64 * step * if point.1 > 0.0 { 1.0 } else { -1.0 };
+        [point.1 - d, point.1 + d]
+            .into_iter()
+            .map(|y| (point.0, y))
+            .find(|&(x, y)| !matches!(line_of_sight(map, x, y), Sight::Blocked { .. }))
+    })
+}
+
 /// Builds the marker table for an image of `image_size`: line of sight on
 /// `map` (unless the ablation turns MMVM off), projection, left-to-right
 /// row-by-row order, labels that never overlap, numbers from 1.
@@ -30,15 +49,20 @@ pub fn place_markers(
     };
     // Check and project every candidate.
     let mut visible: Vec<(Candidate, (f64, f64), bool)> = Vec::new();
-    for c in candidates(params) {
+    for mut c in candidates(params) {
+        if params.mmvm
+            && let Sight::Blocked { cell } = line_of_sight(map, c.point.0, c.point.1)
+        {
+            match snap_along_row(map, c.point, params.column_spacing) {
+                Some(point) => c.point = point,
+                None => {
+                    dropped.push(drop(&c, DropReason::Blocked { cell }));
+                    continue;
+                }
+            }
+        }
         let (x, y) = c.point;
         let beyond = map.geometry().cell_of(x, y).is_none();
-        if params.mmvm
-            && let Sight::Blocked { cell } = line_of_sight(map, x, y)
-        {
-            dropped.push(drop(&c, DropReason::Blocked { cell }));
-            continue;
-        }
         let Some((u, v)) = homography.to_pixel(x, y) else {
             dropped.push(drop(&c, DropReason::BehindCamera));
             continue;
