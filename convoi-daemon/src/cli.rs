@@ -31,6 +31,8 @@ pub enum Command {
     Sim(SimArgs),
     /// CLIP by hand: `convoi clip tokenize TEXT`, `convoi clip preprocess IMAGE --npy OUT`.
     Clip(crate::clip_cmd::ClipArgs),
+    /// Model downloads: `convoi models fetch [NAME...]` (resumes, verifies size and sha256), `convoi models list`.
+    Models(crate::models_cmd::ModelsArgs),
 }
 
 /// Arguments of `convoi check-config`.

@@ -8,6 +8,7 @@ mod config_file;
 mod demo;
 mod eval;
 mod mark;
+mod models_cmd;
 mod sim_render;
 mod vlm_ask;
 
@@ -31,6 +32,7 @@ fn main() -> std::process::ExitCode {
         cli::Command::Vlm(args) => report(vlm_ask::run(&args)),
         cli::Command::Sim(args) => report(sim_render::run(&args)),
         cli::Command::Clip(args) => report(clip_cmd::run(&args)),
+        cli::Command::Models(args) => report(models_cmd::run(&args)),
     }
 }
 
