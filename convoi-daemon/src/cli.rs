@@ -101,6 +101,12 @@ pub struct DemoArgs {
     /// Start queries early so that answers arrive before the path runs out.
     #[arg(long)]
     pub predictive: bool,
+    /// Use the ground-truth annotator (a stand-in) even when [vlm] providers are configured.
+    #[arg(long)]
+    pub annotator: bool,
+    /// Give up a run after this many sim seconds.
+    #[arg(long, default_value_t = 120.0)]
+    pub timeout: f64,
 }
 
 /// Arguments of `convoi eval`.
@@ -121,6 +127,13 @@ pub struct EvalArgs {
     /// Where to write eval.md, eval.json, eval.csv.
     #[arg(long, default_value = "convoi-eval")]
     pub out: PathBuf,
+    /// Start queries early so that answers arrive before the path runs out.
+    #[arg(long)]
+    pub predictive: bool,
+    /// Ask the [vlm] providers of this platform file instead of the ground-truth
+    /// annotator (runs in real time while a query is in flight).
+    #[arg(long)]
+    pub vlm: Option<PathBuf>,
 }
 
 /// Arguments of `convoi sim`.

@@ -7,7 +7,7 @@ use crate::config_file;
 use anyhow::{Context, Result, anyhow};
 use convoi_daemon::report::plot::{Series, plot_trajectories};
 use convoi_daemon::simulation::{
-    self, Method, Oracle, RunMetrics, RunOptions, RunResult, summarize,
+    self, LiveVlm, Method, Oracle, RunMetrics, RunOptions, RunResult, summarize,
 };
 use convoi_sim::{Annotator, Scenario};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -36,6 +36,13 @@ pub fn find_scenario(name: &str) -> Result<Scenario> {
     ))
 }
 
+/// The `[vlm]` providers, ready to answer the simulator's queries (fails
+/// when a key is missing; the error names where it was looked for).
+pub fn live_vlm(vlm: &convoi_core::config::VlmSection) -> Result<LiveVlm> {
+    let client = convoi_vlm::VlmClient::from_config(vlm).context("setting up [vlm]")?;
+    LiveVlm::new(client).context("cannot start the VLM's async runtime")
+}
+
 /// Runs the demo.
 pub fn run(args: &DemoArgs) -> Result<ExitCode> {
     let scenario = find_scenario(args.scenario.as_deref().unwrap_or(DEFAULT_SCENARIO))?;
@@ -57,29 +64,52 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
             )
         }
     };
-    let oracle = Oracle::Annotator(Annotator::new(
-        args.latency.unwrap_or(platform.reference.t_query),
-    ));
+    let stand_in = || {
+        Oracle::Annotator(Annotator::new(
+            args.latency.unwrap_or(platform.reference.t_query),
+        ))
+    };
+    // A configured provider whose key is at hand answers; else the stand-in, saying why.
+    let (oracle, why) = if platform.vlm.provider.is_empty() {
+        (
+            stand_in(),
+            Some("no [vlm] provider is configured".to_string()),
+        )
+    } else if args.annotator {
+        (stand_in(), Some("--annotator was given".to_string()))
+    } else {
+        match live_vlm(&platform.vlm) {
+            Ok(vlm) => (Oracle::Vlm(vlm), None),
+            Err(e) => (
+                stand_in(),
+                Some(format!("the configured VLM cannot be used: {e:#}")),
+            ),
+        }
+    };
     println!(
         "convoi demo: scenario {} ({:?}), platform {platform_name}",
         scenario.name(),
         scenario.family()
     );
     println!("VLM: {}", oracle.describe());
-    if !platform.vlm.provider.is_empty() {
-        println!(
-            "note: [vlm] lists {} provider(s); the simulator does not call them yet, so the demo uses the annotator",
-            platform.vlm.provider.len()
-        );
+    if let Some(why) = why {
+        println!("note: using the stand-in because {why}");
     }
     println!("context detection: the scenario's ground truth (a stand-in for CLIP)");
     let out = &args.out;
     std::fs::create_dir_all(out.join("queries"))
         .with_context(|| format!("cannot create {}", out.display()))?;
 
+    if !(args.timeout > 0.0 && args.timeout.is_finite()) {
+        return Err(anyhow!(
+            "--timeout must be a positive number of seconds, not {}",
+            args.timeout
+        ));
+    }
     let options = RunOptions {
         seed: args.seed,
         predictive: args.predictive,
+        timeout: args.timeout,
         ..RunOptions::new(oracle)
     };
     let bar = ProgressBar::new((2.0 * options.timeout) as u64);

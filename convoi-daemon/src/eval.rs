@@ -2,6 +2,7 @@
 //! shaped like the paper's Table I and Table II, as CSV, JSON and Markdown.
 
 use crate::cli::EvalArgs;
+use crate::config_file;
 use crate::demo::{find_scenario, metrics_markdown};
 use anyhow::{Context, Result, anyhow};
 use convoi_daemon::simulation::{self, Method, Oracle, RunMetrics, RunOptions, summarize};
@@ -31,11 +32,27 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode> {
     };
     let catalogue = simulation::catalogue().map_err(|e| anyhow!(e))?;
     let total = (scenarios.len() * methods.len() * args.seeds as usize) as u64;
+    let oracle = match &args.vlm {
+        Some(path) => {
+            let loaded = config_file::load(path)?;
+            Oracle::Vlm(
+                crate::demo::live_vlm(&loaded.platform.vlm)
+                    .with_context(|| format!("in {}", path.display()))?,
+            )
+        }
+        None => Oracle::Annotator(Annotator::new(args.latency)),
+    };
     println!(
-        "convoi eval: {} scenarios × {} methods × {} seeds; VLM: ground-truth annotator (a stand-in for the VLM); context: scenario ground truth (a stand-in for CLIP)",
+        "convoi eval: {} scenarios × {} methods × {} seeds{}; VLM: {}; context: scenario ground truth (a stand-in for CLIP)",
         scenarios.len(),
         methods.len(),
-        args.seeds
+        args.seeds,
+        if args.predictive {
+            ", predictive queries"
+        } else {
+            ""
+        },
+        oracle.describe()
     );
     let bar = ProgressBar::new(total);
     bar.set_style(
@@ -52,7 +69,8 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode> {
                 bar.set_message(format!("{} / {method} / seed {seed}", scenario.name()));
                 let options = RunOptions {
                     seed,
-                    ..RunOptions::new(Oracle::Annotator(Annotator::new(args.latency)))
+                    predictive: args.predictive,
+                    ..RunOptions::new(oracle.clone())
                 };
                 let r = simulation::run(
                     scenario,

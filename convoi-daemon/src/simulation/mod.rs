@@ -7,12 +7,14 @@
 
 mod embedded;
 mod generic_annotator;
+mod live_vlm;
 mod method;
 mod perception;
 mod run;
 mod summary;
 
 pub use embedded::{catalogue, platform_for};
+pub use live_vlm::LiveVlm;
 pub use method::Method;
 pub use perception::SimPerception;
 pub use run::{Oracle, QueryLog, RunOptions, RunResult, run};

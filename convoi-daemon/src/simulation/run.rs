@@ -9,10 +9,12 @@ use convoi_core::frames::Pose2;
 use convoi_core::marking::MarkerTable;
 use convoi_core::planner::PlanOutcome;
 use convoi_sim::{Annotator, Scenario, SimOptions, World};
+use convoi_vlm::prompt::prompt_for;
 use image::RgbImage;
 use nalgebra::Point2;
 use std::sync::Arc;
-use std::time::Instant;
+use std::sync::mpsc::{Receiver, TryRecvError};
+use std::time::{Duration, Instant};
 
 /// Who answers the reference-path queries in a simulated run.
 #[derive(Debug, Clone)]
@@ -25,6 +27,10 @@ pub enum Oracle {
         /// Sim seconds until the failure is reported.
         latency: f64,
     },
+    /// The configured VLM providers over HTTP. While a query is in flight
+    /// the simulation runs in real time, so the robot drives on for as long
+    /// as the provider really takes.
+    Vlm(super::LiveVlm),
 }
 
 impl Oracle {
@@ -36,6 +42,7 @@ impl Oracle {
                 a.latency()
             ),
             Oracle::AlwaysFails { .. } => "a VLM that always fails (test stand-in)".into(),
+            Oracle::Vlm(v) => format!("the configured VLM: {}", v.describe()),
         }
     }
 }
@@ -134,9 +141,52 @@ pub struct RunResult {
 }
 
 struct Pending {
-    at: f64,
     id: u64,
-    answer: Result<Vec<u32>, String>,
+    answer: PendingAnswer,
+}
+
+/// An answer on its way.
+enum PendingAnswer {
+    /// A stand-in's answer, due at sim time `at`.
+    Due {
+        at: f64,
+        answer: Result<Vec<u32>, String>,
+    },
+    /// A real VLM's answer, whenever it comes; sent at sim time `sent` and
+    /// wall-clock time `wall`.
+    Live {
+        rx: Receiver<Result<Vec<u32>, String>>,
+        sent: f64,
+        wall: Instant,
+    },
+}
+
+impl Pending {
+    /// The answer if it is due at sim time `t`.
+    fn take_due(&mut self, t: f64) -> Option<Result<Vec<u32>, String>> {
+        match &mut self.answer {
+            PendingAnswer::Due { at, answer } if *at <= t + 1e-9 => Some(answer.clone()),
+            PendingAnswer::Due { .. } => None,
+            PendingAnswer::Live { rx, .. } => match rx.try_recv() {
+                Ok(a) => Some(a),
+                Err(TryRecvError::Empty) => None,
+                Err(TryRecvError::Disconnected) => {
+                    Some(Err("the VLM task ended without an answer".into()))
+                }
+            },
+        }
+    }
+
+    /// How far sim time has run ahead of the wall clock since a live query
+    /// was sent (zero for stand-ins).
+    fn lead(&self, t: f64) -> Duration {
+        match &self.answer {
+            PendingAnswer::Live { sent, wall, .. } => {
+                Duration::from_secs_f64((t - sent).max(0.0)).saturating_sub(wall.elapsed())
+            }
+            PendingAnswer::Due { .. } => Duration::ZERO,
+        }
+    }
 }
 
 /// Drives `scenario` with `method` until the goal or the timeout.
@@ -222,7 +272,8 @@ pub fn run(
             let request = task.tick(t, &slots, &mut SimPerception { world: &world });
             if let Some(req) = request {
                 let capture_world = world.robot_pose();
-                let (at, answer) = match &options.oracle {
+                let due = |at: f64, answer| PendingAnswer::Due { at, answer };
+                let answer = match &options.oracle {
                     Oracle::Annotator(a) => {
                         let numbers = if method == Method::NoCbp {
                             super::generic_annotator::answer_without_context(
@@ -239,12 +290,24 @@ pub fn run(
                         } else {
                             Ok(numbers)
                         };
-                        (t + a.latency(), answer)
+                        due(t + a.latency(), answer)
                     }
-                    Oracle::AlwaysFails { latency } => (
+                    Oracle::AlwaysFails { latency } => due(
                         t + latency,
                         Err("the VLM failed (test stand-in)".to_string()),
                     ),
+                    Oracle::Vlm(vlm) => {
+                        let markers = req.table.len() as u32;
+                        let no_cbp = method == Method::NoCbp || platform.vlm.no_cbp;
+                        match prompt_for(catalogue, Some(&req.context), no_cbp, markers) {
+                            Ok(prompt) => PendingAnswer::Live {
+                                rx: vlm.ask(&req.jpeg, prompt, markers),
+                                sent: t,
+                                wall: Instant::now(),
+                            },
+                            Err(e) => due(t, Err(e.to_string())),
+                        }
+                    }
                 };
                 let truth = Annotator::new(0.0).answer(&world, &req.table, capture_world);
                 queries.push(QueryLog {
@@ -259,20 +322,23 @@ pub fn run(
                     path_world: Vec::new(),
                     latency: None,
                 });
-                pending.push(Pending {
-                    at,
-                    id: req.id,
-                    answer,
-                });
+                pending.push(Pending { id: req.id, answer });
             }
+        }
+        // A real VLM takes real time: keep sim time from running ahead of the
+        // wall clock while its query is in flight.
+        if let Some(lead) = pending.iter().map(|p| p.lead(t)).max()
+            && !lead.is_zero()
+        {
+            std::thread::sleep(lead);
         }
         // Deliver answers that are due.
         let mut i = 0;
         while i < pending.len() {
-            if pending[i].at <= t + 1e-9 {
+            if let Some(answer) = pending[i].take_due(t) {
                 let p = pending.swap_remove(i);
-                let numbers = p.answer.as_ref().ok().cloned();
-                let delivered = task.on_answer(t, p.id, p.answer, &slots).is_some();
+                let numbers = answer.as_ref().ok().cloned();
+                let delivered = task.on_answer(t, p.id, answer, &slots).is_some();
                 if let Some(q) = queries
                     .iter_mut()
                     .rev()

@@ -1,0 +1,3 @@
+//! Shared test set-up.
+
+pub mod http;

@@ -1,0 +1,113 @@
+//! `convoi demo` with a configured provider: the simulator's queries go to a
+//! real HTTP server on 127.0.0.1 playing an OpenAI-compatible VLM, and the
+//! demo says so; without the key it falls back to the stand-in, saying why.
+
+mod common;
+
+use common::http::{openai_body, serve, serve_for};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Duration;
+
+const KEY: &str = "sk-convoi-demo-test-5eed5eed";
+const KEY_VAR: &str = "CONVOI_TEST_DEMO_VLM_KEY";
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// The shipped TurtleBot 2 file with its [vlm] section replaced by one
+/// provider at `url`, in a fresh temp dir.
+fn platform(name: &str, url: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("convoi-demo-vlm-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let shipped = std::fs::read_to_string(repo().join("config/turtlebot2.toml")).expect("read");
+    let head = &shipped[..shipped.find("\n[vlm]").expect("shipped file has [vlm]")];
+    let catalogue = repo().join("config/contexts/default.toml");
+    let text = format!(
+        "{}\n[vlm]\ntimeout_s = 5.0\nmin_interval_s = 0.0\nmax_retries = 0\n\n[[vlm.provider]]\nname = \"local test\"\nbase_url = \"{url}/v1\"\nmodel = \"gpt-4o\"\napi_key_env = \"{KEY_VAR}\"\n",
+        head.replace(
+            "catalogue = \"contexts/default.toml\"",
+            &format!("catalogue = {:?}", catalogue.display().to_string())
+        )
+    );
+    std::fs::write(dir.join("robot.toml"), text).expect("write config");
+    dir
+}
+
+fn demo(dir: &Path, key: Option<&str>, timeout: &str) -> (bool, String, String) {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_convoi"));
+    cmd.args([
+        "demo",
+        "--scenario",
+        "corridor_right",
+        "--timeout",
+        timeout,
+        "--config",
+    ])
+    .arg(dir.join("robot.toml"))
+    .arg("--out")
+    .arg(dir.join("out"))
+    .env("RUST_LOG", "debug")
+    .env_remove(KEY_VAR);
+    if let Some(k) = key {
+        cmd.env(KEY_VAR, k);
+    }
+    let out = cmd.output().expect("run convoi demo");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn demo_asks_the_configured_provider_over_http() {
+    // Marker 1 is the nearest row's leftmost number: always on the image. It
+    // lies within d_thresh, so the robot asks again after every answer.
+    let (url, requests) = serve_for(200, openai_body("[1]"), 500, Duration::from_secs(300));
+    let dir = platform("live", &url);
+    let (ok, out, err) = demo(&dir, Some(KEY), "15");
+    assert!(ok, "stdout:\n{out}\nstderr:\n{err}");
+    assert!(
+        out.contains("VLM: the configured VLM: local test"),
+        "stdout:\n{out}"
+    );
+    assert!(!out.contains("stand-in for the VLM"), "stdout:\n{out}");
+    let got: Vec<(String, String)> = requests.try_iter().collect();
+    assert!(!got.is_empty(), "the provider was never asked");
+    for (head, body) in &got {
+        assert!(head.starts_with("POST /v1/chat/completions"), "{head}");
+        assert!(head.contains(&format!("Bearer {KEY}")), "{head}");
+        assert!(body.contains("data:image/jpeg;base64,"), "no image sent");
+    }
+    // The answers became the run's queries, and the key is nowhere in the output.
+    let metrics = std::fs::read_to_string(dir.join("out/metrics.json")).expect("metrics.json");
+    let m: serde_json::Value = serde_json::from_str(&metrics).expect("json");
+    let queries = m[0]["queries"].as_u64().expect("queries of the convoi run");
+    assert_eq!(queries as usize, got.len(), "{metrics}\n{out}");
+    for text in [&out, &err, &metrics] {
+        assert!(!text.contains(KEY), "the API key leaked");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn demo_without_the_key_uses_the_stand_in_and_says_why() {
+    let (url, requests) = serve(200, openai_body("[1]"), 1);
+    let dir = platform("nokey", &url);
+    let (ok, out, err) = demo(&dir, None, "2");
+    assert!(ok, "stdout:\n{out}\nstderr:\n{err}");
+    assert!(
+        out.contains("ground-truth annotator (a stand-in for the VLM"),
+        "stdout:\n{out}"
+    );
+    assert!(
+        out.contains("note: using the stand-in because the configured VLM cannot be used")
+            && out.contains(KEY_VAR),
+        "stdout:\n{out}"
+    );
+    assert!(requests.recv_timeout(Duration::from_millis(200)).is_err());
+    let _ = std::fs::remove_dir_all(&dir);
+}
