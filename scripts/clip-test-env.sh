@@ -16,3 +16,11 @@ export CONVOI_CLIP_TEST_MODELS="$PWD/target/clip-test-models"
 if [ ! -f "$CONVOI_CLIP_TEST_MODELS/model.onnx" ] || [ models/gen_test_models.py -nt "$CONVOI_CLIP_TEST_MODELS/model.onnx" ]; then
     .venv/bin/python models/gen_test_models.py "$CONVOI_CLIP_TEST_MODELS"
 fi
+# Opt-in (CONVOI_BENCH_MODELS=1): the ViT-B/32-shaped random-weight vision model
+# (~350 MB) for `cargo bench -p convoi-clip --bench vit_b32`.
+export CONVOI_CLIP_BENCH_MODEL="$PWD/target/clip-bench-models/vit-b32-vision.onnx"
+if [ "${CONVOI_BENCH_MODELS:-0}" = 1 ]; then
+    if [ ! -f "$CONVOI_CLIP_BENCH_MODEL" ] || [ models/gen_vit_b32.py -nt "$CONVOI_CLIP_BENCH_MODEL" ]; then
+        .venv/bin/python models/gen_vit_b32.py "$CONVOI_CLIP_BENCH_MODEL"
+    fi
+fi
