@@ -5,6 +5,7 @@
 use crate::cli::DemoArgs;
 use crate::config_file;
 use anyhow::{Context, Result, anyhow};
+use convoi_daemon::pipeline::clip_perception::ClipPerception;
 use convoi_daemon::report::plot::{Series, plot_trajectories};
 use convoi_daemon::simulation::{
     self, LiveVlm, Method, Oracle, RunMetrics, RunOptions, RunResult, summarize,
@@ -14,6 +15,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
 use std::path::Path;
 use std::process::ExitCode;
+use std::sync::{Arc, Mutex};
 
 /// The scenario `convoi demo` drives without `--scenario`.
 pub const DEFAULT_SCENARIO: &str = "corridor_right";
@@ -41,6 +43,28 @@ pub fn find_scenario(name: &str) -> Result<Scenario> {
 pub fn live_vlm(vlm: &convoi_core::config::VlmSection) -> Result<LiveVlm> {
     let client = convoi_vlm::VlmClient::from_config(vlm).context("setting up [vlm]")?;
     LiveVlm::new(client).context("cannot start the VLM's async runtime")
+}
+
+/// CLIP from the platform's `[clip]` (paths relative to `base`), and how to
+/// name the context detector in reports; ground truth when none is
+/// configured or it cannot be loaded (the reason is part of the name).
+pub fn clip_perception(
+    platform: &convoi_core::config::PlatformConfig,
+    base: &Path,
+    catalogue: &convoi_core::config::Catalogue,
+) -> (Option<Arc<Mutex<ClipPerception>>>, String) {
+    const TRUTH: &str = "the scenario's ground truth (a stand-in for CLIP)";
+    match ClipPerception::load(&platform.clip, base, catalogue) {
+        Ok(Some(c)) => {
+            let name = format!("CLIP ({})", c.models());
+            (Some(Arc::new(Mutex::new(c))), name)
+        }
+        Ok(None) => (None, TRUTH.to_string()),
+        Err(e) => {
+            tracing::warn!("CLIP cannot be used, context detection falls back: {e}");
+            (None, format!("{TRUTH}; [clip] cannot be used: {e}"))
+        }
+    }
 }
 
 /// Runs the demo.
@@ -95,7 +119,13 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
     if let Some(why) = why {
         println!("note: using the stand-in because {why}");
     }
-    println!("context detection: the scenario's ground truth (a stand-in for CLIP)");
+    let base = args
+        .config
+        .as_deref()
+        .and_then(Path::parent)
+        .unwrap_or_else(|| Path::new("."));
+    let clip = clip_perception(&platform, base, &catalogue);
+    println!("context detection: {}", clip.1);
     let out = &args.out;
     std::fs::create_dir_all(out.join("queries"))
         .with_context(|| format!("cannot create {}", out.display()))?;
@@ -110,6 +140,7 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
         seed: args.seed,
         predictive: args.predictive,
         timeout: args.timeout,
+        clip: clip.0,
         ..RunOptions::new(oracle)
     };
     let bar = ProgressBar::new((2.0 * options.timeout) as u64);

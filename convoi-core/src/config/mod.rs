@@ -7,6 +7,7 @@
 
 mod camera;
 mod catalogue;
+mod clip;
 mod platform;
 mod platform_rules;
 mod validate;
@@ -16,6 +17,7 @@ pub use catalogue::{
     BEHAVIOUR_PLACEHOLDER, Catalogue, Context, MARKERS_PLACEHOLDER, PromptSection,
     validate_catalogue,
 };
+pub use clip::{ClipModels, ClipNames, ClipSection};
 pub use platform::{
     ContextsSection, Environment, GridSection, LidarSection, MarkingSection, MaxTokensKey,
     PlannerSection, PlatformConfig, PlatformSection, ProviderKind, ReferenceSection, RobotSection,
@@ -69,7 +71,7 @@ pub fn parse_platform(text: &str) -> Result<PlatformConfig, ConfigError> {
         };
     }
     sections!(
-        platform, robot, lidar, grid, planner, marking, reference, contexts, vlm, camera
+        platform, robot, lidar, grid, planner, marking, reference, contexts, vlm, camera, clip
     );
     platform_rules::explain_secret_keys(&mut problems);
     finish(cfg, problems, validate_platform)

@@ -34,6 +34,8 @@ pub struct PlatformConfig {
     pub vlm: VlmSection,
     /// `[camera]`: intrinsics and pose of the camera (or a calibrated homography).
     pub camera: super::camera::CameraSection,
+    /// `[clip]`: CLIP for context detection and the paved check (optional).
+    pub clip: super::clip::ClipSection,
 }
 
 /// Indoors or outdoors: selects the paper's default number of marker rows.

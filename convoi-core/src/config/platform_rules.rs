@@ -184,6 +184,7 @@ pub fn validate_platform(c: &PlatformConfig) -> Vec<Problem> {
     k.non_empty("contexts.catalogue", &c.contexts.catalogue);
     validate_vlm(&mut k, &c.vlm);
     super::camera::check_camera(&c.camera, &mut k);
+    super::clip::check_clip(&c.clip, &mut k);
     k.problems
 }
 

@@ -229,3 +229,45 @@ fn prompt_texts_have_defaults_and_are_checked() {
     }
     assert!(!s.contains("path"), "JSON braces are not placeholders: {s}");
 }
+
+#[test]
+fn clip_section_layouts_and_problems() {
+    // No [clip]: context detection off.
+    assert_eq!(parse_platform("").unwrap().clip.models(), ClipModels::None);
+    let c = parse_platform("[clip]\nvision_model = \"v.onnx\"\ntext_model = \"t.onnx\"\n").unwrap();
+    assert_eq!(
+        c.clip.models(),
+        ClipModels::Separate {
+            vision: "v.onnx",
+            text: "t.onnx"
+        }
+    );
+    assert_eq!(c.clip.intra_op_threads, 1);
+    let c =
+        parse_platform("[clip]\nmodel = \"clip.onnx\"\n[clip.names]\npixel_values = \"image\"\n")
+            .unwrap();
+    assert_eq!(c.clip.models(), ClipModels::Combined("clip.onnx"));
+    assert_eq!(c.clip.names.pixel_values.as_deref(), Some("image"));
+
+    let err = parse_platform(
+        "[clip]\nmodel = \"a.onnx\"\nvision_model = \"v.onnx\"\nintra_op_threads = 0\npaved_threshold = 1.0\n[clip.names]\npixel_value = \"x\"\n",
+    )
+    .unwrap_err()
+    .to_string();
+    for needle in [
+        "clip.model",
+        "one layout",
+        "clip.intra_op_threads",
+        "clip.paved_threshold",
+        "clip.names.pixel_value",
+    ] {
+        assert!(err.contains(needle), "{needle} missing in: {err}");
+    }
+    let err = parse_platform("[clip]\nvision_model = \"v.onnx\"\n")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("clip.text_model") && err.contains("missing"),
+        "{err}"
+    );
+}

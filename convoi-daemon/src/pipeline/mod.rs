@@ -6,7 +6,9 @@
 //!   never waits on anything and allocates nothing after warm-up.
 //! - [`realtime`]: the control step on a wall-clock timer (the robot side).
 //! - [`reference_task`]: when to query the VLM, marking, answers → paths, extrapolation.
+//! - [`clip_perception`]: CLIP as the context detector and paved check (or nothing).
 
+pub mod clip_perception;
 pub mod control;
 pub mod realtime;
 pub mod reference_task;

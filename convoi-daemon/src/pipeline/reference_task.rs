@@ -31,6 +31,10 @@ pub trait Perception {
     fn is_paved(&mut self, image: &RgbImage, pixel: (f64, f64), size: u32) -> Option<bool>;
 }
 
+/// The context name used when context detection is unavailable; queries for
+/// it use the generic (no-CbP) prompt.
+pub const UNKNOWN_CONTEXT: &str = "unknown";
+
 /// A context estimate: c_max and p_i.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ContextEstimate {
@@ -239,7 +243,7 @@ impl ReferenceTask {
         let context = perception
             .context(&image.value)
             .map(|c| c.name)
-            .unwrap_or_else(|| "unknown".into());
+            .unwrap_or_else(|| UNKNOWN_CONTEXT.into());
         if self.stuck(now, pose) && self.in_flight.is_none() && now >= self.retry_at {
             self.path = None;
             slots.put_reference(None);

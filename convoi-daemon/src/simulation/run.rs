@@ -1,8 +1,11 @@
 //! One closed-loop run: world, control step, reference task, oracle.
 
 use super::{Method, SimPerception};
+use crate::pipeline::clip_perception::ClipPerception;
 use crate::pipeline::control::{ControlLoop, ControlStatus};
-use crate::pipeline::reference_task::{DecisionRecord, ReferenceTask, TaskOptions};
+use crate::pipeline::reference_task::{
+    DecisionRecord, Perception, ReferenceTask, TaskOptions, UNKNOWN_CONTEXT,
+};
 use crate::pipeline::slots::{InputSlots, Odometry};
 use convoi_core::config::{Catalogue, PlatformConfig};
 use convoi_core::frames::Pose2;
@@ -12,8 +15,8 @@ use convoi_sim::{Annotator, Scenario, SimOptions, World};
 use convoi_vlm::prompt::prompt_for;
 use image::RgbImage;
 use nalgebra::Point2;
-use std::sync::Arc;
 use std::sync::mpsc::{Receiver, TryRecvError};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 /// Who answers the reference-path queries in a simulated run.
@@ -65,6 +68,9 @@ pub struct RunOptions {
     pub render_scale: f64,
     /// Who answers queries.
     pub oracle: Oracle,
+    /// CLIP for the context and the paved check; `None`: the scenario's
+    /// ground truth (a stand-in for CLIP).
+    pub clip: Option<Arc<Mutex<ClipPerception>>>,
 }
 
 impl RunOptions {
@@ -78,6 +84,7 @@ impl RunOptions {
             scan_period: 0.1,
             render_scale: 0.5,
             oracle,
+            clip: None,
         }
     }
 }
@@ -269,7 +276,17 @@ pub fn run(
         if method.uses_vlm() && t + 1e-9 >= next_tick {
             next_tick += options.tick_period;
             slots.put_image(t, world.render());
-            let request = task.tick(t, &slots, &mut SimPerception { world: &world });
+            let mut truth = SimPerception { world: &world };
+            let mut clip = options
+                .clip
+                .as_ref()
+                .map(|c| c.lock().unwrap_or_else(|poisoned| poisoned.into_inner()));
+            let perception: &mut dyn Perception = match clip.as_deref_mut() {
+                Some(c) => c,
+                None => &mut truth,
+            };
+            let request = task.tick(t, &slots, perception);
+            drop(clip);
             if let Some(req) = request {
                 let capture_world = world.robot_pose();
                 let due = |at: f64, answer| PendingAnswer::Due { at, answer };
@@ -298,7 +315,9 @@ pub fn run(
                     ),
                     Oracle::Vlm(vlm) => {
                         let markers = req.table.len() as u32;
-                        let no_cbp = method == Method::NoCbp || platform.vlm.no_cbp;
+                        let no_cbp = method == Method::NoCbp
+                            || platform.vlm.no_cbp
+                            || req.context == UNKNOWN_CONTEXT;
                         match prompt_for(catalogue, Some(&req.context), no_cbp, markers) {
                             Ok(prompt) => PendingAnswer::Live {
                                 rx: vlm.ask(&req.jpeg, prompt, markers),
