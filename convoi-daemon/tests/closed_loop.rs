@@ -36,31 +36,44 @@ fn annotator() -> Oracle {
     Oracle::Annotator(Annotator::new(5.0))
 }
 
+/// CoNVOI reaches the goal of `name` without collision, asks the VLM, and
+/// ends closer to the careful human's route than plain DWA.
+fn beats_dwa(name: &str) {
+    let (convoi, f_convoi) = drive(name, Method::Convoi, annotator());
+    let (dwa, f_dwa) = drive(name, Method::Dwa, annotator());
+    assert!(
+        convoi.reached_goal,
+        "{name}: CoNVOI did not reach the goal in {:.0} s",
+        convoi.duration
+    );
+    assert_eq!(convoi.collisions, 0, "{name}: CoNVOI collided");
+    assert!(!convoi.queries.is_empty(), "{name}: no VLM query");
+    assert!(
+        f_convoi < f_dwa,
+        "{name}: Fréchet to the route: CoNVOI {f_convoi:.3} m, DWA {f_dwa:.3} m (reached {})",
+        dwa.reached_goal
+    );
+}
+
 #[test]
 fn convoi_reaches_the_goal_closer_to_the_route_than_dwa() {
-    // One scenario per family that the pipeline drives today (see the issue note
-    // for the variants that still stall).
+    // One scenario per family (the detour family in its own test below, so the
+    // two run in parallel).
     for name in [
         "corridor_right",
         "people_group_left",
         "terrain_mirrored",
         "crosswalk",
     ] {
-        let (convoi, f_convoi) = drive(name, Method::Convoi, annotator());
-        let (dwa, f_dwa) = drive(name, Method::Dwa, annotator());
-        assert!(
-            convoi.reached_goal,
-            "{name}: CoNVOI did not reach the goal in {:.0} s",
-            convoi.duration
-        );
-        assert_eq!(convoi.collisions, 0, "{name}: CoNVOI collided");
-        assert!(!convoi.queries.is_empty(), "{name}: no VLM query");
-        assert!(
-            f_convoi < f_dwa,
-            "{name}: Fréchet to the route: CoNVOI {f_convoi:.3} m, DWA {f_dwa:.3} m (reached {})",
-            dwa.reached_goal
-        );
+        beats_dwa(name);
     }
+}
+
+#[test]
+fn convoi_follows_the_detour_sign_through_the_narrow_gap() {
+    // The gap beside the barricade is narrower than the marker column spacing:
+    // it gets numbers only because blocked lattice points move onto free cells.
+    beats_dwa("detour_right");
 }
 
 #[test]
