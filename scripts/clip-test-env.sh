@@ -1,8 +1,9 @@
-# Sourced by scripts/test-all: ONNX Runtime from the PyPI wheel and the tiny
-# CLIP test models, in .venv/ and target/clip-test-models/ (both git-ignored).
+# Sourced by scripts/test-all: ONNX Runtime from the PyPI wheel, the tiny
+# CLIP test models and Pillow's reference preprocessing, in .venv/ and
+# target/clip-test-models/ (both git-ignored).
 # Idempotent: does nothing that is already done. Exports ORT_DYLIB_PATH and
 # CONVOI_CLIP_TEST_MODELS for the convoi-clip tests.
-CLIP_PIP_PACKAGES="onnxruntime==1.22.1 onnx==1.18.0 numpy==2.2.6"
+CLIP_PIP_PACKAGES="onnxruntime==1.22.1 onnx==1.18.0 numpy==2.2.6 pillow==13.0.0"
 CLIP_STAMP=.venv/.convoi-clip-packages
 if [ "$(cat "$CLIP_STAMP" 2>/dev/null)" != "$CLIP_PIP_PACKAGES" ]; then
     [ -x .venv/bin/python ] || python3 -m venv .venv
@@ -15,6 +16,11 @@ export ORT_DYLIB_PATH
 export CONVOI_CLIP_TEST_MODELS="$PWD/target/clip-test-models"
 if [ ! -f "$CONVOI_CLIP_TEST_MODELS/model.onnx" ] || [ models/gen_test_models.py -nt "$CONVOI_CLIP_TEST_MODELS/model.onnx" ]; then
     .venv/bin/python models/gen_test_models.py "$CONVOI_CLIP_TEST_MODELS"
+fi
+# Pillow's preprocessing of generated PNGs, for the bit-exactness test of the resize.
+CLIP_PILLOW_REF=crates/convoi-clip/tests/fixtures/gen_pillow_reference.py
+if [ ! -f "$CONVOI_CLIP_TEST_MODELS/pillow/case_0.npy" ] || [ "$CLIP_PILLOW_REF" -nt "$CONVOI_CLIP_TEST_MODELS/pillow/case_0.npy" ]; then
+    .venv/bin/python "$CLIP_PILLOW_REF" "$CONVOI_CLIP_TEST_MODELS/pillow"
 fi
 # Opt-in (CONVOI_BENCH_MODELS=1): the ViT-B/32-shaped random-weight vision model
 # (~350 MB) for `cargo bench -p convoi-clip --bench vit_b32`.

@@ -22,23 +22,32 @@ fn bicubic(x: f64) -> f64 {
     }
 }
 
-/// Per output pixel: the first input index, and the fixed-point weights from there.
+/// Per output pixel of a range: the first input index, the tap count, and the fixed-point weights.
+#[derive(Debug, Clone)]
 struct Coeffs {
     bounds: Vec<(usize, usize)>,
     weights: Vec<i32>,
     ksize: usize,
 }
 
-/// Pillow's `precompute_coeffs` + `normalize_coeffs_8bpc` for the whole input range.
-fn coeffs(in_size: usize, out_size: usize) -> Coeffs {
+impl Coeffs {
+    /// The weights of the `i`-th output pixel of the range.
+    fn taps(&self, i: usize) -> (usize, &[i32]) {
+        let (min, count) = self.bounds[i];
+        (min, &self.weights[i * self.ksize..i * self.ksize + count])
+    }
+}
+
+/// Pillow's `precompute_coeffs` + `normalize_coeffs_8bpc`, for the output pixels `range` only.
+fn coeffs(in_size: usize, out_size: usize, range: std::ops::Range<usize>) -> Coeffs {
     let scale = in_size as f64 / out_size as f64;
     let filterscale = scale.max(1.0);
     let support = SUPPORT * filterscale;
     let ksize = support.ceil() as usize * 2 + 1;
-    let mut bounds = Vec::with_capacity(out_size);
-    let mut weights = vec![0i32; out_size * ksize];
+    let mut bounds = Vec::with_capacity(range.len());
+    let mut weights = vec![0i32; range.len() * ksize];
     let mut pre = vec![0f64; ksize];
-    for xx in 0..out_size {
+    for (i, xx) in range.enumerate() {
         let center = (xx as f64 + 0.5) * scale;
         let ss = 1.0 / filterscale;
         // C's (int) truncates toward zero; the value is clamped at 0 anyway.
@@ -53,7 +62,7 @@ fn coeffs(in_size: usize, out_size: usize) -> Coeffs {
         for (x, w) in pre.iter().enumerate().take(count) {
             let w = if total != 0.0 { w / total } else { *w };
             let fixed = w * f64::from(1u32 << PRECISION_BITS);
-            weights[xx * ksize + x] = if fixed < 0.0 {
+            weights[i * ksize + x] = if fixed < 0.0 {
                 (fixed - 0.5) as i32
             } else {
                 (fixed + 0.5) as i32
@@ -69,8 +78,295 @@ fn coeffs(in_size: usize, out_size: usize) -> Coeffs {
 }
 
 /// Pillow's `clip8`: shift out the fraction and clamp to 0..=255.
+#[inline(always)]
 fn clip8(acc: i32) -> u8 {
     (acc >> PRECISION_BITS).clamp(0, 255) as u8
+}
+
+/// Pillow's rounding offset, added before the shift.
+const HALF: i32 = 1 << (PRECISION_BITS - 1);
+
+/// One row of the horizontal pass: `out` gets one RGB pixel per output column of `c`.
+#[inline(always)]
+fn horizontal_row_generic(row: &[u8], c: &Coeffs, out: &mut [u8]) {
+    for (i, o) in out.chunks_exact_mut(3).enumerate() {
+        let (xmin, k) = c.taps(i);
+        let px = &row[xmin * 3..(xmin + k.len()) * 3];
+        let Some((last, head)) = k.split_last() else {
+            o.fill(clip8(HALF));
+            continue;
+        };
+        // Four lanes (RGB + one ignored) so that each tap is one vector multiply-add;
+        // the last tap is done with three lanes so as not to read past the row.
+        let mut acc = [HALF; 4];
+        for (p, &w) in px.windows(4).step_by(3).zip(head) {
+            let p: &[u8; 4] = match p.try_into() {
+                Ok(p) => p,
+                Err(_) => continue, // windows(4) are 4 long
+            };
+            for lane in 0..4 {
+                acc[lane] += i32::from(p[lane]) * w;
+            }
+        }
+        let p = &px[head.len() * 3..];
+        for lane in 0..3 {
+            acc[lane] += i32::from(p[lane]) * last;
+        }
+        o[0] = clip8(acc[0]);
+        o[1] = clip8(acc[1]);
+        o[2] = clip8(acc[2]);
+    }
+}
+
+/// Rows the SSE4.1 horizontal pass does at once (they share the weights).
+#[cfg(target_arch = "x86_64")]
+const ROWS_AT_ONCE: usize = 4;
+
+/// [`horizontal_row_generic`] with SSE4.1, for [`ROWS_AT_ONCE`] rows at once:
+/// per tap, one weight broadcast, and per row one widening load (`pmovzxbd` of
+/// the pixel's RGB and the next byte, whose lane is dropped), one `pmulld` and
+/// one `paddd` — the same integer arithmetic, so the same result.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "sse4.1")]
+fn horizontal_rows_sse41(rows: [&[u8]; ROWS_AT_ONCE], c: &Coeffs, outs: [&mut [u8]; ROWS_AT_ONCE]) {
+    use std::arch::x86_64::{
+        __m128i, _mm_add_epi32, _mm_cvtepu8_epi32, _mm_cvtsi32_si128, _mm_cvtsi128_si32,
+        _mm_mullo_epi32, _mm_packus_epi16, _mm_packus_epi32, _mm_set1_epi32, _mm_srai_epi32,
+    };
+    #[inline]
+    #[target_feature(enable = "sse4.1")]
+    fn widen(p: [u8; 4]) -> __m128i {
+        _mm_cvtepu8_epi32(_mm_cvtsi32_si128(i32::from_le_bytes(p)))
+    }
+    /// `clip8` of each lane, in the low bytes (unsigned saturation of the
+    /// shifted value to 0..=65535 and then 0..=255 is the clamp to 0..=255).
+    #[inline]
+    #[target_feature(enable = "sse4.1")]
+    fn clip(acc: __m128i) -> [u8; 4] {
+        let v = _mm_srai_epi32::<{ PRECISION_BITS as i32 }>(acc);
+        let v = _mm_packus_epi16(_mm_packus_epi32(v, v), v);
+        _mm_cvtsi128_si32(v).to_le_bytes()
+    }
+    let [o0, o1, o2, o3] = outs;
+    let outs = o0
+        .chunks_exact_mut(3)
+        .zip(o1.chunks_exact_mut(3))
+        .zip(o2.chunks_exact_mut(3))
+        .zip(o3.chunks_exact_mut(3));
+    for (i, (((q0, q1), q2), q3)) in outs.enumerate() {
+        let (xmin, k) = c.taps(i);
+        let span = xmin * 3..(xmin + k.len()) * 3;
+        let px = rows.map(|r| &r[span.clone()]);
+        let Some((&last, head)) = k.split_last() else {
+            for q in [q0, q1, q2, q3] {
+                q.fill(clip8(HALF));
+            }
+            continue;
+        };
+        let mut acc = [_mm_set1_epi32(HALF); ROWS_AT_ONCE];
+        for (t, &w) in head.iter().enumerate() {
+            let w = _mm_set1_epi32(w);
+            for (a, p) in acc.iter_mut().zip(&px) {
+                let p = &p[t * 3..t * 3 + 4];
+                *a = _mm_add_epi32(*a, _mm_mullo_epi32(widen([p[0], p[1], p[2], p[3]]), w));
+            }
+        }
+        let w = _mm_set1_epi32(last);
+        let t = head.len() * 3;
+        for ((a, p), q) in acc.iter_mut().zip(&px).zip([q0, q1, q2, q3]) {
+            let p = &p[t..t + 3];
+            *a = _mm_add_epi32(*a, _mm_mullo_epi32(widen([p[0], p[1], p[2], 0]), w));
+            q.copy_from_slice(&clip(*a)[..3]);
+        }
+    }
+}
+
+/// The vertical pass's inner loop, `acc += w · row`.
+#[inline(always)]
+fn accumulate_generic(acc: &mut [i32], row: &[u8], w: i32) {
+    for (a, &p) in acc.iter_mut().zip(row) {
+        *a += i32::from(p) * w;
+    }
+}
+
+/// [`accumulate_generic`] compiled for SSE4.1 (vectorised with `pmulld`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "sse4.1")]
+fn accumulate_sse41(acc: &mut [i32], row: &[u8], w: i32) {
+    accumulate_generic(acc, row, w)
+}
+
+/// `acc += w · row`, with the best code path this CPU has.
+fn accumulate(acc: &mut [i32], row: &[u8], w: i32) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("sse4.1") {
+        // SAFETY: the CPU has SSE4.1 (checked just above), the only requirement of the call.
+        return unsafe { accumulate_sse41(acc, row, w) };
+    }
+    accumulate_generic(acc, row, w)
+}
+
+/// Everything about one resize + crop that does not depend on the pixels:
+/// the fixed-point weights of the crop's columns and rows, and which input rows
+/// the crop needs. Build it once per image size and reuse it.
+#[derive(Debug, Clone)]
+pub struct ResizeCrop {
+    width: usize,
+    height: usize,
+    crop_w: usize,
+    crop_h: usize,
+    /// Horizontal weights of the crop's columns (`None`: the width does not change).
+    cols: Option<Coeffs>,
+    /// First crop column (when the width does not change).
+    col0: usize,
+    /// Vertical weights of the crop's rows (`None`: the height does not change).
+    rows: Option<Coeffs>,
+    /// The input rows the crop needs.
+    row_range: std::ops::Range<usize>,
+}
+
+impl ResizeCrop {
+    /// Plan the `crop = (x0, y0, w, h)` window of the `width × height` → `out_w × out_h` resize.
+    pub fn new(
+        (width, height): (usize, usize),
+        (out_w, out_h): (usize, usize),
+        (cx, cy, cw, ch): (usize, usize, usize, usize),
+    ) -> Self {
+        let cols = (out_w != width).then(|| coeffs(width, out_w, cx..cx + cw));
+        let rows = (out_h != height).then(|| coeffs(height, out_h, cy..cy + ch));
+        let row_range = match &rows {
+            Some(r) => {
+                let first = r.bounds.iter().map(|b| b.0).min().unwrap_or(0);
+                let end = r.bounds.iter().map(|b| b.0 + b.1).max().unwrap_or(0);
+                first..end.max(first)
+            }
+            None => cy..cy + ch,
+        };
+        Self {
+            width,
+            height,
+            crop_w: cw,
+            crop_h: ch,
+            cols,
+            col0: cx,
+            rows,
+            row_range,
+        }
+    }
+
+    /// Whether this plan is for a `width × height` input.
+    pub fn is_for(&self, width: usize, height: usize) -> bool {
+        self.width == width && self.height == height
+    }
+
+    /// The horizontal pass over the needed input rows: `row_range.len()` rows of
+    /// `crop_w` RGB pixels, rounded to u8 as Pillow does.
+    fn horizontal(&self, src: &[u8]) -> Vec<u8> {
+        let stride_in = self.width * 3;
+        let stride = self.crop_w * 3;
+        let rows = self.row_range.clone();
+        let mut out = vec![0u8; rows.len() * stride];
+        let Some(c) = &self.cols else {
+            for (o, y) in out.chunks_exact_mut(stride).zip(rows) {
+                let start = y * stride_in + self.col0 * 3;
+                o.copy_from_slice(&src[start..start + stride]);
+            }
+            return out;
+        };
+        let row = |y: usize| &src[y * stride_in..(y + 1) * stride_in];
+        let mut done = 0;
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("sse4.1") {
+            let groups = out.chunks_exact_mut(stride * ROWS_AT_ONCE);
+            for (block, y) in groups.zip(rows.clone().step_by(ROWS_AT_ONCE)) {
+                let mut outs = block.chunks_exact_mut(stride);
+                let (Some(o0), Some(o1), Some(o2), Some(o3)) =
+                    (outs.next(), outs.next(), outs.next(), outs.next())
+                else {
+                    break;
+                };
+                let rows4 = [row(y), row(y + 1), row(y + 2), row(y + 3)];
+                // SAFETY: the CPU has SSE4.1 (checked just above), the only requirement of the call.
+                unsafe { horizontal_rows_sse41(rows4, c, [o0, o1, o2, o3]) };
+                done += ROWS_AT_ONCE;
+            }
+        }
+        for (out_row, y) in out.chunks_exact_mut(stride).zip(rows).skip(done) {
+            horizontal_row_generic(row(y), c, out_row);
+        }
+        out
+    }
+
+    /// The vertical pass: calls `emit(row, pixels)` with each crop row's `crop_w × 3` u8 values.
+    fn vertical(&self, horizontal: &[u8], mut emit: impl FnMut(usize, &[u8])) {
+        let stride = self.crop_w * 3;
+        let first = self.row_range.start;
+        let Some(c) = &self.rows else {
+            for (y, row) in horizontal
+                .chunks_exact(stride)
+                .take(self.crop_h)
+                .enumerate()
+            {
+                emit(y, row);
+            }
+            return;
+        };
+        let mut acc = vec![0i32; stride];
+        let mut row_out = vec![0u8; stride];
+        for y in 0..self.crop_h {
+            let (ymin, k) = c.taps(y);
+            acc.fill(HALF);
+            for (i, &w) in k.iter().enumerate() {
+                let r = ymin + i - first;
+                accumulate(&mut acc, &horizontal[r * stride..(r + 1) * stride], w);
+            }
+            for (o, &a) in row_out.iter_mut().zip(&acc) {
+                *o = clip8(a);
+            }
+            emit(y, &row_out);
+        }
+    }
+
+    /// The crop of the resized `src` (interleaved RGB8, `width × height × 3`), `crop_w × crop_h × 3` u8.
+    ///
+    /// Panics if `src` is not `width × height × 3` bytes.
+    pub fn run(&self, src: &[u8]) -> Vec<u8> {
+        assert_eq!(src.len(), self.width * self.height * 3, "input size");
+        let horizontal = self.horizontal(src);
+        let stride = self.crop_w * 3;
+        let mut out = vec![0u8; self.crop_h * stride];
+        self.vertical(&horizontal, |y, row| {
+            out[y * stride..(y + 1) * stride].copy_from_slice(row)
+        });
+        out
+    }
+
+    /// The crop of the resized `src`, mapped through `lut[channel][value]` into
+    /// planar (channel, row, column) f32: the resize and CLIP's normalisation in one pass.
+    ///
+    /// Panics if `src` is not `width × height × 3` bytes.
+    pub fn run_planar(&self, src: &[u8], lut: &[[f32; 256]; 3]) -> Vec<f32> {
+        assert_eq!(src.len(), self.width * self.height * 3, "input size");
+        let horizontal = self.horizontal(src);
+        let plane = self.crop_w * self.crop_h;
+        let mut out = vec![0f32; 3 * plane];
+        let (r, rest) = out.split_at_mut(plane);
+        let (g, b) = rest.split_at_mut(plane);
+        let w = self.crop_w;
+        self.vertical(&horizontal, |y, row| {
+            let (r, g, b) = (
+                &mut r[y * w..(y + 1) * w],
+                &mut g[y * w..(y + 1) * w],
+                &mut b[y * w..(y + 1) * w],
+            );
+            for (x, p) in row.chunks_exact(3).enumerate() {
+                r[x] = lut[0][usize::from(p[0])];
+                g[x] = lut[1][usize::from(p[1])];
+                b[x] = lut[2][usize::from(p[2])];
+            }
+        });
+        out
+    }
 }
 
 /// Resize an interleaved RGB8 image (`width × height × 3`) to `out_w × out_h` like Pillow's BICUBIC.
@@ -83,68 +379,95 @@ pub fn resize_rgb8(src: &[u8], width: usize, height: usize, out_w: usize, out_h:
 /// column weights, so this is exact).
 pub fn resize_crop_rgb8(
     src: &[u8],
-    (width, height): (usize, usize),
-    (out_w, out_h): (usize, usize),
-    (cx, cy, cw, ch): (usize, usize, usize, usize),
+    size: (usize, usize),
+    out: (usize, usize),
+    crop: (usize, usize, usize, usize),
 ) -> Vec<u8> {
-    let half = 1i32 << (PRECISION_BITS - 1);
-    let cols = cx..cx + cw;
-    // Horizontal pass (skipped when the width does not change, as in Pillow), only the crop's columns.
-    let horizontal: Vec<u8> = if out_w != width {
-        let c = coeffs(width, out_w);
-        let mut out = vec![0u8; cw * height * 3];
-        for (y, out_row) in out.chunks_exact_mut(cw * 3).enumerate() {
-            let row = &src[y * width * 3..(y + 1) * width * 3];
-            for (o, xx) in out_row.chunks_exact_mut(3).zip(cols.clone()) {
-                let (xmin, count) = c.bounds[xx];
-                let k = &c.weights[xx * c.ksize..xx * c.ksize + count];
-                let px = &row[xmin * 3..(xmin + count) * 3];
-                let mut acc = [half; 3];
-                for (p, &w) in px.chunks_exact(3).zip(k) {
-                    acc[0] += i32::from(p[0]) * w;
-                    acc[1] += i32::from(p[1]) * w;
-                    acc[2] += i32::from(p[2]) * w;
-                }
-                o[0] = clip8(acc[0]);
-                o[1] = clip8(acc[1]);
-                o[2] = clip8(acc[2]);
-            }
-        }
-        out
-    } else {
-        let mut out = Vec::with_capacity(cw * height * 3);
-        for y in 0..height {
-            out.extend_from_slice(&src[(y * width + cx) * 3..(y * width + cx + cw) * 3]);
-        }
-        out
-    };
-    if out_h == height {
-        return horizontal[cy * cw * 3..(cy + ch) * cw * 3].to_vec();
-    }
-    let c = coeffs(height, out_h);
-    let mut out = vec![0u8; cw * ch * 3];
-    let stride = cw * 3;
-    let mut acc = vec![0i32; stride];
-    for (out_row, yy) in out.chunks_exact_mut(stride).zip(cy..cy + ch) {
-        let (ymin, count) = c.bounds[yy];
-        let k = &c.weights[yy * c.ksize..yy * c.ksize + count];
-        acc.fill(half);
-        for (i, &w) in k.iter().enumerate() {
-            let row = &horizontal[(ymin + i) * stride..(ymin + i + 1) * stride];
-            for (a, &p) in acc.iter_mut().zip(row) {
-                *a += i32::from(p) * w;
-            }
-        }
-        for (o, &a) in out_row.iter_mut().zip(&acc) {
-            *o = clip8(a);
-        }
-    }
-    out
+    ResizeCrop::new(size, out, crop).run(src)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The straightforward two-pass implementation (whole horizontal pass over all
+    /// rows, one tap at a time), which matched Pillow bit for bit before the fast path.
+    fn reference(
+        src: &[u8],
+        (width, height): (usize, usize),
+        (out_w, out_h): (usize, usize),
+        (cx, cy, cw, ch): (usize, usize, usize, usize),
+    ) -> Vec<u8> {
+        let horizontal: Vec<u8> = if out_w != width {
+            let c = coeffs(width, out_w, 0..out_w);
+            let mut out = vec![0u8; cw * height * 3];
+            for (y, out_row) in out.chunks_exact_mut(cw * 3).enumerate() {
+                let row = &src[y * width * 3..(y + 1) * width * 3];
+                for (o, xx) in out_row.chunks_exact_mut(3).zip(cx..cx + cw) {
+                    let (xmin, k) = c.taps(xx);
+                    for ch in 0..3 {
+                        let mut acc = HALF;
+                        for (t, &w) in k.iter().enumerate() {
+                            acc += i32::from(row[(xmin + t) * 3 + ch]) * w;
+                        }
+                        o[ch] = clip8(acc);
+                    }
+                }
+            }
+            out
+        } else {
+            (0..height)
+                .flat_map(|y| src[(y * width + cx) * 3..(y * width + cx + cw) * 3].to_vec())
+                .collect()
+        };
+        if out_h == height {
+            return horizontal[cy * cw * 3..(cy + ch) * cw * 3].to_vec();
+        }
+        let c = coeffs(height, out_h, 0..out_h);
+        let mut out = Vec::with_capacity(cw * ch * 3);
+        for yy in cy..cy + ch {
+            let (ymin, k) = c.taps(yy);
+            for i in 0..cw * 3 {
+                let mut acc = HALF;
+                for (t, &w) in k.iter().enumerate() {
+                    acc += i32::from(horizontal[(ymin + t) * cw * 3 + i]) * w;
+                }
+                out.push(clip8(acc));
+            }
+        }
+        out
+    }
+
+    fn pattern(w: usize, h: usize, seed: usize) -> Vec<u8> {
+        (0..w * h * 3)
+            .map(|i| ((i.wrapping_mul(2_654_435_761) >> 7) ^ (i / 3 % w * seed)) as u8)
+            .collect()
+    }
+
+    #[test]
+    fn fast_path_equals_the_reference_on_many_sizes() {
+        // Down- and upscaling, wide and tall, crops at the edges and inside, unchanged sides.
+        let cases = [
+            ((1280, 720), (398, 224), (87, 0, 224, 224)),
+            ((720, 1280), (224, 398), (0, 87, 224, 224)),
+            ((100, 60), (373, 224), (74, 0, 224, 224)),
+            ((450, 655), (224, 326), (0, 51, 224, 224)),
+            ((37, 23), (15, 11), (0, 0, 15, 11)),
+            ((37, 23), (15, 11), (6, 4, 9, 7)),
+            ((224, 300), (224, 300), (0, 38, 224, 224)),
+            ((300, 224), (300, 224), (38, 0, 224, 224)),
+            ((5, 3), (224, 224), (0, 0, 224, 224)),
+            ((1, 1), (224, 224), (0, 0, 224, 224)),
+        ];
+        for (k, (size, out, crop)) in cases.into_iter().enumerate() {
+            let src = pattern(size.0, size.1, k + 3);
+            assert_eq!(
+                resize_crop_rgb8(&src, size, out, crop),
+                reference(&src, size, out, crop),
+                "{size:?} -> {out:?}, crop {crop:?}"
+            );
+        }
+    }
 
     #[test]
     fn constant_image_stays_constant() {
@@ -169,7 +492,7 @@ mod tests {
 
     #[test]
     fn kernel_weights_sum_to_one() {
-        let c = coeffs(655, 224);
+        let c = coeffs(655, 224, 0..224);
         for (xx, &(_, count)) in c.bounds.iter().enumerate() {
             let s: i64 = c.weights[xx * c.ksize..xx * c.ksize + count]
                 .iter()

@@ -2,10 +2,12 @@
 //! 224 with Pillow's bicubic, centre crop 224 × 224, RGB, scale to [0, 1],
 //! normalise with CLIP's mean and std, NCHW float32.
 
-use crate::bicubic::resize_crop_rgb8;
+use crate::bicubic::ResizeCrop;
 use crate::error::ClipError;
 use image::RgbImage;
+use std::cell::RefCell;
 use std::path::Path;
+use std::sync::OnceLock;
 
 /// CLIP's input side, pixels.
 pub const INPUT_SIZE: usize = 224;
@@ -48,6 +50,26 @@ fn crop_offset(size: usize) -> usize {
     }
 }
 
+/// `(v / 255 − mean) / std` for every u8 value and channel, computed with the
+/// same f32 operations as per pixel, so the table is exact.
+fn normalisation() -> &'static [[f32; 256]; 3] {
+    static LUT: OnceLock<[[f32; 256]; 3]> = OnceLock::new();
+    LUT.get_or_init(|| {
+        let mut lut = [[0f32; 256]; 3];
+        for (ch, table) in lut.iter_mut().enumerate() {
+            for (v, out) in table.iter_mut().enumerate() {
+                *out = (f32::from(v as u8) / 255.0 - MEAN[ch]) / STD[ch];
+            }
+        }
+        lut
+    })
+}
+
+thread_local! {
+    /// The resize plan of the last image size seen on this thread (a camera's frames all have one size).
+    static PLAN: RefCell<Option<ResizeCrop>> = const { RefCell::new(None) };
+}
+
 /// Preprocess a decoded image.
 pub fn preprocess(img: &RgbImage) -> Result<PixelValues, ClipError> {
     let (w, h) = (img.width() as usize, img.height() as usize);
@@ -57,26 +79,21 @@ pub fn preprocess(img: &RgbImage) -> Result<PixelValues, ClipError> {
             height: img.height(),
         });
     }
-    let (rw, rh) = resized_size(w, h);
-    let (x0, y0) = (crop_offset(rw), crop_offset(rh));
-    // Only the centre crop is computed: 224 × 224 × 3, row-major.
-    let crop = resize_crop_rgb8(
-        img.as_raw(),
-        (w, h),
-        (rw, rh),
-        (x0, y0, INPUT_SIZE, INPUT_SIZE),
-    );
-    let plane = INPUT_SIZE * INPUT_SIZE;
-    let mut data = vec![0f32; 3 * plane];
-    for y in 0..INPUT_SIZE {
-        for x in 0..INPUT_SIZE {
-            let p = (y * INPUT_SIZE + x) * 3;
-            for ch in 0..3 {
-                let v = f32::from(crop[p + ch]) / 255.0;
-                data[ch * plane + y * INPUT_SIZE + x] = (v - MEAN[ch]) / STD[ch];
-            }
+    let data = PLAN.with(|plan| {
+        let mut plan = plan.borrow_mut();
+        if !plan.as_ref().is_some_and(|p| p.is_for(w, h)) {
+            let (rw, rh) = resized_size(w, h);
+            let (x0, y0) = (crop_offset(rw), crop_offset(rh));
+            *plan = Some(ResizeCrop::new(
+                (w, h),
+                (rw, rh),
+                (x0, y0, INPUT_SIZE, INPUT_SIZE),
+            ));
         }
-    }
+        plan.as_ref()
+            .map(|p| p.run_planar(img.as_raw(), normalisation()))
+            .unwrap_or_default()
+    });
     Ok(PixelValues { data })
 }
 

@@ -27,3 +27,38 @@ fn matches_the_reference_tensor() {
     println!("preprocessing vs reference: max abs diff {max:.6}, mean abs diff {mean:.6}");
     assert!(max <= 0.02, "max abs diff {max}");
 }
+
+/// Pillow's preprocessing of generated PNGs (`tests/fixtures/gen_pillow_reference.py`,
+/// run by scripts/clip-test-env.sh): the same decoded pixels, so the resize must match exactly.
+#[test]
+fn matches_pillow_exactly_on_generated_images() {
+    let Some(dir) = std::env::var_os("CONVOI_CLIP_TEST_MODELS") else {
+        eprintln!("CONVOI_CLIP_TEST_MODELS is not set (scripts/test-all sets it): not run");
+        return;
+    };
+    let dir = Path::new(&dir).join("pillow");
+    let mut cases = 0;
+    for n in 0.. {
+        let png = dir.join(format!("case_{n}.png"));
+        if !png.is_file() {
+            break;
+        }
+        let ours = preprocess_file(&png).expect("generated PNG decodes");
+        let bytes = std::fs::read(dir.join(format!("case_{n}.npy"))).expect("reference tensor");
+        let (shape, expected) = npy::decode_f32(&bytes).expect("reference is f32 npy");
+        assert_eq!(shape, PixelValues::SHAPE.to_vec());
+        let max = ours
+            .data
+            .iter()
+            .zip(&expected)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0f32, f32::max);
+        assert_eq!(max, 0.0, "case {n}: max abs diff {max}");
+        cases += 1;
+    }
+    assert!(
+        cases >= 10,
+        "only {cases} Pillow cases in {}",
+        dir.display()
+    );
+}
