@@ -21,7 +21,12 @@ so activations stay well inside float32's normal range. The script checks the
 parameter count against the ViT-B/32 vision tower's 87,849,216 and runs the
 model once with onnxruntime when it is installed.
 
-Usage: gen_vit_b32.py OUT.onnx
+With a second path it also writes the int8 version that onnxruntime's
+dynamic quantization makes of it (weights uint8, activations quantized per
+run), for comparison: the same graph with about a third of the arithmetic time
+on a CPU with VNNI, at some cost in accuracy for a real model.
+
+Usage: gen_vit_b32.py OUT.onnx [OUT_INT8.onnx]
 """
 import pathlib
 import sys
@@ -150,7 +155,7 @@ def build():
 
 
 def main():
-    if len(sys.argv) != 2:
+    if len(sys.argv) not in (2, 3):
         sys.exit(__doc__)
     out = pathlib.Path(sys.argv[1])
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -171,6 +176,14 @@ def main():
     (embeds,) = session.run(["image_embeds"], {"pixel_values": pixels})
     assert embeds.shape == (1, EMBED) and np.isfinite(embeds).all(), embeds
     print(f"onnxruntime {ort.__version__}: image_embeds {embeds.shape}, finite")
+    if len(sys.argv) == 3:
+        from onnxruntime.quantization import QuantType, quantize_dynamic
+
+        int8 = pathlib.Path(sys.argv[2])
+        tmp = int8.with_suffix(".onnx.tmp")
+        quantize_dynamic(str(out), str(tmp), weight_type=QuantType.QUInt8)
+        tmp.replace(int8)
+        print(f"wrote {int8} (dynamic int8), {int8.stat().st_size / 1e6:.0f} MB")
 
 
 if __name__ == "__main__":

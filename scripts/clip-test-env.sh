@@ -23,10 +23,11 @@ if [ ! -f "$CONVOI_CLIP_TEST_MODELS/pillow/case_0.npy" ] || [ "$CLIP_PILLOW_REF"
     .venv/bin/python "$CLIP_PILLOW_REF" "$CONVOI_CLIP_TEST_MODELS/pillow"
 fi
 # Opt-in (CONVOI_BENCH_MODELS=1): the ViT-B/32-shaped random-weight vision model
-# (~350 MB) for `cargo bench -p convoi-clip --bench vit_b32`.
+# (~350 MB) and its dynamic-int8 version for `cargo bench -p convoi-clip --bench vit_b32`.
 export CONVOI_CLIP_BENCH_MODEL="$PWD/target/clip-bench-models/vit-b32-vision.onnx"
 if [ "${CONVOI_BENCH_MODELS:-0}" = 1 ]; then
-    if [ ! -f "$CONVOI_CLIP_BENCH_MODEL" ] || [ models/gen_vit_b32.py -nt "$CONVOI_CLIP_BENCH_MODEL" ]; then
-        .venv/bin/python models/gen_vit_b32.py "$CONVOI_CLIP_BENCH_MODEL"
+    CLIP_BENCH_INT8="${CONVOI_CLIP_BENCH_MODEL%.onnx}-int8.onnx"
+    if [ ! -f "$CLIP_BENCH_INT8" ] || [ models/gen_vit_b32.py -nt "$CLIP_BENCH_INT8" ]; then
+        .venv/bin/python models/gen_vit_b32.py "$CONVOI_CLIP_BENCH_MODEL" "$CLIP_BENCH_INT8"
     fi
 fi

@@ -1,6 +1,7 @@
 //! Image encoding with a ViT-B/32-shaped CLIP vision model (random weights,
 //! `models/gen_vit_b32.py`) on ONNX Runtime with 1 intra-op thread — the
-//! issue's target is ≤ 90 ms median.
+//! issue's target is ≤ 90 ms median — and, when it was generated too, its
+//! dynamic-int8 version (`…-int8.onnx` beside it), for comparison.
 //!
 //! Needs the generated model and libonnxruntime; without them it says how to
 //! get them and exits without measuring:
@@ -24,11 +25,23 @@ fn workspace_target(rest: &str) -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../target")).join(rest)
 }
 
-/// The encoder, or why not (printed, and the bench exits 0 without measuring).
-fn setup() -> Result<ClipEncoder, String> {
+/// The fp32 model and its int8 version (which may be missing).
+fn model_paths() -> (PathBuf, PathBuf) {
     let vision = std::env::var_os("CONVOI_CLIP_BENCH_MODEL")
         .map(PathBuf::from)
         .unwrap_or_else(|| workspace_target("clip-bench-models/vit-b32-vision.onnx"));
+    let int8 = vision.with_file_name(format!(
+        "{}-int8.onnx",
+        vision
+            .file_stem()
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_default()
+    ));
+    (vision, int8)
+}
+
+/// The encoder for `vision`, or why not (printed, and the bench exits 0 without measuring).
+fn setup(vision: PathBuf) -> Result<ClipEncoder, String> {
     // The tiny text model of the tests: the encoder wants one, the benchmark never runs it.
     let text = std::env::var_os("CONVOI_CLIP_TEST_MODELS")
         .map(PathBuf::from)
@@ -50,7 +63,8 @@ fn setup() -> Result<ClipEncoder, String> {
 }
 
 fn main() {
-    let mut encoder = match setup() {
+    let (fp32, int8) = model_paths();
+    let mut encoder = match setup(fp32) {
         Ok(e) => e,
         Err(why) => {
             eprintln!("vit_b32 benchmark not run: {why}");
@@ -82,5 +96,16 @@ fn main() {
     c.bench_function("vit_b32_image_encode_1_thread", |b| {
         b.iter(|| encoder.embed_image(black_box(&pixels)))
     });
+    drop(encoder);
+    if int8.is_file() {
+        match setup(int8) {
+            Ok(mut encoder) => {
+                c.bench_function("vit_b32_int8_image_encode_1_thread", |b| {
+                    b.iter(|| encoder.embed_image(black_box(&pixels)))
+                });
+            }
+            Err(why) => eprintln!("int8 variant not run: {why}"),
+        }
+    }
     c.final_summary();
 }
