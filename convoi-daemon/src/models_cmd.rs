@@ -59,7 +59,7 @@ impl Location {
 /// Arguments of `convoi models fetch`.
 #[derive(Debug, clap::Args)]
 pub struct FetchArgs {
-    /// Entries to fetch (default: all).
+    /// Entries to fetch (default: all that have a sha256; the others are listed as skipped).
     pub names: Vec<String>,
     #[command(flatten)]
     pub location: Location,
@@ -164,6 +164,14 @@ fn fetch(args: &FetchArgs) -> Result<ExitCode> {
         .context("starting the async runtime")?;
     let mut failed = Vec::new();
     for entry in entries {
+        if args.names.is_empty() && entry.sha256.is_none() && !args.allow_unverified {
+            // Not downloaded, and said so: naming it (or --allow-unverified) gives the refusal's reason.
+            println!(
+                "{}: skipped, no sha256 in the manifest (`convoi models fetch {} --allow-unverified` downloads it unverified)",
+                entry.name, entry.name
+            );
+            continue;
+        }
         let mut bar = Bar { bar: None };
         match runtime.block_on(fetcher.fetch(entry, &dir, &mut bar)) {
             Ok(got) => {

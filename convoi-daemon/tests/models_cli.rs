@@ -116,6 +116,26 @@ fn an_entry_without_checksum_is_refused_without_the_flag() {
         err.contains("no sha256") && err.contains("--allow-unverified"),
         "{err}"
     );
+    // Without names, the entry is skipped (not downloaded) and said so; the others need the network,
+    // so this runs on a manifest with only the unverified entry.
+    let only = dir.path().join("only.toml");
+    std::fs::write(
+        &only,
+        "[[model]]\nname = \"x\"\nrole = \"combined\"\nurl = \"https://example.invalid/x.onnx\"\n",
+    )
+    .expect("manifest");
+    let all = convoi()
+        .args(["models", "fetch", "--manifest"])
+        .arg(&only)
+        .output()
+        .expect("runs");
+    assert!(
+        all.status.success(),
+        "{}",
+        String::from_utf8_lossy(&all.stderr)
+    );
+    assert!(String::from_utf8_lossy(&all.stdout).contains("x: skipped, no sha256"));
+    assert!(!dir.path().join("x.onnx").exists() && !dir.path().join("x.onnx.part").exists());
     let unknown = convoi()
         .args(["models", "fetch", "no-such-model", "--manifest"])
         .arg(repo().join("models/models.toml"))
