@@ -126,14 +126,23 @@ fn demo_uses_clip_when_the_platform_configures_it() {
     std::fs::create_dir_all(&tmp).expect("temp dir");
     let shipped = std::fs::read_to_string(repo.join("config/turtlebot2.toml")).expect("read");
     let catalogue = repo.join("config/contexts/default.toml");
-    let text = format!(
-        "{}\n[clip]\nmodel = {:?}\n",
-        shipped.replace(
-            "catalogue = \"contexts/default.toml\"",
-            &format!("catalogue = {:?}", catalogue.display().to_string())
-        ),
-        dir.join("model.onnx").display().to_string()
+    // The shipped file's [clip] names no model: name the tiny combined one.
+    assert!(
+        shipped.contains("\n[clip]\n"),
+        "config/turtlebot2.toml has a [clip] section"
     );
+    let text = shipped
+        .replace(
+            "catalogue = \"contexts/default.toml\"",
+            &format!("catalogue = {:?}", catalogue.display().to_string()),
+        )
+        .replace(
+            "\n[clip]\n",
+            &format!(
+                "\n[clip]\nmodel = {:?}\n",
+                dir.join("model.onnx").display().to_string()
+            ),
+        );
     std::fs::write(tmp.join("robot.toml"), text).expect("write config");
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_convoi"))
         .args(["demo", "--annotator", "--timeout", "3", "--config"])
