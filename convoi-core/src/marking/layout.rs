@@ -10,23 +10,32 @@ use crate::grid::LocalMap;
 /// Label sizes tried, as fractions of the style's size, before a label is dropped.
 const SHRINK: [f64; 3] = [1.0, 0.8, 0.65];
 
-/// The point nearest `point` on its row (same x, lateral offset below half the
-/// column spacing, searched one grid cell at a time, nearest first) that the
-/// robot can see, or `None`. A lattice point that lands on an obstacle or
-/// behind a post moves sideways onto the free cells of its own column band, so
-/// a passage narrower than the column spacing (a gap beside a barricade, a
-/// door) still gets a number; its neighbours' bands do not overlap it.
+/// Where a blocked lattice `point` moves to on its row (same x, lateral
+/// offset below half the column spacing, in grid-cell steps): the middle of
+/// the first run of points the robot can see, searched outward from the
+/// lattice point (ties toward the robot's heading line); `None` when its band
+/// has none. A lattice point on an obstacle or behind a post thus moves
+/// sideways onto the free cells of its own column band — so a passage
+/// narrower than the column spacing (a gap beside a barricade, a door) still
+/// gets a number, at its middle — and never to the very edge of the obstacle's
+/// inflation, where a path through it would graze the obstacle.
 fn snap_along_row(map: &LocalMap, point: (f64, f64), column_spacing: f64) -> Option<(f64, f64)> {
     let step = map.geometry().resolution();
     let max_k = ((0.5 * column_spacing / step).ceil() as usize).saturating_sub(1);
-    (1..=max_k).find_map(|k| {
-        // Ties go toward the robot's heading line.
-        let d = k as f64 * step * if point.1 > 0.0 { 1.0 } else { -1.0 };
-        [point.1 - d, point.1 + d]
+    let toward_centre = if point.1 > 0.0 { -1.0 } else { 1.0 };
+    let at = |k: usize, dir: f64| (point.0, point.1 + dir * k as f64 * step);
+    let visible = |q: (f64, f64)| !matches!(line_of_sight(map, q.0, q.1), Sight::Blocked { .. });
+    let (first, dir) = (1..=max_k).find_map(|k| {
+        [toward_centre, -toward_centre]
             .into_iter()
-            .map(|y| (point.0, y))
-            .find(|&(x, y)| !matches!(line_of_sight(map, x, y), Sight::Blocked { .. }))
-    })
+            .find(|&dir| visible(at(k, dir)))
+            .map(|dir| (k, dir))
+    })?;
+    let last = (first + 1..=max_k)
+        .take_while(|&k| visible(at(k, dir)))
+        .last()
+        .unwrap_or(first);
+    Some(at((first + last) / 2, dir))
 }
 
 /// Builds the marker table for an image of `image_size`: line of sight on
