@@ -11,6 +11,7 @@ use convoi_clip::encoder::{ClipEncoder, EncoderOptions, IoNames, ModelFiles};
 use convoi_clip::{PixelValues, Tokenizer, npy, preprocess_file};
 
 use crate::config_file;
+use convoi_daemon::pipeline::clip_perception::model_files;
 
 /// `convoi clip …`
 #[derive(Debug, clap::Args)]
@@ -46,15 +47,16 @@ pub struct ClassifyArgs {
     #[arg(long, requires = "vision_model", conflicts_with = "model")]
     pub text_model: Option<PathBuf>,
     /// Combined CLIP model (ONNX: input_ids, pixel_values, attention_mask → text_embeds, image_embeds),
-    /// instead of --vision-model and --text-model.
-    #[arg(long, required_unless_present = "vision_model")]
+    /// instead of --vision-model and --text-model. Without any of the three, the
+    /// models of the platform file's [clip] section are used.
+    #[arg(long)]
     pub model: Option<PathBuf>,
-    /// libonnxruntime.so (default: $ORT_DYLIB_PATH, then the usual library locations).
+    /// libonnxruntime.so (default: [clip].onnxruntime, $ORT_DYLIB_PATH, then the usual library locations).
     #[arg(long)]
     pub onnxruntime: Option<PathBuf>,
-    /// ONNX Runtime intra-op threads.
-    #[arg(long, default_value_t = 1)]
-    pub threads: usize,
+    /// ONNX Runtime intra-op threads (default: [clip].intra_op_threads, which defaults to 1).
+    #[arg(long)]
+    pub threads: Option<usize>,
     /// Print one JSON object {context: p} instead of the table.
     #[arg(long)]
     pub json: bool,
@@ -106,21 +108,59 @@ pub fn run(args: &ClipArgs) -> Result<ExitCode> {
 
 fn classify(args: &ClassifyArgs) -> Result<()> {
     let cfg = config_file::load(&args.config)?;
-    let models = match (&args.model, &args.vision_model, &args.text_model) {
-        (Some(model), _, _) => ModelFiles::Combined {
-            model: model.clone(),
-        },
-        (None, Some(vision), Some(text)) => ModelFiles::Separate {
-            vision: vision.clone(),
-            text: text.clone(),
-        },
-        _ => anyhow::bail!("give --model, or --vision-model and --text-model"),
+    let section = &cfg.platform.clip;
+    let base = args
+        .config
+        .parent()
+        .unwrap_or_else(|| std::path::Path::new("."));
+    let from_file = |p: &String| {
+        let p = std::path::Path::new(p);
+        if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            base.join(p)
+        }
+    };
+    let (models, names) = match (&args.model, &args.vision_model, &args.text_model) {
+        (Some(model), _, _) => (
+            ModelFiles::Combined {
+                model: model.clone(),
+            },
+            IoNames::default(),
+        ),
+        (None, Some(vision), Some(text)) => (
+            ModelFiles::Separate {
+                vision: vision.clone(),
+                text: text.clone(),
+            },
+            IoNames::default(),
+        ),
+        _ => {
+            let Some(models) = model_files(section, base) else {
+                anyhow::bail!(
+                    "give --model, or --vision-model and --text-model, or name the models in [clip] of {}",
+                    args.config.display()
+                );
+            };
+            let n = &section.names;
+            let names = IoNames {
+                pixel_values: n.pixel_values.clone(),
+                image_embeds: n.image_embeds.clone(),
+                input_ids: n.input_ids.clone(),
+                text_embeds: n.text_embeds.clone(),
+                attention_mask: n.attention_mask.clone(),
+            };
+            (models, names)
+        }
     };
     let options = EncoderOptions {
         models,
-        onnxruntime: args.onnxruntime.clone(),
-        intra_threads: args.threads,
-        names: IoNames::default(),
+        onnxruntime: args
+            .onnxruntime
+            .clone()
+            .or_else(|| section.onnxruntime.as_ref().map(from_file)),
+        intra_threads: args.threads.unwrap_or(section.intra_op_threads),
+        names,
     };
     let mut encoder = ClipEncoder::load(&options).context("loading the CLIP models")?;
     let names: Vec<&str> = cfg

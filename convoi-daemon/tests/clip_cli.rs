@@ -130,3 +130,71 @@ fn classify_without_onnxruntime_is_a_clear_error() {
         "{err}"
     );
 }
+
+/// The shipped TurtleBot 2 file in a temp dir, its `[clip]` naming
+/// `clip_lines` (relative paths are then relative to the temp dir).
+fn platform_with_clip(name: &str, clip_lines: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("convoi-clip-cli-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let shipped = std::fs::read_to_string(repo().join("config/turtlebot2.toml")).expect("read");
+    let catalogue = repo().join("config/contexts/default.toml");
+    let text = shipped
+        .replace(
+            "catalogue = \"contexts/default.toml\"",
+            &format!("catalogue = {:?}", catalogue.display().to_string()),
+        )
+        .replace("\n[clip]\n", &format!("\n[clip]\n{clip_lines}"));
+    let path = dir.join("robot.toml");
+    std::fs::write(&path, text).expect("write config");
+    path
+}
+
+#[test]
+fn classify_uses_the_models_of_the_platform_files_clip_section() {
+    let Some(models) = std::env::var_os("CONVOI_CLIP_TEST_MODELS") else {
+        eprintln!("CONVOI_CLIP_TEST_MODELS is not set (scripts/test-all sets it): not run");
+        return;
+    };
+    let config = platform_with_clip(
+        "section",
+        &format!(
+            "vision_model = {:?}\ntext_model = {:?}\n",
+            Path::new(&models).join("vision.onnx").display().to_string(),
+            Path::new(&models).join("text.onnx").display().to_string()
+        ),
+    );
+    let out = convoi()
+        .args(["clip", "classify", "--json", "--config"])
+        .arg(&config)
+        .arg(repo().join("crates/convoi-clip/tests/fixtures/franz-kafka.jpg"))
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let sum: f64 = v
+        .as_object()
+        .expect("object")
+        .values()
+        .filter_map(|p| p.as_f64())
+        .sum();
+    assert_eq!(v.as_object().map(|o| o.len()), Some(5), "{v}");
+    assert!((sum - 1.0).abs() < 1e-4, "{v}");
+    let _ = std::fs::remove_dir_all(config.parent().expect("dir"));
+}
+
+#[test]
+fn classify_without_any_model_says_where_to_name_one() {
+    let out = convoi()
+        .args(["clip", "classify", "--config"])
+        .arg(repo().join("config/turtlebot2.toml"))
+        .arg(repo().join("crates/convoi-clip/tests/fixtures/franz-kafka.jpg"))
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--model") && err.contains("[clip]"), "{err}");
+}
