@@ -78,7 +78,7 @@ fn convoi_follows_the_detour_sign_through_the_narrow_gap() {
 
 #[test]
 fn extrapolation_cuts_queries_on_a_straight_corridor_and_a_sidewalk() {
-    for name in ["corridor_right", "terrain_mirrored"] {
+    for name in ["corridor_right", "terrain_straight"] {
         let (with, _) = drive(name, Method::Convoi, annotator());
         let (without, _) = drive(name, Method::NoExtrapolation, annotator());
         assert!(with.reached_goal && without.reached_goal);

@@ -21,6 +21,7 @@ builtin!(
     "people_group_left",
     "terrain_sidewalk",
     "terrain_mirrored",
+    "terrain_straight",
     "crosswalk",
     "crosswalk_wide",
     "detour_left",
