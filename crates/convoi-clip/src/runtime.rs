@@ -9,14 +9,50 @@ use std::sync::OnceLock;
 /// The oldest ONNX Runtime whose C API this build asks for (ort's API level 17).
 pub const MIN_VERSION: &str = "1.17";
 
-/// Where to look when neither the config nor `ORT_DYLIB_PATH` names the library.
-const USUAL_LOCATIONS: &[&str] = &[
-    "/usr/local/lib/libonnxruntime.so",
-    "/usr/lib/libonnxruntime.so",
-    "/usr/lib/x86_64-linux-gnu/libonnxruntime.so",
-    "/usr/lib/aarch64-linux-gnu/libonnxruntime.so",
-    "/opt/onnxruntime/lib/libonnxruntime.so",
+/// Where to look when neither the config nor `ORT_DYLIB_PATH` names the
+/// library (after the directories of `LD_LIBRARY_PATH`).
+const USUAL_DIRS: &[&str] = &[
+    "/usr/local/lib",
+    "/usr/lib",
+    "/usr/lib/x86_64-linux-gnu",
+    "/usr/lib/aarch64-linux-gnu",
+    "/opt/onnxruntime/lib",
 ];
+
+/// `dir/libonnxruntime.so`, else its newest versioned file
+/// (`libonnxruntime.so.1.22.1`, as the PyPI wheel and tarballs ship it).
+fn library_in(dir: &Path) -> Option<PathBuf> {
+    let plain = dir.join("libonnxruntime.so");
+    if plain.is_file() {
+        return Some(plain);
+    }
+    let mut versioned: Vec<(Vec<u64>, PathBuf)> = std::fs::read_dir(dir)
+        .ok()?
+        .filter_map(|e| e.ok())
+        .filter_map(|e| {
+            let name = e.file_name().into_string().ok()?;
+            let version = name.strip_prefix("libonnxruntime.so.")?;
+            let parts: Option<Vec<u64>> = version.split('.').map(|p| p.parse().ok()).collect();
+            Some((parts?, e.path()))
+        })
+        .filter(|(_, p)| p.is_file())
+        .collect();
+    versioned.sort();
+    versioned.pop().map(|(_, p)| p)
+}
+
+/// The directories searched for the library, in order.
+fn search_dirs() -> Vec<PathBuf> {
+    let mut dirs: Vec<PathBuf> = std::env::var_os("LD_LIBRARY_PATH")
+        .map(|v| {
+            std::env::split_paths(&v)
+                .filter(|p| !p.as_os_str().is_empty())
+                .collect()
+        })
+        .unwrap_or_default();
+    dirs.extend(USUAL_DIRS.iter().map(PathBuf::from));
+    dirs
+}
 
 /// The library to load: `configured` if given, else `$ORT_DYLIB_PATH`, else the first usual location that exists.
 pub fn find_library(configured: Option<&Path>) -> Result<PathBuf, ClipError> {
@@ -35,10 +71,11 @@ pub fn find_library(configured: Option<&Path>) -> Result<PathBuf, ClipError> {
             )))
         };
     }
-    USUAL_LOCATIONS.iter().map(PathBuf::from).find(|p| p.is_file()).ok_or_else(|| {
+    let dirs = search_dirs();
+    dirs.iter().find_map(|d| library_in(d)).ok_or_else(|| {
         ClipError::Runtime(format!(
-            "no ONNX Runtime library found: pass its path or set ORT_DYLIB_PATH to libonnxruntime.so (version {MIN_VERSION} or newer; the PyPI onnxruntime wheel ships one in onnxruntime/capi/); looked in {}",
-            USUAL_LOCATIONS.join(", ")
+            "no ONNX Runtime library found: pass its path or set ORT_DYLIB_PATH to libonnxruntime.so (version {MIN_VERSION} or newer; the PyPI onnxruntime wheel ships one in onnxruntime/capi/); looked for libonnxruntime.so[.VERSION] in {}",
+            dirs.iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(", ")
         ))
     })
 }
@@ -75,6 +112,21 @@ pub fn environment(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_directory_yields_the_plain_name_else_the_newest_version() {
+        let dir = std::env::temp_dir().join(format!("convoi-ort-dir-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        assert_eq!(library_in(&dir), None);
+        for v in ["1.9.0", "1.22.1", "1.17.3"] {
+            std::fs::write(dir.join(format!("libonnxruntime.so.{v}")), b"").expect("write");
+        }
+        std::fs::write(dir.join("libonnxruntime.so.1.x"), b"").expect("write");
+        assert_eq!(library_in(&dir), Some(dir.join("libonnxruntime.so.1.22.1")));
+        std::fs::write(dir.join("libonnxruntime.so"), b"").expect("write");
+        assert_eq!(library_in(&dir), Some(dir.join("libonnxruntime.so")));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 
     #[test]
     fn missing_configured_library_is_a_clear_error() {
