@@ -171,6 +171,7 @@ impl Planner {
         self.arcs.fill(&self.ws);
 
         let horizon = p.steps() as f64 * p.dt;
+        let v_floor = OBSTACLE_FLOOR_SPEED * p.limits.v_max.abs();
         let goal_near =
             goal_dist < p.limits.v_max.abs().max(p.limits.v_min.abs()) * horizon + p.goal_tolerance;
         let (mut head_r, mut obs_r, mut vel_r) =
@@ -181,6 +182,13 @@ impl Planner {
             let row = self.arcs.row(j);
             let last = row[row.len() - 1];
             let reach = self.arcs.reach(j);
+            // How close this turn rate's arc comes to obstacles at the obstacle
+            // term's floor speed (see below).
+            let floor_clearance = if window.v_lo.abs() < v_floor {
+                arc_clearance(input.map, row, reach, v_floor)
+            } else {
+                f64::INFINITY
+            };
             for (i, &v) in self.vs.iter().enumerate() {
                 let s = &mut self.samples[j * nv + i];
                 *s = Sample {
@@ -217,7 +225,17 @@ impl Planner {
                 {
                     s.head = 0.0;
                 }
-                s.obs = cost::obstacle(min_clearance, p.clearance_cap);
+                // A rollout slower than the floor speed is scored for obstacles as
+                // if it went at the floor speed with the same ω: a slow rollout ends
+                // short of the obstacle a faster one passes, and would otherwise look
+                // safer just for stopping short, so DWA crawls (a few cm/s) through
+                // any gap it could drive (docs/planner.md).
+                let clearance = if v.abs() < v_floor {
+                    min_clearance.min(floor_clearance)
+                } else {
+                    min_clearance
+                };
+                s.obs = cost::obstacle(clearance, p.clearance_cap);
                 s.vel = cost::velocity(v, p.limits.v_max);
                 head_r.add(s.head);
                 obs_r.add(s.obs);
@@ -308,6 +326,34 @@ impl Planner {
         };
         PlanOutcome::NoAdmissible { command, policy }
     }
+}
+
+/// The fraction of v_max below which the obstacle term scores a rollout as if
+/// it were this fast.
+const OBSTACLE_FLOOR_SPEED: f64 = 0.5;
+
+/// The smallest clearance along the arc `v · row`, 0 where it enters an
+/// inflated cell (a blocked arc counts as touching).
+#[inline]
+fn arc_clearance(map: &LocalMap, row: &[(f64, f64)], row_reach: f64, v: f64) -> f64 {
+    let g = map.geometry();
+    let n = g.n();
+    let scale = v / g.resolution();
+    let half = (n / 2) as f64;
+    let r = map.inflation_radius() as f32;
+    let mut min = f32::INFINITY;
+    if (row_reach * scale.abs()) < half - 1.0 {
+        for &(gx, gy) in row {
+            let ix = (gx * scale + half) as i32 as usize;
+            let iy = (gy * scale + half) as i32 as usize;
+            min = min.min(map.distance[iy * n + ix] - r);
+        }
+    } else {
+        for &(gx, gy) in row {
+            min = min.min(map.clearance(v * gx, v * gy) as f32);
+        }
+    }
+    f64::from(min.max(0.0))
 }
 
 /// The smallest clearance along the rollout `v · row` (cell-free lookups in the
