@@ -30,12 +30,19 @@ fn planner(c: &mut Criterion) {
     );
     let mut planner = Planner::new(params);
     let reference = [(2.5, -0.6), (5.0, -0.6)];
-    for (name, reference) in [("q1", &[][..]), ("q2_reference", &reference[..])] {
+    // At 0.2 m/s the window lies above the obstacle term's floor speed
+    // (v_max / 2); from rest it does not, and each ω's arc at the floor speed
+    // is scanned as well.
+    for (name, reference, v) in [
+        ("q1", &[][..], 0.2),
+        ("q2_reference", &reference[..], 0.2),
+        ("q1_from_rest", &[][..], 0.0),
+    ] {
         c.bench_function(&format!("plan_step_20x40x30_{name}"), |b| {
             b.iter(|| {
                 planner.plan(black_box(&PlanInput {
                     map: &map,
-                    velocity: (0.2, 0.0),
+                    velocity: (v, 0.0),
                     goal: (8.0, 0.0),
                     reference,
                 }))
