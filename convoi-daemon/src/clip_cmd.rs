@@ -11,7 +11,7 @@ use convoi_clip::encoder::{ClipEncoder, EncoderOptions, IoNames, ModelFiles};
 use convoi_clip::{PixelValues, Tokenizer, npy, preprocess_file};
 
 use crate::config_file;
-use convoi_daemon::pipeline::clip_perception::model_files;
+use convoi_daemon::pipeline::clip_perception::{config_path, model_files};
 
 /// `convoi clip …`
 #[derive(Debug, clap::Args)]
@@ -113,14 +113,6 @@ fn classify(args: &ClassifyArgs) -> Result<()> {
         .config
         .parent()
         .unwrap_or_else(|| std::path::Path::new("."));
-    let from_file = |p: &String| {
-        let p = std::path::Path::new(p);
-        if p.is_absolute() {
-            p.to_path_buf()
-        } else {
-            base.join(p)
-        }
-    };
     let (models, names) = match (&args.model, &args.vision_model, &args.text_model) {
         (Some(model), _, _) => (
             ModelFiles::Combined {
@@ -158,7 +150,7 @@ fn classify(args: &ClassifyArgs) -> Result<()> {
         onnxruntime: args
             .onnxruntime
             .clone()
-            .or_else(|| section.onnxruntime.as_ref().map(from_file)),
+            .or_else(|| section.onnxruntime.as_deref().map(|p| config_path(base, p))),
         intra_threads: args.threads.unwrap_or(section.intra_op_threads),
         names,
     };

@@ -30,17 +30,21 @@ pub struct ClipPerception {
     models: String,
 }
 
+/// `path` as written in a platform file in directory `base`: relative paths
+/// are relative to the file.
+pub fn config_path(base: &Path, path: &str) -> PathBuf {
+    let p = Path::new(path);
+    if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        base.join(p)
+    }
+}
+
 /// The model files of `section`, relative paths taken from `base` (the
 /// platform file's directory); `None` when no model is configured.
 pub fn model_files(section: &ClipSection, base: &Path) -> Option<ModelFiles> {
-    let at = |p: &str| -> PathBuf {
-        let p = Path::new(p);
-        if p.is_absolute() {
-            p.to_path_buf()
-        } else {
-            base.join(p)
-        }
-    };
+    let at = |p: &str| config_path(base, p);
     match section.models() {
         ClipModels::None => None,
         ClipModels::Separate { vision, text } => Some(ModelFiles::Separate {
@@ -71,14 +75,7 @@ impl ClipPerception {
         let n = &section.names;
         let options = EncoderOptions {
             models,
-            onnxruntime: section.onnxruntime.as_ref().map(|p| {
-                let p = Path::new(p);
-                if p.is_absolute() {
-                    p.to_path_buf()
-                } else {
-                    base.join(p)
-                }
-            }),
+            onnxruntime: section.onnxruntime.as_deref().map(|p| config_path(base, p)),
             intra_threads: section.intra_op_threads,
             names: IoNames {
                 pixel_values: n.pixel_values.clone(),
