@@ -16,7 +16,8 @@ pub enum Decision {
 }
 
 /// Why a query is sent.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum QueryReason {
     /// There is no usable reference path.
     NoPath,

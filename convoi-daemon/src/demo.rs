@@ -221,6 +221,13 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
         serde_json::to_string_pretty(&metrics)?,
     )
     .context("cannot write metrics.json")?;
+    let mut decisions = String::new();
+    for record in &results[0].records {
+        decisions.push_str(&serde_json::to_string(record)?);
+        decisions.push('\n');
+    }
+    std::fs::write(out.join("decisions.jsonl"), decisions)
+        .context("cannot write decisions.jsonl")?;
 
     println!("\n{table}");
     println!("trajectories: {}", plot.display());
@@ -230,7 +237,7 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
         out.join("queries").display()
     );
     println!(
-        "metrics: {} and metrics.json; paths as CSV: convoi.csv, dwa.csv, reference_route.csv",
+        "metrics: {} and metrics.json; paths as CSV: convoi.csv, dwa.csv, reference_route.csv; CoNVOI's decisions (context, queries, answers, extrapolations): decisions.jsonl",
         out.join("metrics.md").display()
     );
     Ok(ExitCode::SUCCESS)

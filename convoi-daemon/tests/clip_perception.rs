@@ -161,5 +161,15 @@ fn demo_uses_clip_when_the_platform_configures_it() {
         stdout.contains("context detection: CLIP (") && stdout.contains("model.onnx"),
         "{stdout}"
     );
+    // CLIP, not the ground truth, named the context: p over all 5 catalogue contexts.
+    let decisions =
+        std::fs::read_to_string(tmp.join("out/decisions.jsonl")).expect("decisions.jsonl");
+    let first: serde_json::Value =
+        serde_json::from_str(decisions.lines().next().expect("a record")).expect("JSON");
+    assert_eq!(first["kind"], "context", "{first}");
+    let p = first["probabilities"].as_array().expect("probabilities");
+    assert_eq!(p.len(), 5, "{first}");
+    let sum: f64 = p.iter().filter_map(|e| e[1].as_f64()).sum();
+    assert!((sum - 1.0).abs() < 1e-4, "{first}");
     let _ = std::fs::remove_dir_all(&tmp);
 }

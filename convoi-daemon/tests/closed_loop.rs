@@ -4,6 +4,7 @@
 //! that always fails still gets the robot there on Q1; the reference path
 //! stays put in the world while the robot moves during a slow query.
 
+use convoi_daemon::pipeline::reference_task::DecisionRecord;
 use convoi_daemon::simulation::{self, Method, Oracle, RunOptions, RunResult, summarize};
 use convoi_sim::Annotator;
 
@@ -48,6 +49,31 @@ fn beats_dwa(name: &str) {
     );
     assert_eq!(convoi.collisions, 0, "{name}: CoNVOI collided");
     assert!(!convoi.queries.is_empty(), "{name}: no VLM query");
+    // The decision stream opens with the detected context and records each change once.
+    assert!(
+        matches!(convoi.records.first(), Some(DecisionRecord::Context { .. })),
+        "{name}: {:?}",
+        convoi.records.first()
+    );
+    let contexts: Vec<_> = convoi
+        .records
+        .iter()
+        .filter_map(|r| match r {
+            DecisionRecord::Context {
+                name,
+                probabilities,
+                ..
+            } => Some((name, probabilities)),
+            _ => None,
+        })
+        .collect();
+    for pair in contexts.windows(2) {
+        assert_ne!(pair[0].0, pair[1].0, "{name}: a repeated context record");
+    }
+    for (context, p) in &contexts {
+        let sum: f64 = p.iter().map(|x| x.1).sum();
+        assert!((sum - 1.0).abs() < 1e-6, "{name}: {context}: {p:?}");
+    }
     assert!(
         f_convoi < f_dwa,
         "{name}: Fréchet to the route: CoNVOI {f_convoi:.3} m, DWA {f_dwa:.3} m (reached {})",

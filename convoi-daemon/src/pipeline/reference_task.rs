@@ -70,9 +70,20 @@ pub struct QueryRequest {
 /// The VLM's verdict on a query.
 pub type Answer = Result<Vec<u32>, String>;
 
-/// One entry of the decision stream (also what gets recorded).
-#[derive(Debug, Clone, PartialEq)]
+/// One entry of the decision stream (also what gets recorded). As JSON, each
+/// record is an object with `"kind"` (`context`, `query`, `answer`, …) and its fields.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
 pub enum DecisionRecord {
+    /// The detected context changed (or was detected for the first time).
+    Context {
+        /// Time of the image it was detected on.
+        t: f64,
+        /// c_max ([`UNKNOWN_CONTEXT`] when detection is unavailable).
+        name: String,
+        /// Every context with its probability (empty when unknown).
+        probabilities: Vec<(String, f64)>,
+    },
     /// A query was sent.
     Query {
         /// Time sent.
@@ -183,6 +194,8 @@ pub struct ReferenceTask {
     records: Vec<DecisionRecord>,
     /// Where the robot was, and when, at the start of the current progress window.
     progress_mark: Option<(f64, Pose2)>,
+    /// The context of the previous tick.
+    last_context: Option<String>,
 }
 
 impl ReferenceTask {
@@ -210,6 +223,7 @@ impl ReferenceTask {
             expected_latency: platform.reference.t_query,
             records: Vec::new(),
             progress_mark: None,
+            last_context: None,
         })
     }
 
@@ -240,10 +254,19 @@ impl ReferenceTask {
         let scan = slots.scan.load_full()?;
         let odom = slots.odom.load_full()?;
         let pose = odom.value.pose;
-        let context = perception
-            .context(&image.value)
-            .map(|c| c.name)
+        let estimate = perception.context(&image.value);
+        let context = estimate
+            .as_ref()
+            .map(|c| c.name.clone())
             .unwrap_or_else(|| UNKNOWN_CONTEXT.into());
+        if self.last_context.as_deref() != Some(context.as_str()) {
+            self.records.push(DecisionRecord::Context {
+                t: now,
+                name: context.clone(),
+                probabilities: estimate.map(|c| c.probabilities).unwrap_or_default(),
+            });
+            self.last_context = Some(context.clone());
+        }
         if self.stuck(now, pose) && self.in_flight.is_none() && now >= self.retry_at {
             self.path = None;
             slots.put_reference(None);
