@@ -1,54 +1,21 @@
-//! One closed-loop run: world, control step, reference task, oracle.
+//! One closed-loop run: world, control step, reference task, and the oracle
+//! answering its queries.
 
-use super::{Method, SimPerception};
+use super::oracle::{Asked, Pending};
+use super::{Method, Oracle, SimPerception};
 use crate::pipeline::clip_perception::ClipPerception;
 use crate::pipeline::control::{ControlLoop, ControlStatus};
-use crate::pipeline::reference_task::{
-    DecisionRecord, Perception, ReferenceTask, TaskOptions, UNKNOWN_CONTEXT,
-};
+use crate::pipeline::reference_task::{DecisionRecord, Perception, ReferenceTask, TaskOptions};
 use crate::pipeline::slots::{InputSlots, Odometry};
 use convoi_core::config::{Catalogue, PlatformConfig};
 use convoi_core::frames::Pose2;
 use convoi_core::marking::MarkerTable;
 use convoi_core::planner::PlanOutcome;
 use convoi_sim::{Annotator, Scenario, SimOptions, World};
-use convoi_vlm::prompt::prompt_for;
 use image::RgbImage;
 use nalgebra::Point2;
-use std::sync::mpsc::{Receiver, TryRecvError};
 use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
-
-/// Who answers the reference-path queries in a simulated run.
-#[derive(Debug, Clone)]
-pub enum Oracle {
-    /// The ground-truth annotator: a stand-in for a VLM that answers what a
-    /// careful human would, after a simulated latency.
-    Annotator(Annotator),
-    /// A VLM that never gives a usable answer (for the failure test), after `latency` s.
-    AlwaysFails {
-        /// Sim seconds until the failure is reported.
-        latency: f64,
-    },
-    /// The configured VLM providers over HTTP. While a query is in flight
-    /// the simulation runs in real time, so the robot drives on for as long
-    /// as the provider really takes.
-    Vlm(super::LiveVlm),
-}
-
-impl Oracle {
-    /// How reports name it.
-    pub fn describe(&self) -> String {
-        match self {
-            Oracle::Annotator(a) => format!(
-                "ground-truth annotator (a stand-in for the VLM, {:.1} s simulated latency)",
-                a.latency()
-            ),
-            Oracle::AlwaysFails { .. } => "a VLM that always fails (test stand-in)".into(),
-            Oracle::Vlm(v) => format!("the configured VLM: {}", v.describe()),
-        }
-    }
-}
+use std::time::Instant;
 
 /// How a run is set up.
 #[derive(Debug, Clone)]
@@ -147,55 +114,6 @@ pub struct RunResult {
     pub last_status: Option<ControlStatus>,
 }
 
-struct Pending {
-    id: u64,
-    answer: PendingAnswer,
-}
-
-/// An answer on its way.
-enum PendingAnswer {
-    /// A stand-in's answer, due at sim time `at`.
-    Due {
-        at: f64,
-        answer: Result<Vec<u32>, String>,
-    },
-    /// A real VLM's answer, whenever it comes; sent at sim time `sent` and
-    /// wall-clock time `wall`.
-    Live {
-        rx: Receiver<Result<Vec<u32>, String>>,
-        sent: f64,
-        wall: Instant,
-    },
-}
-
-impl Pending {
-    /// The answer if it is due at sim time `t`.
-    fn take_due(&mut self, t: f64) -> Option<Result<Vec<u32>, String>> {
-        match &mut self.answer {
-            PendingAnswer::Due { at, answer } if *at <= t + 1e-9 => Some(answer.clone()),
-            PendingAnswer::Due { .. } => None,
-            PendingAnswer::Live { rx, .. } => match rx.try_recv() {
-                Ok(a) => Some(a),
-                Err(TryRecvError::Empty) => None,
-                Err(TryRecvError::Disconnected) => {
-                    Some(Err("the VLM task ended without an answer".into()))
-                }
-            },
-        }
-    }
-
-    /// How far sim time has run ahead of the wall clock since a live query
-    /// was sent (zero for stand-ins).
-    fn lead(&self, t: f64) -> Duration {
-        match &self.answer {
-            PendingAnswer::Live { sent, wall, .. } => {
-                Duration::from_secs_f64((t - sent).max(0.0)).saturating_sub(wall.elapsed())
-            }
-            PendingAnswer::Due { .. } => Duration::ZERO,
-        }
-    }
-}
-
 /// Drives `scenario` with `method` until the goal or the timeout.
 /// `progress` is called with the sim time after every control step.
 pub fn run(
@@ -289,45 +207,15 @@ pub fn run(
             drop(clip);
             if let Some(req) = request {
                 let capture_world = world.robot_pose();
-                let due = |at: f64, answer| PendingAnswer::Due { at, answer };
-                let answer = match &options.oracle {
-                    Oracle::Annotator(a) => {
-                        let numbers = if method == Method::NoCbp {
-                            super::generic_annotator::answer_without_context(
-                                a,
-                                &world,
-                                &req.table,
-                                capture_world,
-                            )
-                        } else {
-                            a.answer(&world, &req.table, capture_world)
-                        };
-                        let answer = if numbers.is_empty() {
-                            Err("the annotator found no acceptable marker".to_string())
-                        } else {
-                            Ok(numbers)
-                        };
-                        due(t + a.latency(), answer)
-                    }
-                    Oracle::AlwaysFails { latency } => due(
-                        t + latency,
-                        Err("the VLM failed (test stand-in)".to_string()),
-                    ),
-                    Oracle::Vlm(vlm) => {
-                        let markers = req.table.len() as u32;
-                        let no_cbp = method == Method::NoCbp
-                            || platform.vlm.no_cbp
-                            || req.context == UNKNOWN_CONTEXT;
-                        match prompt_for(catalogue, Some(&req.context), no_cbp, markers) {
-                            Ok(prompt) => PendingAnswer::Live {
-                                rx: vlm.ask(&req.jpeg, prompt, markers),
-                                sent: t,
-                                wall: Instant::now(),
-                            },
-                            Err(e) => due(t, Err(e.to_string())),
-                        }
-                    }
-                };
+                let answer = options.oracle.ask(&Asked {
+                    method,
+                    world: &world,
+                    request: &req,
+                    capture_world,
+                    t,
+                    no_cbp: method == Method::NoCbp || platform.vlm.no_cbp,
+                    catalogue,
+                });
                 let truth = Annotator::new(0.0).answer(&world, &req.table, capture_world);
                 queries.push(QueryLog {
                     id: req.id,
@@ -341,7 +229,7 @@ pub fn run(
                     path_world: Vec::new(),
                     latency: None,
                 });
-                pending.push(Pending { id: req.id, answer });
+                pending.push(answer);
             }
         }
         // A real VLM takes real time: keep sim time from running ahead of the
