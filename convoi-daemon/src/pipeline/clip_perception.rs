@@ -7,7 +7,7 @@
 //! control thread's or an async worker's. The text embeddings of the
 //! catalogue are computed once and again only when the catalogue changes.
 
-use super::reference_task::{ContextEstimate, Perception};
+use super::perception::{ContextEstimate, Perception};
 use convoi_clip::ClipError;
 use convoi_clip::classify::{Classifier, PavedCheck};
 use convoi_clip::encoder::{ClipEncoder, EncoderOptions, IoNames, ModelFiles};

@@ -6,10 +6,14 @@
 //!   never waits on anything and allocates nothing after warm-up.
 //! - [`realtime`]: the control step on a wall-clock timer (the robot side).
 //! - [`reference_task`]: when to query the VLM, marking, answers → paths, extrapolation.
-//! - [`clip_perception`]: CLIP as the context detector and paved check (or nothing).
+//! - [`perception`]: the context / paved-check trait; [`clip_perception`]: CLIP
+//!   behind it (or nothing).
+//! - [`decisions`]: the decision stream.
 
 pub mod clip_perception;
 pub mod control;
+pub mod decisions;
+pub mod perception;
 pub mod realtime;
 pub mod reference_task;
 pub mod slots;

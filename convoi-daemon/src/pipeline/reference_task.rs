@@ -8,6 +8,8 @@
 //! [`ReferenceTask::on_answer`]. So the simulator can run it in lockstep with
 //! sim time, and the robot on its async runtime, with the same code.
 
+pub use super::decisions::DecisionRecord;
+pub use super::perception::{ContextEstimate, Perception, UNKNOWN_CONTEXT};
 use super::slots::InputSlots;
 use convoi_core::camera::GroundHomography;
 use convoi_core::config::{Catalogue, PlatformConfig};
@@ -19,30 +21,6 @@ use convoi_core::reference::ReferencePath;
 use image::RgbImage;
 use nalgebra::Point2;
 use std::sync::Arc;
-
-/// What the pipeline perceives besides geometry: the context (CLIP, or a
-/// stand-in) and whether an image patch shows paved ground.
-pub trait Perception {
-    /// The most likely context of `image` and the probability of each, or
-    /// `None` when context detection is unavailable.
-    fn context(&mut self, image: &RgbImage) -> Option<ContextEstimate>;
-    /// Whether the `size × size` patch of `image` centred on `pixel` is paved;
-    /// `None` when it cannot tell.
-    fn is_paved(&mut self, image: &RgbImage, pixel: (f64, f64), size: u32) -> Option<bool>;
-}
-
-/// The context name used when context detection is unavailable; queries for
-/// it use the generic (no-CbP) prompt.
-pub const UNKNOWN_CONTEXT: &str = "unknown";
-
-/// A context estimate: c_max and p_i.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ContextEstimate {
-    /// The most likely context's name.
-    pub name: String,
-    /// Every context with its probability.
-    pub probabilities: Vec<(String, f64)>,
-}
 
 /// A query for the large VLM: the marked image, its table and the context.
 #[derive(Debug, Clone)]
@@ -69,71 +47,6 @@ pub struct QueryRequest {
 
 /// The VLM's verdict on a query.
 pub type Answer = Result<Vec<u32>, String>;
-
-/// One entry of the decision stream (also what gets recorded). As JSON, each
-/// record is an object with `"kind"` (`context`, `query`, `answer`, …) and its fields.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
-pub enum DecisionRecord {
-    /// The detected context changed (or was detected for the first time).
-    Context {
-        /// Time of the image it was detected on.
-        t: f64,
-        /// c_max ([`UNKNOWN_CONTEXT`] when detection is unavailable).
-        name: String,
-        /// Every context with its probability (empty when unknown).
-        probabilities: Vec<(String, f64)>,
-    },
-    /// A query was sent.
-    Query {
-        /// Time sent.
-        t: f64,
-        /// Query id.
-        id: u64,
-        /// Why.
-        reason: QueryReason,
-        /// Context.
-        context: String,
-        /// Markers on the image.
-        markers: usize,
-    },
-    /// An answer became the reference path.
-    Answer {
-        /// Time received.
-        t: f64,
-        /// Query id.
-        id: u64,
-        /// The marker numbers.
-        numbers: Vec<u32>,
-        /// The path, odom frame.
-        path: Vec<(f64, f64)>,
-        /// Seconds from send to answer.
-        latency: f64,
-    },
-    /// A query failed or its answer was unusable; the robot stays on Q1 or its old path.
-    Failure {
-        /// Time.
-        t: f64,
-        /// Query id (0 when no query could be made).
-        id: u64,
-        /// What went wrong.
-        error: String,
-    },
-    /// The path was extended by extrapolation.
-    Extrapolated {
-        /// Time.
-        t: f64,
-        /// The new point, odom frame.
-        point: (f64, f64),
-    },
-    /// Extrapolation was refused.
-    ExtrapolationRefused {
-        /// Time.
-        t: f64,
-        /// Why (blocked, unpaved, off the image).
-        why: &'static str,
-    },
-}
 
 /// Switches of the method (the paper's ablations and our predictive querying).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -3,7 +3,8 @@
 //! HTTP — and the answers on their way.
 
 use super::Method;
-use crate::pipeline::reference_task::{QueryRequest, UNKNOWN_CONTEXT};
+use crate::pipeline::perception::UNKNOWN_CONTEXT;
+use crate::pipeline::reference_task::QueryRequest;
 use convoi_core::config::Catalogue;
 use convoi_core::frames::Pose2;
 use convoi_sim::{Annotator, World};

@@ -1,7 +1,7 @@
 //! The simulator's stand-ins for CLIP: the scenario's ground-truth context of
 //! the robot's region, and ground-truth pavement under an image patch.
 
-use crate::pipeline::reference_task::{ContextEstimate, Perception};
+use crate::pipeline::perception::{ContextEstimate, Perception};
 use convoi_sim::World;
 use image::RgbImage;
 
