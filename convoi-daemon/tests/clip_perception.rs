@@ -118,15 +118,15 @@ fn no_model_is_none_and_a_missing_file_is_an_error_naming_it() {
     assert!(err.to_string().contains("does-not-exist.onnx"), "{err}");
 }
 
-#[test]
-fn demo_uses_clip_when_the_platform_configures_it() {
-    let Some(dir) = models() else { return };
+/// Runs `convoi demo --annotator` for 3 sim seconds on the shipped TurtleBot 2
+/// file whose `[clip]` names `model`, with `env` set; it must succeed. (stdout, temp dir)
+fn demo_with_clip(tag: &str, model: &std::path::Path, env: &[(&str, &str)]) -> (String, PathBuf) {
     let repo = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
-    let tmp = std::env::temp_dir().join(format!("convoi-demo-clip-{}", std::process::id()));
+    let tmp = std::env::temp_dir().join(format!("convoi-demo-clip-{tag}-{}", std::process::id()));
     std::fs::create_dir_all(&tmp).expect("temp dir");
     let shipped = std::fs::read_to_string(repo.join("config/turtlebot2.toml")).expect("read");
     let catalogue = repo.join("config/contexts/default.toml");
-    // The shipped file's [clip] names no model: name the tiny combined one.
+    // The shipped file's [clip] names no model: name the given one.
     assert!(
         shipped.contains("\n[clip]\n"),
         "config/turtlebot2.toml has a [clip] section"
@@ -138,25 +138,31 @@ fn demo_uses_clip_when_the_platform_configures_it() {
         )
         .replace(
             "\n[clip]\n",
-            &format!(
-                "\n[clip]\nmodel = {:?}\n",
-                dir.join("model.onnx").display().to_string()
-            ),
+            &format!("\n[clip]\nmodel = {:?}\n", model.display().to_string()),
         );
     std::fs::write(tmp.join("robot.toml"), text).expect("write config");
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_convoi"))
-        .args(["demo", "--annotator", "--timeout", "3", "--config"])
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_convoi"));
+    cmd.args(["demo", "--annotator", "--timeout", "3", "--config"])
         .arg(tmp.join("robot.toml"))
         .arg("--out")
-        .arg(tmp.join("out"))
-        .output()
-        .expect("run convoi demo");
-    let stdout = String::from_utf8_lossy(&out.stdout);
+        .arg(tmp.join("out"));
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    let out = cmd.output().expect("run convoi demo");
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
     assert!(
         out.status.success(),
         "{stdout}\n{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    (stdout, tmp)
+}
+
+#[test]
+fn demo_uses_clip_when_the_platform_configures_it() {
+    let Some(dir) = models() else { return };
+    let (stdout, tmp) = demo_with_clip("on", &dir.join("model.onnx"), &[]);
     assert!(
         stdout.contains("context detection: CLIP (") && stdout.contains("model.onnx"),
         "{stdout}"
@@ -171,5 +177,21 @@ fn demo_uses_clip_when_the_platform_configures_it() {
     assert_eq!(p.len(), 5, "{first}");
     let sum: f64 = p.iter().filter_map(|e| e[1].as_f64()).sum();
     assert!((sum - 1.0).abs() < 1e-4, "{first}");
+    let _ = std::fs::remove_dir_all(&tmp);
+}
+
+#[test]
+fn demo_without_onnxruntime_runs_on_ground_truth_and_says_why() {
+    let Some(dir) = models() else { return };
+    let (stdout, tmp) = demo_with_clip(
+        "no-ort",
+        &dir.join("model.onnx"),
+        &[("ORT_DYLIB_PATH", "/nonexistent/libonnxruntime.so")],
+    );
+    assert!(
+        stdout.contains("context detection: the scenario's ground truth (a stand-in for CLIP); [clip] cannot be used")
+            && stdout.contains("/nonexistent/libonnxruntime.so"),
+        "{stdout}"
+    );
     let _ = std::fs::remove_dir_all(&tmp);
 }
