@@ -44,8 +44,9 @@ impl Default for ClipSection {
             onnxruntime: None,
             intra_op_threads: 1,
             paved_threshold: 0.5,
-            paved_description: "a paved surface".into(),
-            unpaved_description: "an unpaved surface such as grass, dirt or gravel".into(),
+            paved_description: "a paved surface such as a sidewalk or an indoor floor".into(),
+            unpaved_description: "an unpaved surface such as grass, gravel or an asphalt road"
+                .into(),
             names: ClipNames::default(),
         }
     }

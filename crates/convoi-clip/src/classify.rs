@@ -15,10 +15,13 @@ pub fn prompt(description: &str) -> String {
     format!("This is a picture of {description}")
 }
 
-/// The descriptions of the paved check: paved first, unpaved second.
+/// The descriptions of the paved check: paved first, unpaved second. As in
+/// the paper (section IV-E), sidewalks and indoor floors are paved; grass,
+/// gravel and asphalt (the road) are not. The platform file's `[clip]`
+/// section has the same defaults and can change them.
 pub const PAVED_DESCRIPTIONS: [&str; 2] = [
-    "a paved surface",
-    "an unpaved surface of grass, gravel or dirt",
+    "a paved surface such as a sidewalk or an indoor floor",
+    "an unpaved surface such as grass, gravel or an asphalt road",
 ];
 
 /// Scale a vector to unit length (a zero vector stays zero).
