@@ -336,23 +336,11 @@ const OBSTACLE_FLOOR_SPEED: f64 = 0.5;
 /// inflated cell (a blocked arc counts as touching).
 #[inline]
 fn arc_clearance(map: &LocalMap, row: &[(f64, f64)], row_reach: f64, v: f64) -> f64 {
-    let g = map.geometry();
-    let n = g.n();
-    let scale = v / g.resolution();
-    let half = (n / 2) as f64;
-    let r = map.inflation_radius() as f32;
     let mut min = f32::INFINITY;
-    if (row_reach * scale.abs()) < half - 1.0 {
-        for &(gx, gy) in row {
-            let ix = (gx * scale + half) as i32 as usize;
-            let iy = (gy * scale + half) as i32 as usize;
-            min = min.min(map.distance[iy * n + ix] - r);
-        }
-    } else {
-        for &(gx, gy) in row {
-            min = min.min(map.clearance(v * gx, v * gy) as f32);
-        }
-    }
+    each_clearance(map, row, row_reach, v, |c| {
+        min = min.min(c);
+        true
+    });
     f64::from(min.max(0.0))
 }
 
@@ -360,40 +348,57 @@ fn arc_clearance(map: &LocalMap, row: &[(f64, f64)], row_reach: f64, v: f64) -> 
 /// distance field), or `None` if a point lies in an inflated obstacle cell.
 #[inline]
 fn min_clearance(map: &LocalMap, row: &[(f64, f64)], row_reach: f64, v: f64) -> Option<f64> {
-    let g = map.geometry();
-    let n = g.n();
-    let scale = v / g.resolution();
-    let half = (n / 2) as f64;
-    let r = map.inflation_radius() as f32;
-    let mut min = f32::INFINITY;
     if v == 0.0 {
         // Standing still: every point is the robot's own position.
         let c = map.clearance(0.0, 0.0);
         return (c > 0.0).then_some(c);
     }
+    let mut min = f32::INFINITY;
+    let free = each_clearance(map, row, row_reach, v, |c| {
+        if c <= 0.0 {
+            return false;
+        }
+        if c < min {
+            min = c;
+        }
+        true
+    });
+    free.then_some(min as f64)
+}
+
+/// Calls `visit` with the clearance (distance minus the inflation radius) of
+/// each point of the rollout `v · row`, in order, until it returns false;
+/// returns whether every point was visited.
+#[inline(always)]
+fn each_clearance(
+    map: &LocalMap,
+    row: &[(f64, f64)],
+    row_reach: f64,
+    v: f64,
+    mut visit: impl FnMut(f32) -> bool,
+) -> bool {
+    let g = map.geometry();
+    let n = g.n();
+    let scale = v / g.resolution();
+    let half = (n / 2) as f64;
     // Fast path: the whole rollout is at least one cell inside the grid, so
     // every point maps to a valid cell without per-axis range checks.
     if (row_reach * scale.abs()) < half - 1.0 {
+        let r = map.inflation_radius() as f32;
         for &(gx, gy) in row {
             // Signed casts are cheaper than f64 → usize; both values are in 1..n−1 here.
             let ix = (gx * scale + half) as i32 as usize;
             let iy = (gy * scale + half) as i32 as usize;
-            let c = map.distance[iy * n + ix] - r;
-            if c <= 0.0 {
-                return None;
-            }
-            if c < min {
-                min = c;
+            if !visit(map.distance[iy * n + ix] - r) {
+                return false;
             }
         }
-        return Some(min as f64);
-    }
-    for &(gx, gy) in row {
-        let c = map.clearance(v * gx, v * gy);
-        if c <= 0.0 {
-            return None;
+    } else {
+        for &(gx, gy) in row {
+            if !visit(map.clearance(v * gx, v * gy) as f32) {
+                return false;
+            }
         }
-        min = min.min(c as f32);
     }
-    Some(min as f64)
+    true
 }
