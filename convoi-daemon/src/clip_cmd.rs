@@ -11,7 +11,7 @@ use convoi_clip::encoder::{ClipEncoder, EncoderOptions, IoNames, ModelFiles};
 use convoi_clip::{PixelValues, Tokenizer, npy, preprocess_file};
 
 use crate::config_file;
-use convoi_daemon::pipeline::clip_perception::{config_path, model_files};
+use convoi_daemon::pipeline::clip_perception::{config_path, encoder_options};
 
 /// `convoi clip …`
 #[derive(Debug, clap::Args)]
@@ -113,47 +113,35 @@ fn classify(args: &ClassifyArgs) -> Result<()> {
         .config
         .parent()
         .unwrap_or_else(|| std::path::Path::new("."));
-    let (models, names) = match (&args.model, &args.vision_model, &args.text_model) {
-        (Some(model), _, _) => (
-            ModelFiles::Combined {
-                model: model.clone(),
-            },
-            IoNames::default(),
-        ),
-        (None, Some(vision), Some(text)) => (
-            ModelFiles::Separate {
-                vision: vision.clone(),
-                text: text.clone(),
-            },
-            IoNames::default(),
-        ),
-        _ => {
-            let Some(models) = model_files(section, base) else {
-                anyhow::bail!(
-                    "give --model, or --vision-model and --text-model, or name the models in [clip] of {}",
-                    args.config.display()
-                );
-            };
-            let n = &section.names;
-            let names = IoNames {
-                pixel_values: n.pixel_values.clone(),
-                image_embeds: n.image_embeds.clone(),
-                input_ids: n.input_ids.clone(),
-                text_embeds: n.text_embeds.clone(),
-                attention_mask: n.attention_mask.clone(),
-            };
-            (models, names)
-        }
-    };
-    let options = EncoderOptions {
+    let flagged = |models| EncoderOptions {
         models,
-        onnxruntime: args
-            .onnxruntime
-            .clone()
-            .or_else(|| section.onnxruntime.as_deref().map(|p| config_path(base, p))),
-        intra_threads: args.threads.unwrap_or(section.intra_op_threads),
-        names,
+        onnxruntime: None,
+        intra_threads: section.intra_op_threads,
+        names: IoNames::default(),
     };
+    let mut options = match (&args.model, &args.vision_model, &args.text_model) {
+        (Some(model), _, _) => flagged(ModelFiles::Combined {
+            model: model.clone(),
+        }),
+        (None, Some(vision), Some(text)) => flagged(ModelFiles::Separate {
+            vision: vision.clone(),
+            text: text.clone(),
+        }),
+        _ => encoder_options(section, base).ok_or_else(|| {
+            anyhow::anyhow!(
+                "give --model, or --vision-model and --text-model, or name the models in [clip] of {}",
+                args.config.display()
+            )
+        })?,
+    };
+    // [clip]'s library and threads unless the flags say otherwise.
+    options.onnxruntime = args
+        .onnxruntime
+        .clone()
+        .or_else(|| section.onnxruntime.as_deref().map(|p| config_path(base, p)));
+    if let Some(threads) = args.threads {
+        options.intra_threads = threads;
+    }
     let mut encoder = ClipEncoder::load(&options).context("loading the CLIP models")?;
     let names: Vec<&str> = cfg
         .catalogue

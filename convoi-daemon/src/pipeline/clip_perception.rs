@@ -41,18 +41,31 @@ pub fn config_path(base: &Path, path: &str) -> PathBuf {
     }
 }
 
-/// The model files of `section`, relative paths taken from `base` (the
+/// How to run the models of `section`, relative paths taken from `base` (the
 /// platform file's directory); `None` when no model is configured.
-pub fn model_files(section: &ClipSection, base: &Path) -> Option<ModelFiles> {
+pub fn encoder_options(section: &ClipSection, base: &Path) -> Option<EncoderOptions> {
     let at = |p: &str| config_path(base, p);
-    match section.models() {
-        ClipModels::None => None,
-        ClipModels::Separate { vision, text } => Some(ModelFiles::Separate {
+    let models = match section.models() {
+        ClipModels::None => return None,
+        ClipModels::Separate { vision, text } => ModelFiles::Separate {
             vision: at(vision),
             text: at(text),
-        }),
-        ClipModels::Combined(m) => Some(ModelFiles::Combined { model: at(m) }),
-    }
+        },
+        ClipModels::Combined(m) => ModelFiles::Combined { model: at(m) },
+    };
+    let n = &section.names;
+    Some(EncoderOptions {
+        models,
+        onnxruntime: section.onnxruntime.as_deref().map(at),
+        intra_threads: section.intra_op_threads,
+        names: IoNames {
+            pixel_values: n.pixel_values.clone(),
+            image_embeds: n.image_embeds.clone(),
+            input_ids: n.input_ids.clone(),
+            text_embeds: n.text_embeds.clone(),
+            attention_mask: n.attention_mask.clone(),
+        },
+    })
 }
 
 impl ClipPerception {
@@ -63,27 +76,14 @@ impl ClipPerception {
         base: &Path,
         catalogue: &Catalogue,
     ) -> Result<Option<Self>, ClipError> {
-        let Some(models) = model_files(section, base) else {
+        let Some(options) = encoder_options(section, base) else {
             return Ok(None);
         };
-        let describe = match &models {
+        let describe = match &options.models {
             ModelFiles::Separate { vision, text } => {
                 format!("{} + {}", vision.display(), text.display())
             }
             ModelFiles::Combined { model } => model.display().to_string(),
-        };
-        let n = &section.names;
-        let options = EncoderOptions {
-            models,
-            onnxruntime: section.onnxruntime.as_deref().map(|p| config_path(base, p)),
-            intra_threads: section.intra_op_threads,
-            names: IoNames {
-                pixel_values: n.pixel_values.clone(),
-                image_embeds: n.image_embeds.clone(),
-                input_ids: n.input_ids.clone(),
-                text_embeds: n.text_embeds.clone(),
-                attention_mask: n.attention_mask.clone(),
-            },
         };
         let mut encoder = ClipEncoder::load(&options)?;
         let contexts = context_list(catalogue);
