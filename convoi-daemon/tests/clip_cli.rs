@@ -1,5 +1,7 @@
 //! `convoi clip tokenize | preprocess | classify` end to end.
 
+mod common;
+
 use std::path::Path;
 use std::process::Command;
 
@@ -135,18 +137,7 @@ fn classify_without_onnxruntime_is_a_clear_error() {
 /// `clip_lines` (relative paths are then relative to the temp dir).
 fn platform_with_clip(name: &str, clip_lines: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("convoi-clip-cli-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    let shipped = std::fs::read_to_string(repo().join("config/turtlebot2.toml")).expect("read");
-    let catalogue = repo().join("config/contexts/default.toml");
-    let text = shipped
-        .replace(
-            "catalogue = \"contexts/default.toml\"",
-            &format!("catalogue = {:?}", catalogue.display().to_string()),
-        )
-        .replace("\n[clip]\n", &format!("\n[clip]\n{clip_lines}"));
-    let path = dir.join("robot.toml");
-    std::fs::write(&path, text).expect("write config");
-    path
+    common::shipped_turtlebot(&dir, |text| common::in_section(&text, "clip", clip_lines))
 }
 
 #[test]

@@ -3,6 +3,8 @@
 //! colour, text embedding = counts of "red", "green", "blue"), in both
 //! layouts; and `convoi demo` naming CLIP as its context detector.
 
+mod common;
+
 use convoi_core::config::{Catalogue, ClipSection, Context};
 use convoi_daemon::pipeline::clip_perception::ClipPerception;
 use convoi_daemon::pipeline::reference_task::Perception;
@@ -121,26 +123,10 @@ fn no_model_is_none_and_a_missing_file_is_an_error_naming_it() {
 /// Runs `convoi demo --annotator` for 3 sim seconds on the shipped TurtleBot 2
 /// file whose `[clip]` names `model`, with `env` set; it must succeed. (stdout, temp dir)
 fn demo_with_clip(tag: &str, model: &std::path::Path, env: &[(&str, &str)]) -> (String, PathBuf) {
-    let repo = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
     let tmp = std::env::temp_dir().join(format!("convoi-demo-clip-{tag}-{}", std::process::id()));
-    std::fs::create_dir_all(&tmp).expect("temp dir");
-    let shipped = std::fs::read_to_string(repo.join("config/turtlebot2.toml")).expect("read");
-    let catalogue = repo.join("config/contexts/default.toml");
     // The shipped file's [clip] names no model: name the given one.
-    assert!(
-        shipped.contains("\n[clip]\n"),
-        "config/turtlebot2.toml has a [clip] section"
-    );
-    let text = shipped
-        .replace(
-            "catalogue = \"contexts/default.toml\"",
-            &format!("catalogue = {:?}", catalogue.display().to_string()),
-        )
-        .replace(
-            "\n[clip]\n",
-            &format!("\n[clip]\nmodel = {:?}\n", model.display().to_string()),
-        );
-    std::fs::write(tmp.join("robot.toml"), text).expect("write config");
+    let model_line = format!("model = {:?}\n", model.display().to_string());
+    common::shipped_turtlebot(&tmp, |text| common::in_section(&text, "clip", &model_line));
     let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_convoi"));
     cmd.args(["demo", "--annotator", "--timeout", "3", "--config"])
         .arg(tmp.join("robot.toml"))

@@ -5,6 +5,7 @@
 mod common;
 
 use common::http::{openai_body, serve, serve_for};
+use common::shipped_turtlebot;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Duration;
@@ -12,27 +13,17 @@ use std::time::Duration;
 const KEY: &str = "sk-convoi-demo-test-5eed5eed";
 const KEY_VAR: &str = "CONVOI_TEST_DEMO_VLM_KEY";
 
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-/// The shipped TurtleBot 2 file with its [vlm] section replaced by one
-/// provider at `url`, in a fresh temp dir.
+/// The shipped TurtleBot 2 file with its [vlm] section (and what follows it)
+/// replaced by one provider at `url`, in a fresh temp dir.
 fn platform(name: &str, url: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("convoi-demo-vlm-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    let shipped = std::fs::read_to_string(repo().join("config/turtlebot2.toml")).expect("read");
-    let head = &shipped[..shipped.find("\n[vlm]").expect("shipped file has [vlm]")];
-    let catalogue = repo().join("config/contexts/default.toml");
-    let text = format!(
-        "{}\n[vlm]\ntimeout_s = 5.0\nmin_interval_s = 0.0\nmax_retries = 0\n\n[[vlm.provider]]\nname = \"local test\"\nbase_url = \"{url}/v1\"\nmodel = \"gpt-4o\"\napi_key_env = \"{KEY_VAR}\"\n",
-        head.replace(
-            "catalogue = \"contexts/default.toml\"",
-            &format!("catalogue = {:?}", catalogue.display().to_string())
+    shipped_turtlebot(&dir, |text| {
+        let head = &text[..text.find("\n[vlm]").expect("shipped file has [vlm]")];
+        format!(
+            "{head}\n[vlm]\ntimeout_s = 5.0\nmin_interval_s = 0.0\nmax_retries = 0\n\n[[vlm.provider]]\nname = \"local test\"\nbase_url = \"{url}/v1\"\nmodel = \"gpt-4o\"\napi_key_env = \"{KEY_VAR}\"\n"
         )
-    );
-    std::fs::write(dir.join("robot.toml"), text).expect("write config");
+    });
     dir
 }
 
