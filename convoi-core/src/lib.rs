@@ -22,6 +22,7 @@ pub mod frames;
 pub mod grid;
 pub mod marking;
 pub mod metrics;
+pub mod net;
 pub mod planner;
 pub mod policy;
 pub mod reference;

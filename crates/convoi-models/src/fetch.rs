@@ -9,6 +9,7 @@
 use crate::error::ModelsError;
 use crate::manifest::ModelEntry;
 use crate::verify::{file_len, sha256_file};
+use convoi_core::net::{error_chain, is_loopback_url};
 use reqwest::StatusCode;
 use reqwest::header::{CONTENT_RANGE, RANGE};
 use std::fs::OpenOptions;
@@ -96,33 +97,6 @@ pub struct Fetcher {
     options: FetchOptions,
 }
 
-/// An error and its sources, `a: b: c`.
-fn chain(e: &dyn std::error::Error) -> String {
-    let mut text = e.to_string();
-    let mut source = e.source();
-    while let Some(s) = source {
-        let more = s.to_string();
-        if !text.contains(&more) {
-            text.push_str(": ");
-            text.push_str(&more);
-        }
-        source = s.source();
-    }
-    text
-}
-
-/// Whether `url`'s host is this machine (then no proxy is used).
-fn is_loopback(url: &str) -> bool {
-    let rest = url.split_once("://").map_or(url, |(_, r)| r);
-    let authority = rest.split('/').next().unwrap_or_default();
-    let host = if let Some(v6) = authority.strip_prefix('[') {
-        v6.split(']').next().unwrap_or_default()
-    } else {
-        authority.split(':').next().unwrap_or_default()
-    };
-    host == "localhost" || host == "::1" || host.starts_with("127.")
-}
-
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ModelsError + '_ {
     move |source| ModelsError::Io {
         path: path.to_path_buf(),
@@ -162,12 +136,12 @@ impl Fetcher {
             .connect_timeout(self.options.connect_timeout)
             .read_timeout(self.options.idle_timeout)
             .user_agent(concat!("convoi/", env!("CARGO_PKG_VERSION")));
-        if is_loopback(url) {
+        if is_loopback_url(url) {
             builder = builder.no_proxy();
         }
         builder.build().map_err(|e| ModelsError::Http {
             url: url.to_string(),
-            message: chain(&e),
+            message: error_chain(&e),
         })
     }
 
@@ -278,7 +252,7 @@ impl Fetcher {
         };
         let http = |e: reqwest::Error| ModelsError::Http {
             url: url.to_string(),
-            message: chain(&e),
+            message: error_chain(&e),
         };
         // Two requests at most: the second only after the server refused the range (416).
         for _ in 0..2 {
@@ -426,13 +400,5 @@ mod tests {
         assert_eq!(content_range("bytes 10-99/100"), Some((10, Some(100))));
         assert_eq!(content_range("bytes 10-99/*"), Some((10, None)));
         assert_eq!(content_range("items 1-2/3"), None);
-    }
-
-    #[test]
-    fn loopback_hosts() {
-        assert!(is_loopback("http://127.0.0.1:8080/x"));
-        assert!(is_loopback("http://localhost/x"));
-        assert!(is_loopback("http://[::1]:80/x"));
-        assert!(!is_loopback("https://huggingface.co/x"));
     }
 }

@@ -10,6 +10,7 @@ use tracing::{debug, warn};
 use crate::error::{FailureReason, SetupError};
 use crate::provider::{self, Reply};
 use crate::settings::{FlowSettings, ProviderSettings};
+use convoi_core::net::{error_chain, is_loopback_url};
 
 /// Largest response body read, bytes: an answer is a few hundred.
 const MAX_BODY_BYTES: usize = 4 * 1024 * 1024;
@@ -32,13 +33,13 @@ impl Endpoint {
         let mut builder = reqwest::Client::builder()
             .connect_timeout(flow.timeout)
             .user_agent(concat!("convoi/", env!("CARGO_PKG_VERSION")));
-        if is_loopback(&settings.base_url) {
+        if is_loopback_url(&settings.base_url) {
             // A server on this machine is never behind the site's proxy.
             builder = builder.no_proxy();
         }
         let http = builder.build().map_err(|e| SetupError::Client {
             index,
-            message: chain(&e),
+            message: error_chain(&e),
         })?;
         Ok(Self {
             url: settings.endpoint(),
@@ -47,21 +48,6 @@ impl Endpoint {
             http,
         })
     }
-}
-
-/// Whether `url`'s host is this machine (`localhost`, 127.0.0.0/8, `[::1]`).
-fn is_loopback(url: &str) -> bool {
-    let rest = url.split_once("://").map_or(url, |(_, r)| r);
-    let authority = rest.split('/').next().unwrap_or_default();
-    let host = if let Some(v6) = authority.strip_prefix('[') {
-        v6.split(']').next().unwrap_or_default()
-    } else {
-        authority.split(':').next().unwrap_or_default()
-    };
-    host.eq_ignore_ascii_case("localhost")
-        || host
-            .parse::<std::net::IpAddr>()
-            .is_ok_and(|ip| ip.is_loopback())
 }
 
 /// Asks one provider, retrying on 429/5xx. Returns the reply or why it
@@ -169,7 +155,7 @@ async fn exchange(
 /// A reqwest error as a reason, without the URL.
 fn transport(e: reqwest::Error) -> FailureReason {
     let e = e.without_url();
-    let msg = chain(&e);
+    let msg = error_chain(&e);
     if e.is_timeout() {
         FailureReason::Transport(format!("timed out: {msg}"))
     } else if e.is_connect() {
@@ -177,21 +163,6 @@ fn transport(e: reqwest::Error) -> FailureReason {
     } else {
         FailureReason::Transport(msg)
     }
-}
-
-/// An error and its sources on one line.
-fn chain(e: &dyn std::error::Error) -> String {
-    let mut msg = e.to_string();
-    let mut source = e.source();
-    while let Some(s) = source {
-        let s_msg = s.to_string();
-        if !msg.contains(&s_msg) {
-            msg.push_str(": ");
-            msg.push_str(&s_msg);
-        }
-        source = s.source();
-    }
-    msg
 }
 
 /// Redacts the key from the texts of a reason (they may come from the server).
@@ -211,15 +182,6 @@ fn redacted(reason: FailureReason, ep: &Endpoint) -> FailureReason {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn loopback_hosts() {
-        assert!(is_loopback("http://127.0.0.1:8000/v1"));
-        assert!(is_loopback("http://localhost:11434/v1"));
-        assert!(is_loopback("http://[::1]:8080"));
-        assert!(!is_loopback("https://api.openai.com/v1"));
-        assert!(!is_loopback("http://192.0.2.5:8000/v1")); // TEST-NET-1, never contacted
-    }
 
     #[test]
     fn backoff_doubles_up_to_the_cap() {
