@@ -11,7 +11,7 @@ use convoi_clip::encoder::{ClipEncoder, EncoderOptions, IoNames, ModelFiles};
 use convoi_clip::{PixelValues, Tokenizer, npy, preprocess_file};
 
 use crate::config_file;
-use convoi_daemon::pipeline::clip_perception::{config_path, encoder_options};
+use convoi_daemon::pipeline::clip_perception::{backend, config_path, encoder_options};
 
 /// `convoi clip …`
 #[derive(Debug, clap::Args)]
@@ -117,6 +117,7 @@ fn classify(args: &ClassifyArgs) -> Result<()> {
         models,
         onnxruntime: None,
         intra_threads: section.intra_op_threads,
+        backend: backend(section),
         names: IoNames::default(),
     };
     let mut options = match (&args.model, &args.vision_model, &args.text_model) {
@@ -143,6 +144,13 @@ fn classify(args: &ClassifyArgs) -> Result<()> {
         options.intra_threads = threads;
     }
     let mut encoder = ClipEncoder::load(&options).context("loading the CLIP models")?;
+    eprintln!(
+        "CLIP on {}{}",
+        options.backend,
+        convoi_clip::runtime::loaded_library()
+            .map(|l| format!(", ONNX Runtime {}", l.display()))
+            .unwrap_or_default()
+    );
     let names: Vec<&str> = cfg
         .catalogue
         .context

@@ -177,6 +177,72 @@ fn classify_uses_the_models_of_the_platform_files_clip_section() {
     let _ = std::fs::remove_dir_all(config.parent().expect("dir"));
 }
 
+/// `convoi clip classify --json` of the Kafka picture with `config`: p per context, and stderr.
+fn classify_json(config: &Path) -> (serde_json::Map<String, serde_json::Value>, String) {
+    let out = convoi()
+        .args(["clip", "classify", "--json", "--config"])
+        .arg(config)
+        .arg(repo().join("crates/convoi-clip/tests/fixtures/franz-kafka.jpg"))
+        .output()
+        .expect("runs");
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(out.status.success(), "{stderr}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    (v.as_object().cloned().expect("object"), stderr)
+}
+
+#[test]
+fn classify_on_openvino_agrees_with_the_cpu_provider() {
+    let (Some(models), Some(openvino)) = (
+        std::env::var_os("CONVOI_CLIP_TEST_MODELS"),
+        std::env::var_os("CONVOI_ORT_OPENVINO"),
+    ) else {
+        eprintln!(
+            "CONVOI_CLIP_TEST_MODELS or CONVOI_ORT_OPENVINO is not set (scripts/test-all sets them): not run"
+        );
+        return;
+    };
+    let layout = format!(
+        "vision_model = {:?}\ntext_model = {:?}\n",
+        Path::new(&models).join("vision.onnx").display().to_string(),
+        Path::new(&models).join("text.onnx").display().to_string()
+    );
+    let cpu = platform_with_clip("cpu", &layout);
+    let ov = platform_with_clip(
+        "openvino",
+        &format!(
+            "{layout}execution_provider = \"openvino\"\nonnxruntime = {:?}\n",
+            Path::new(&openvino).display().to_string()
+        ),
+    );
+    let (p_cpu, err_cpu) = classify_json(&cpu);
+    let (p_ov, err_ov) = classify_json(&ov);
+    assert!(
+        err_cpu.contains("CLIP on ONNX Runtime CPU (f32)"),
+        "{err_cpu}"
+    );
+    assert!(
+        err_ov.contains("CLIP on OpenVINO CPU (f32)")
+            && err_ov.contains(&Path::new(&openvino).display().to_string()),
+        "{err_ov}"
+    );
+    assert_eq!(p_cpu.len(), 5);
+    assert_eq!(
+        p_cpu.keys().collect::<Vec<_>>(),
+        p_ov.keys().collect::<Vec<_>>()
+    );
+    for (name, p) in &p_cpu {
+        let (a, b) = (
+            p.as_f64().unwrap_or(f64::NAN),
+            p_ov[name].as_f64().unwrap_or(f64::NAN),
+        );
+        assert!((a - b).abs() < 1e-3, "{name}: CPU {a} vs OpenVINO {b}");
+    }
+    for c in [cpu, ov] {
+        let _ = std::fs::remove_dir_all(c.parent().expect("dir"));
+    }
+}
+
 #[test]
 fn classify_without_any_model_says_where_to_name_one() {
     let out = convoi()

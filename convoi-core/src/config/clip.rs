@@ -25,6 +25,12 @@ pub struct ClipSection {
     /// ONNX Runtime intra-op threads per model (1 leaves the control thread its
     /// core on a 2-core computer).
     pub intra_op_threads: usize,
+    /// The ONNX Runtime execution provider: `cpu` (in every build) or
+    /// `openvino` (the ONNX Runtime of the PyPI `onnxruntime-openvino` wheel).
+    pub execution_provider: ClipExecutionProvider,
+    /// The arithmetic inside the models: `f32`, or `bf16` (OpenVINO only; about
+    /// twice as fast on CPUs with AVX512-BF16 or AMX).
+    pub precision: ClipPrecision,
     /// P(paved) a patch needs for an extrapolated point to be used.
     pub paved_threshold: f64,
     /// The description CLIP compares paved patches with ("This is a picture of …").
@@ -43,6 +49,8 @@ impl Default for ClipSection {
             model: None,
             onnxruntime: None,
             intra_op_threads: 1,
+            execution_provider: ClipExecutionProvider::Cpu,
+            precision: ClipPrecision::F32,
             paved_threshold: 0.5,
             paved_description: "a paved surface such as a sidewalk or an indoor floor".into(),
             unpaved_description: "an unpaved surface such as grass, gravel or an asphalt road"
@@ -50,6 +58,26 @@ impl Default for ClipSection {
             names: ClipNames::default(),
         }
     }
+}
+
+/// `clip.execution_provider`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ClipExecutionProvider {
+    /// ONNX Runtime's CPU provider.
+    Cpu,
+    /// OpenVINO's execution provider on the CPU.
+    Openvino,
+}
+
+/// `clip.precision`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ClipPrecision {
+    /// 32-bit floats throughout.
+    F32,
+    /// bfloat16 products, f32 sums (OpenVINO).
+    Bf16,
 }
 
 /// `[clip.names]`: overrides of the models' input and output names; unset
@@ -124,6 +152,12 @@ pub(crate) fn check_clip(c: &ClipSection, k: &mut Checker) {
         }
     }
     k.count("clip.intra_op_threads", c.intra_op_threads, 1, 64);
+    if c.precision == ClipPrecision::Bf16 && c.execution_provider == ClipExecutionProvider::Cpu {
+        k.problem(
+            "clip.precision",
+            "= \"bf16\" needs execution_provider = \"openvino\" (ONNX Runtime's CPU provider computes in f32)",
+        );
+    }
     k.range(
         "clip.paved_threshold",
         c.paved_threshold,

@@ -17,7 +17,7 @@ pub use catalogue::{
     BEHAVIOUR_PLACEHOLDER, Catalogue, Context, MARKERS_PLACEHOLDER, PromptSection,
     validate_catalogue,
 };
-pub use clip::{ClipModels, ClipNames, ClipSection};
+pub use clip::{ClipExecutionProvider, ClipModels, ClipNames, ClipPrecision, ClipSection};
 pub use platform::{
     ContextsSection, Environment, GridSection, LidarSection, MarkingSection, MaxTokensKey,
     PlannerSection, PlatformConfig, PlatformSection, ProviderKind, ReferenceSection, RobotSection,

@@ -243,6 +243,26 @@ fn clip_section_layouts_and_problems() {
         }
     );
     assert_eq!(c.clip.intra_op_threads, 1);
+    assert_eq!(c.clip.execution_provider, ClipExecutionProvider::Cpu);
+    assert_eq!(c.clip.precision, ClipPrecision::F32);
+    let c = parse_platform("[clip]\nexecution_provider = \"openvino\"\nprecision = \"bf16\"\n")
+        .unwrap();
+    assert_eq!(c.clip.execution_provider, ClipExecutionProvider::Openvino);
+    assert_eq!(c.clip.precision, ClipPrecision::Bf16);
+    let err = parse_platform("[clip]\nprecision = \"bf16\"\n")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("clip.precision") && err.contains("openvino"),
+        "{err}"
+    );
+    let err = parse_platform("[clip]\nexecution_provider = \"cuda\"\n")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("execution_provider") && err.contains("cuda"),
+        "{err}"
+    );
     let c =
         parse_platform("[clip]\nmodel = \"clip.onnx\"\n[clip.names]\npixel_values = \"image\"\n")
             .unwrap();

@@ -12,7 +12,10 @@ use convoi_clip::ClipError;
 use convoi_clip::classify::{Classifier, PavedCheck};
 use convoi_clip::encoder::{ClipEncoder, EncoderOptions, IoNames, ModelFiles};
 use convoi_clip::preprocess;
-use convoi_core::config::{Catalogue, ClipModels, ClipSection};
+use convoi_clip::{Backend, Precision};
+use convoi_core::config::{
+    Catalogue, ClipExecutionProvider, ClipModels, ClipPrecision, ClipSection,
+};
 use image::RgbImage;
 use std::path::{Path, PathBuf};
 
@@ -41,6 +44,17 @@ pub fn config_path(base: &Path, path: &str) -> PathBuf {
     }
 }
 
+/// The execution provider and precision `section` asks for.
+pub fn backend(section: &ClipSection) -> Backend {
+    match (section.execution_provider, section.precision) {
+        (ClipExecutionProvider::Cpu, _) => Backend::Cpu,
+        (ClipExecutionProvider::Openvino, ClipPrecision::F32) => Backend::OpenVino(Precision::F32),
+        (ClipExecutionProvider::Openvino, ClipPrecision::Bf16) => {
+            Backend::OpenVino(Precision::Bf16)
+        }
+    }
+}
+
 /// How to run the models of `section`, relative paths taken from `base` (the
 /// platform file's directory); `None` when no model is configured.
 pub fn encoder_options(section: &ClipSection, base: &Path) -> Option<EncoderOptions> {
@@ -58,6 +72,7 @@ pub fn encoder_options(section: &ClipSection, base: &Path) -> Option<EncoderOpti
         models,
         onnxruntime: section.onnxruntime.as_deref().map(at),
         intra_threads: section.intra_op_threads,
+        backend: backend(section),
         names: IoNames {
             pixel_values: n.pixel_values.clone(),
             image_embeds: n.image_embeds.clone(),
@@ -85,6 +100,7 @@ impl ClipPerception {
             }
             ModelFiles::Combined { model } => model.display().to_string(),
         };
+        let describe = format!("{describe} on {}", options.backend);
         let mut encoder = ClipEncoder::load(&options)?;
         let contexts = context_list(catalogue);
         let descriptions: Vec<String> = contexts.iter().map(|c| c.1.clone()).collect();

@@ -12,6 +12,7 @@
 //!
 //! Input and output names are read from the model and can be overridden.
 
+use crate::backend::{self, Backend};
 use crate::error::ClipError;
 use crate::preprocess::{INPUT_SIZE, PixelValues};
 use crate::tokenizer::{CONTEXT_LENGTH, Tokenizer};
@@ -48,6 +49,8 @@ pub struct EncoderOptions {
     pub onnxruntime: Option<PathBuf>,
     /// Intra-op threads per session (1 leaves the control thread its core on a 2-core computer).
     pub intra_threads: usize,
+    /// The execution provider (OpenVINO needs an ONNX Runtime built with it).
+    pub backend: Backend,
     /// Name overrides; `None` reads them from the model.
     pub names: IoNames,
 }
@@ -166,10 +169,12 @@ fn open(path: &Path, options: &EncoderOptions) -> Result<Session, ClipError> {
         return Err(model_err(path, "file does not exist"));
     }
     let env = crate::runtime::environment(options.onnxruntime.as_deref())?;
-    Session::builder(env)
+    let threads = options.intra_threads.max(1);
+    let builder = Session::builder(env)
         .map_err(|e| model_err(path, e))?
-        .with_intra_threads(options.intra_threads.max(1))
-        .map_err(|e| model_err(path, e))?
+        .with_intra_threads(threads)
+        .map_err(|e| model_err(path, e))?;
+    backend::register(options.backend, builder, threads, path)?
         .commit_from_file(path)
         .map_err(|e| model_err(path, e))
 }

@@ -2,6 +2,7 @@
 //! OpenAI's tokenizer, CLIP's image preprocessing, image and text embeddings,
 //! context classification and the paved-patch check.
 
+pub mod backend;
 pub mod bicubic;
 pub mod error;
 pub mod npy;
@@ -9,6 +10,7 @@ pub mod preprocess;
 pub mod text_clean;
 pub mod tokenizer;
 
+pub use backend::{Backend, Precision};
 pub use error::ClipError;
 pub use preprocess::{PixelValues, preprocess, preprocess_file};
 pub use tokenizer::Tokenizer;

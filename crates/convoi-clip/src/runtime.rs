@@ -109,6 +109,14 @@ pub fn environment(
     }
 }
 
+/// The library [`environment`] loaded, once it has.
+pub fn loaded_library() -> Option<&'static Path> {
+    match ENVIRONMENT.get() {
+        Some(Ok((_, path))) => Some(path),
+        _ => None,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

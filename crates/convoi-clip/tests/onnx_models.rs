@@ -7,43 +7,21 @@
 //! `scripts/test-all` sets ORT_DYLIB_PATH and CONVOI_CLIP_TEST_MODELS; without
 //! them these tests say so and pass without running.
 
-use convoi_clip::ClipError;
-use convoi_clip::classify::{Classifier, PavedCheck};
+mod common;
+
+use common::*;
+use convoi_clip::classify::Classifier;
 use convoi_clip::encoder::{ClipEncoder, EncoderOptions, IoNames, ModelFiles};
-use convoi_clip::preprocess;
+use convoi_clip::{Backend, ClipError, Precision, preprocess};
 use image::{Rgb, RgbImage};
-use std::path::{Path, PathBuf};
-
-fn models() -> Option<PathBuf> {
-    match std::env::var_os("CONVOI_CLIP_TEST_MODELS") {
-        Some(dir) => Some(PathBuf::from(dir)),
-        None => {
-            eprintln!(
-                "CONVOI_CLIP_TEST_MODELS is not set (scripts/test-all sets it): ONNX Runtime tests not run"
-            );
-            None
-        }
-    }
-}
-
-fn separate(dir: &Path) -> ModelFiles {
-    ModelFiles::Separate {
-        vision: dir.join("vision.onnx"),
-        text: dir.join("text.onnx"),
-    }
-}
-
-fn combined(dir: &Path) -> ModelFiles {
-    ModelFiles::Combined {
-        model: dir.join("model.onnx"),
-    }
-}
+use std::path::Path;
 
 fn options(models: ModelFiles, names: IoNames) -> EncoderOptions {
     EncoderOptions {
         models,
         onnxruntime: None,
         intra_threads: 1,
+        backend: Default::default(),
         names,
     }
 }
@@ -59,19 +37,6 @@ fn layouts(dir: &Path) -> [(&'static str, ClipEncoder); 2] {
         ("combined", load(combined(dir))),
     ]
 }
-
-/// Hand computation for the colour (171, 164, 60): the preprocessed channels are
-/// x = ((171/255 − 0.48145466)/0.26862954, (164/255 − 0.4578275)/0.26130258, (60/255 − 0.40821073)/0.27577711)
-///   = (0.704068, 0.709177, −0.627016), |x| = 1.179746,
-/// so cos(x, red) = 0.596798, cos(x, green) = 0.601128, cos(x, blue) = −0.531485, and 0 for a
-/// description without a colour word. p = softmax(100 · cos):
-/// p_green / p_red = e^0.433017 = 1.541907 → p_red = 0.393406, p_green = 0.606594, the rest < 1e-26.
-const OLIVE: [u8; 3] = [171, 164, 60];
-const P_RED: f32 = 0.393_406;
-const P_GREEN: f32 = 0.606_594;
-
-/// The preprocessed OLIVE channels (see above).
-const OLIVE_X: [f32; 3] = [0.704_068, 0.709_177, -0.627_016];
 
 #[test]
 fn embeddings_have_the_hand_computed_values() {
@@ -147,28 +112,8 @@ fn classification_gives_the_hand_computed_probabilities_in_both_layouts() {
 fn paved_check_uses_the_patch_around_the_pixel_in_both_layouts() {
     let Some(dir) = models() else { return };
     for (layout, mut enc) in layouts(&dir) {
-        paved_check(layout, &mut enc);
+        paved_check(layout, &mut enc, 1e-4);
     }
-}
-
-fn paved_check(layout: &str, enc: &mut ClipEncoder) {
-    let check = PavedCheck::with_descriptions(enc, "red", "green").expect("prompts embed");
-    // Left half olive, right half pure red.
-    let img = RgbImage::from_fn(640, 480, |x, _| {
-        if x < 320 {
-            Rgb(OLIVE)
-        } else {
-            Rgb([255, 0, 0])
-        }
-    });
-    let left = check
-        .paved_probability(enc, &img, 100, 240, 200)
-        .expect("left patch");
-    assert!((left - P_RED).abs() < 1e-4, "{layout}: {left}");
-    let right = check
-        .paved_probability(enc, &img, 600, 240, 200)
-        .expect("right patch");
-    assert!(right > 0.999_999, "{layout}: {right}");
 }
 
 #[test]
@@ -270,4 +215,24 @@ fn overridden_names_that_exist_are_used() {
     let mut enc = ClipEncoder::load(&options(combined(&dir), names)).expect("loads");
     let t = enc.embed_texts(&["blue".to_string()]).expect("embeds");
     assert_eq!(t, vec![vec![3.0, 0.0, 0.0]]);
+}
+
+#[test]
+fn openvino_on_a_library_without_it_is_an_error_naming_the_library() {
+    let Some(dir) = models() else { return };
+    // This process loads the plain onnxruntime wheel's library (ORT_DYLIB_PATH).
+    let mut o = options(separate(&dir), IoNames::default());
+    o.backend = Backend::OpenVino(Precision::F32);
+    let err = ClipEncoder::load(&o).expect_err("the CPU-only library has no OpenVINO");
+    let text = err.to_string();
+    let library = convoi_clip::runtime::loaded_library()
+        .expect("the library was loaded before the provider was looked for");
+    assert!(
+        text.contains("no OpenVINO execution provider")
+            && text.contains(&library.display().to_string())
+            && text.contains("onnxruntime-openvino"),
+        "{text}"
+    );
+    // The CPU provider of the same library still works.
+    assert!(ClipEncoder::load(&options(separate(&dir), IoNames::default())).is_ok());
 }
