@@ -208,13 +208,19 @@ fn classify_on_openvino_agrees_with_the_cpu_provider() {
         Path::new(&models).join("text.onnx").display().to_string()
     );
     let cpu = platform_with_clip("cpu", &layout);
-    let ov = platform_with_clip(
-        "openvino",
-        &format!(
-            "{layout}execution_provider = \"openvino\"\nonnxruntime = {:?}\n",
-            Path::new(&openvino).display().to_string()
-        ),
-    );
+    let dir = std::env::temp_dir().join(format!("convoi-clip-cli-openvino-{}", std::process::id()));
+    let ov = common::shipped_turtlebot(&dir, |text| {
+        let shipped = "execution_provider = \"cpu\"";
+        assert!(text.contains(shipped), "the shipped file sets {shipped}");
+        common::in_section(
+            &text.replace(shipped, "execution_provider = \"openvino\""),
+            "clip",
+            &format!(
+                "{layout}onnxruntime = {:?}\n",
+                Path::new(&openvino).display().to_string()
+            ),
+        )
+    });
     let (p_cpu, err_cpu) = classify_json(&cpu);
     let (p_ov, err_ov) = classify_json(&ov);
     assert!(
