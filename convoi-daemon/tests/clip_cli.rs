@@ -9,9 +9,7 @@ fn convoi() -> Command {
     Command::new(env!("CARGO_BIN_EXE_convoi"))
 }
 
-fn repo() -> &'static Path {
-    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
-}
+use common::{clip_test_models, repo, test_env_path};
 
 #[test]
 fn tokenize_prints_the_ids_as_json() {
@@ -56,58 +54,58 @@ fn preprocess_writes_an_npy_tensor() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-#[test]
-fn classify_prints_one_probability_per_context() {
-    let Some(models) = std::env::var_os("CONVOI_CLIP_TEST_MODELS") else {
-        eprintln!("CONVOI_CLIP_TEST_MODELS is not set (scripts/test-all sets it): not run");
-        return;
-    };
-    let models = Path::new(&models);
+/// `convoi clip classify --json` of the Kafka picture with `config` and
+/// `extra` arguments: p per context, and stderr.
+fn classify_json(
+    config: &Path,
+    extra: &[&std::ffi::OsStr],
+) -> (serde_json::Map<String, serde_json::Value>, String) {
     let out = convoi()
         .args(["clip", "classify", "--json", "--config"])
-        .arg(repo().join("config/turtlebot2.toml"))
+        .arg(config)
         .arg(repo().join("crates/convoi-clip/tests/fixtures/franz-kafka.jpg"))
-        .arg("--vision-model")
-        .arg(models.join("vision.onnx"))
-        .arg("--text-model")
-        .arg(models.join("text.onnx"))
+        .args(extra)
         .output()
         .expect("runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(out.status.success(), "{stderr}");
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
-    let map = v.as_object().expect("object");
+    (v.as_object().cloned().expect("object"), stderr)
+}
+
+#[test]
+fn classify_prints_one_probability_per_context() {
+    let Some(models) = clip_test_models() else {
+        return;
+    };
+    let (vision, text) = (models.join("vision.onnx"), models.join("text.onnx"));
+    let (map, _) = classify_json(
+        &repo().join("config/turtlebot2.toml"),
+        &[
+            "--vision-model".as_ref(),
+            vision.as_os_str(),
+            "--text-model".as_ref(),
+            text.as_os_str(),
+        ],
+    );
     assert_eq!(map.len(), 5);
     // The tiny text model knows only "red", "green", "blue": every context prompt embeds to zero → uniform.
     for p in map.values() {
-        assert!((p.as_f64().expect("number") - 0.2).abs() < 1e-6, "{v}");
+        assert!((p.as_f64().expect("number") - 0.2).abs() < 1e-6, "{map:?}");
     }
 }
 
 #[test]
 fn classify_with_the_combined_model() {
-    let Some(models) = std::env::var_os("CONVOI_CLIP_TEST_MODELS") else {
-        eprintln!("CONVOI_CLIP_TEST_MODELS is not set (scripts/test-all sets it): not run");
+    let Some(models) = clip_test_models() else {
         return;
     };
-    let out = convoi()
-        .args(["clip", "classify", "--json", "--config"])
-        .arg(repo().join("config/turtlebot2.toml"))
-        .arg(repo().join("crates/convoi-clip/tests/fixtures/franz-kafka.jpg"))
-        .arg("--model")
-        .arg(Path::new(&models).join("model.onnx"))
-        .output()
-        .expect("runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let model = models.join("model.onnx");
+    let (map, _) = classify_json(
+        &repo().join("config/turtlebot2.toml"),
+        &["--model".as_ref(), model.as_os_str()],
     );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
-    assert_eq!(v.as_object().expect("object").len(), 5, "{v}");
+    assert_eq!(map.len(), 5, "{map:?}");
 }
 
 #[test]
@@ -140,73 +138,35 @@ fn platform_with_clip(name: &str, clip_lines: &str) -> std::path::PathBuf {
     common::shipped_turtlebot(&dir, |text| common::in_section(&text, "clip", clip_lines))
 }
 
-#[test]
-fn classify_uses_the_models_of_the_platform_files_clip_section() {
-    let Some(models) = std::env::var_os("CONVOI_CLIP_TEST_MODELS") else {
-        eprintln!("CONVOI_CLIP_TEST_MODELS is not set (scripts/test-all sets it): not run");
-        return;
-    };
-    let config = platform_with_clip(
-        "section",
-        &format!(
-            "vision_model = {:?}\ntext_model = {:?}\n",
-            Path::new(&models).join("vision.onnx").display().to_string(),
-            Path::new(&models).join("text.onnx").display().to_string()
-        ),
-    );
-    let out = convoi()
-        .args(["clip", "classify", "--json", "--config"])
-        .arg(&config)
-        .arg(repo().join("crates/convoi-clip/tests/fixtures/franz-kafka.jpg"))
-        .output()
-        .expect("runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
-    let sum: f64 = v
-        .as_object()
-        .expect("object")
-        .values()
-        .filter_map(|p| p.as_f64())
-        .sum();
-    assert_eq!(v.as_object().map(|o| o.len()), Some(5), "{v}");
-    assert!((sum - 1.0).abs() < 1e-4, "{v}");
-    let _ = std::fs::remove_dir_all(config.parent().expect("dir"));
+/// `[clip]` lines naming the separate tiny models in `models`.
+fn separate_layout(models: &Path) -> String {
+    format!(
+        "vision_model = {:?}\ntext_model = {:?}\n",
+        models.join("vision.onnx").display().to_string(),
+        models.join("text.onnx").display().to_string()
+    )
 }
 
-/// `convoi clip classify --json` of the Kafka picture with `config`: p per context, and stderr.
-fn classify_json(config: &Path) -> (serde_json::Map<String, serde_json::Value>, String) {
-    let out = convoi()
-        .args(["clip", "classify", "--json", "--config"])
-        .arg(config)
-        .arg(repo().join("crates/convoi-clip/tests/fixtures/franz-kafka.jpg"))
-        .output()
-        .expect("runs");
-    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
-    assert!(out.status.success(), "{stderr}");
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
-    (v.as_object().cloned().expect("object"), stderr)
+#[test]
+fn classify_uses_the_models_of_the_platform_files_clip_section() {
+    let Some(models) = clip_test_models() else {
+        return;
+    };
+    let config = platform_with_clip("section", &separate_layout(&models));
+    let (map, _) = classify_json(&config, &[]);
+    let sum: f64 = map.values().filter_map(|p| p.as_f64()).sum();
+    assert_eq!(map.len(), 5, "{map:?}");
+    assert!((sum - 1.0).abs() < 1e-4, "{map:?}");
+    let _ = std::fs::remove_dir_all(config.parent().expect("dir"));
 }
 
 #[test]
 fn classify_on_openvino_agrees_with_the_cpu_provider() {
-    let (Some(models), Some(openvino)) = (
-        std::env::var_os("CONVOI_CLIP_TEST_MODELS"),
-        std::env::var_os("CONVOI_ORT_OPENVINO"),
-    ) else {
-        eprintln!(
-            "CONVOI_CLIP_TEST_MODELS or CONVOI_ORT_OPENVINO is not set (scripts/test-all sets them): not run"
-        );
+    let (Some(models), Some(openvino)) = (clip_test_models(), test_env_path("CONVOI_ORT_OPENVINO"))
+    else {
         return;
     };
-    let layout = format!(
-        "vision_model = {:?}\ntext_model = {:?}\n",
-        Path::new(&models).join("vision.onnx").display().to_string(),
-        Path::new(&models).join("text.onnx").display().to_string()
-    );
+    let layout = separate_layout(&models);
     let cpu = platform_with_clip("cpu", &layout);
     let dir = std::env::temp_dir().join(format!("convoi-clip-cli-openvino-{}", std::process::id()));
     let ov = common::shipped_turtlebot(&dir, |text| {
@@ -217,19 +177,19 @@ fn classify_on_openvino_agrees_with_the_cpu_provider() {
             "clip",
             &format!(
                 "{layout}onnxruntime = {:?}\n",
-                Path::new(&openvino).display().to_string()
+                openvino.display().to_string()
             ),
         )
     });
-    let (p_cpu, err_cpu) = classify_json(&cpu);
-    let (p_ov, err_ov) = classify_json(&ov);
+    let (p_cpu, err_cpu) = classify_json(&cpu, &[]);
+    let (p_ov, err_ov) = classify_json(&ov, &[]);
     assert!(
         err_cpu.contains("CLIP on ONNX Runtime CPU (f32)"),
         "{err_cpu}"
     );
     assert!(
         err_ov.contains("CLIP on OpenVINO CPU (f32)")
-            && err_ov.contains(&Path::new(&openvino).display().to_string()),
+            && err_ov.contains(&openvino.display().to_string()),
         "{err_ov}"
     );
     assert_eq!(p_cpu.len(), 5);

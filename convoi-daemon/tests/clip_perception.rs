@@ -11,15 +11,6 @@ use convoi_daemon::pipeline::reference_task::Perception;
 use image::{Rgb, RgbImage};
 use std::path::PathBuf;
 
-/// The generated models, or `None` (with a note) outside `scripts/test-all`.
-fn models() -> Option<PathBuf> {
-    let dir = std::env::var_os("CONVOI_CLIP_TEST_MODELS").map(PathBuf::from);
-    if dir.is_none() {
-        eprintln!("CONVOI_CLIP_TEST_MODELS is not set (scripts/test-all sets it): not run");
-    }
-    dir
-}
-
 fn catalogue(descriptions: &[(&str, &str)]) -> Catalogue {
     Catalogue {
         context: descriptions
@@ -62,7 +53,9 @@ fn sections(dir: &std::path::Path) -> [(&'static str, ClipSection); 2] {
 
 #[test]
 fn context_paved_check_and_cached_prompts_in_both_layouts() {
-    let Some(dir) = models() else { return };
+    let Some(dir) = common::clip_test_models() else {
+        return;
+    };
     let cat = catalogue(&[("warm", "red"), ("grass", "green"), ("sky", "blue")]);
     for (layout, section) in sections(&dir) {
         let mut clip = ClipPerception::load(&section, &dir, &cat)
@@ -111,7 +104,9 @@ fn no_model_is_none_and_a_missing_file_is_an_error_naming_it() {
     let cat = catalogue(&[("warm", "red")]);
     let none = ClipPerception::load(&ClipSection::default(), std::path::Path::new("."), &cat);
     assert!(matches!(none, Ok(None)));
-    let Some(dir) = models() else { return };
+    let Some(dir) = common::clip_test_models() else {
+        return;
+    };
     let section = ClipSection {
         model: Some("does-not-exist.onnx".into()),
         ..ClipSection::default()
@@ -147,7 +142,9 @@ fn demo_with_clip(tag: &str, model: &std::path::Path, env: &[(&str, &str)]) -> (
 
 #[test]
 fn demo_uses_clip_when_the_platform_configures_it() {
-    let Some(dir) = models() else { return };
+    let Some(dir) = common::clip_test_models() else {
+        return;
+    };
     let (stdout, tmp) = demo_with_clip("on", &dir.join("model.onnx"), &[]);
     assert!(
         stdout.contains("context detection: CLIP (") && stdout.contains("model.onnx"),
@@ -168,7 +165,9 @@ fn demo_uses_clip_when_the_platform_configures_it() {
 
 #[test]
 fn demo_without_onnxruntime_runs_on_ground_truth_and_says_why() {
-    let Some(dir) = models() else { return };
+    let Some(dir) = common::clip_test_models() else {
+        return;
+    };
     let (stdout, tmp) = demo_with_clip(
         "no-ort",
         &dir.join("model.onnx"),

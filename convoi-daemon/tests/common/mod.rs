@@ -10,6 +10,21 @@ pub fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
+/// `$var` as a path, or `None` with a note on stderr: `scripts/test-all`
+/// sets the variables the tests need, and a test without them does not run.
+pub fn test_env_path(var: &str) -> Option<PathBuf> {
+    let path = std::env::var_os(var).map(PathBuf::from);
+    if path.is_none() {
+        eprintln!("{var} is not set (scripts/test-all sets it): not run");
+    }
+    path
+}
+
+/// The tiny CLIP test models (`models/gen_test_models.py`), if set up.
+pub fn clip_test_models() -> Option<PathBuf> {
+    test_env_path("CONVOI_CLIP_TEST_MODELS")
+}
+
 /// Writes the shipped TurtleBot 2 platform file to `dir/robot.toml`, its
 /// catalogue path made absolute and then `edit` applied to the text, and
 /// returns the file's path.
