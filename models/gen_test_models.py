@@ -54,15 +54,20 @@ def vision(path):
     save(helper.make_graph(nodes, "clip_vision_tiny", [x], [y], [proj]), path)
 
 
+def token_table():
+    """The text tower's embedding table: a one-hot row per colour token, zero elsewhere."""
+    table = np.zeros((VOCAB, 3), dtype=np.float32)
+    for axis, token in enumerate(TOKENS.values()):
+        table[token, axis] = 1.0
+    return table
+
+
 def text(path):
     ids = helper.make_tensor_value_info("input_ids", TensorProto.INT64, ["batch", CONTEXT])
     mask = helper.make_tensor_value_info("attention_mask", TensorProto.INT64, ["batch", CONTEXT])
     y = helper.make_tensor_value_info("text_embeds", TensorProto.FLOAT, ["batch", 3])
-    table = np.zeros((VOCAB, 3), dtype=np.float32)
-    for axis, token in enumerate(TOKENS.values()):
-        table[token, axis] = 1.0
     inits = [
-        numpy_helper.from_array(table, "token_embedding"),
+        numpy_helper.from_array(token_table(), "token_embedding"),
         numpy_helper.from_array(np.array([2], dtype=np.int64), "axis2"),
         numpy_helper.from_array(np.array([1], dtype=np.int64), "axis1"),
     ]
@@ -90,11 +95,8 @@ def combined(path):
         helper.make_tensor_value_info("text_embeds", TensorProto.FLOAT, ["text_batch", 3]),
         helper.make_tensor_value_info("image_embeds", TensorProto.FLOAT, ["image_batch", 3]),
     ]
-    table = np.zeros((VOCAB, 3), dtype=np.float32)
-    for axis, token in enumerate(TOKENS.values()):
-        table[token, axis] = 1.0
     inits = [
-        numpy_helper.from_array(table, "token_embedding"),
+        numpy_helper.from_array(token_table(), "token_embedding"),
         numpy_helper.from_array(np.array([2], dtype=np.int64), "axis2"),
         numpy_helper.from_array(np.array([1], dtype=np.int64), "axis1"),
         numpy_helper.from_array(2.0 * CYCLE, "visual_projection"),

@@ -14,9 +14,7 @@ pub fn models() -> Option<PathBuf> {
     match std::env::var_os("CONVOI_CLIP_TEST_MODELS") {
         Some(dir) => Some(PathBuf::from(dir)),
         None => {
-            eprintln!(
-                "CONVOI_CLIP_TEST_MODELS is not set (scripts/test-all sets it): ONNX Runtime tests not run"
-            );
+            eprintln!("CONVOI_CLIP_TEST_MODELS is not set (scripts/test-all sets it): not run");
             None
         }
     }
