@@ -80,8 +80,41 @@ pub fn wrap_angle(a: f64) -> f64 {
     r
 }
 
+/// The yaw (rotation about z) of the unit quaternion (x, y, z, w), as ROS's
+/// `tf2::getYaw` computes it; `None` when the quaternion is not finite or has
+/// no length.
+pub fn yaw_from_quaternion(x: f64, y: f64, z: f64, w: f64) -> Option<f64> {
+    let n = (x * x + y * y + z * z + w * w).sqrt();
+    if !(n.is_finite() && n > 1e-9) {
+        return None;
+    }
+    let (x, y, z, w) = (x / n, y / n, z / n, w / n);
+    Some((2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z)))
+}
+
+/// The unit quaternion (x, y, z, w) of a rotation by `yaw` about z.
+pub fn quaternion_from_yaw(yaw: f64) -> (f64, f64, f64, f64) {
+    let h = 0.5 * yaw;
+    (0.0, 0.0, h.sin(), h.cos())
+}
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn yaw_quaternion_round_trip() {
+        for k in -6..=6 {
+            let yaw = k as f64 * 0.5;
+            let (x, y, z, w) = quaternion_from_yaw(yaw);
+            let back = yaw_from_quaternion(x, y, z, w).unwrap();
+            assert!(wrap_angle(back - yaw).abs() < 1e-12, "{yaw} -> {back}");
+        }
+        assert_eq!(yaw_from_quaternion(0.0, 0.0, 0.0, 0.0), None);
+        assert_eq!(yaw_from_quaternion(f64::NAN, 0.0, 0.0, 1.0), None);
+        // Not normalised: the same yaw.
+        let (x, y, z, w) = quaternion_from_yaw(1.0);
+        assert!((yaw_from_quaternion(2.0 * x, 2.0 * y, 2.0 * z, 2.0 * w).unwrap() - 1.0).abs() < 1e-12);
+    }
+
     use super::*;
     use std::f64::consts::PI;
 

@@ -5,6 +5,7 @@
 //! plain values and benchmarked without a runtime.
 //!
 //! - [`frames`]: poses and rigid transforms between the robot, odom and sensor frames.
+//! - [`time`]: integer-nanosecond stamps; [`odometry`]: odometry and its history.
 //! - [`scan`]: the `sensor_msgs/LaserScan` data and its validity rules (REP 117).
 //! - [`camera`]: the pinhole camera on the robot and the ground-plane homography.
 //! - [`grid`]: the robot-centred occupancy grid O_t, inflation and the exact
@@ -23,8 +24,10 @@ pub mod grid;
 pub mod marking;
 pub mod metrics;
 pub mod net;
+pub mod odometry;
 pub mod planner;
 pub mod policy;
 pub mod reference;
 pub mod scan;
 pub mod synthetic;
+pub mod time;

@@ -10,6 +10,7 @@ mod catalogue;
 mod clip;
 mod platform;
 mod platform_rules;
+mod ros;
 mod validate;
 
 pub use camera::CameraSection;
@@ -24,6 +25,7 @@ pub use platform::{
     VlmProviderEntry, VlmSection,
 };
 pub use platform_rules::validate_platform;
+pub use ros::{CmdVelType, Extrinsics, ImageTransport, RealtimeSection, RosSection};
 pub use validate::Problem;
 
 use serde::de::DeserializeOwned;
@@ -71,7 +73,8 @@ pub fn parse_platform(text: &str) -> Result<PlatformConfig, ConfigError> {
         };
     }
     sections!(
-        platform, robot, lidar, grid, planner, marking, reference, contexts, vlm, camera, clip
+        platform, robot, lidar, grid, planner, marking, reference, contexts, vlm, camera, clip, ros,
+        realtime
     );
     platform_rules::explain_secret_keys(&mut problems);
     finish(cfg, problems, validate_platform)

@@ -36,6 +36,10 @@ pub struct PlatformConfig {
     pub camera: super::camera::CameraSection,
     /// `[clip]`: CLIP for context detection and the paved check (optional).
     pub clip: super::clip::ClipSection,
+    /// `[ros]`: topics, frames, QoS and network of `convoi run`.
+    pub ros: super::ros::RosSection,
+    /// `[realtime]`: scheduling of the control thread on the robot.
+    pub realtime: super::ros::RealtimeSection,
 }
 
 /// Indoors or outdoors: selects the paper's default number of marker rows.
@@ -309,6 +313,9 @@ pub struct VlmSection {
     /// the context's behaviour prompt.
     pub no_cbp: bool,
     /// `[[vlm.provider]]`: the providers, in the order they are tried.
+    /// `convoi run` refuses to start without a usable VLM (no provider, or
+    /// no key for any) instead of running as plain DWA.
+    pub required: bool,
     pub provider: Vec<VlmProviderEntry>,
 }
 
@@ -321,6 +328,7 @@ impl Default for VlmSection {
             backoff_initial_s: 0.5,
             retry_max_wait_s: 10.0,
             no_cbp: false,
+            required: false,
             provider: Vec::new(),
         }
     }

@@ -185,6 +185,8 @@ pub fn validate_platform(c: &PlatformConfig) -> Vec<Problem> {
     validate_vlm(&mut k, &c.vlm);
     super::camera::check_camera(&c.camera, &mut k);
     super::clip::check_clip(&c.clip, &mut k);
+    super::ros::check_ros(&c.ros, &mut k);
+    super::ros::check_realtime(&c.realtime, &mut k);
     k.problems
 }
 

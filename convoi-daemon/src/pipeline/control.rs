@@ -6,7 +6,9 @@ use super::slots::InputSlots;
 use convoi_core::config::PlatformConfig;
 use convoi_core::grid::{GridBuilder, LocalMap};
 use convoi_core::planner::{Command, PlanInput, PlanOutcome, Planner};
+use convoi_core::time::Stamp;
 use nalgebra::Point2;
+use std::time::Instant;
 
 /// Why the step commanded what it did.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -59,9 +61,43 @@ pub struct ControlLoop {
     map: LocalMap,
     planner: Planner,
     stale_after: f64,
-    last_scan_stamp: Option<f64>,
+    limits: Limits,
+    last_scan_stamp: Option<Stamp>,
+    last_scan_received: Option<Instant>,
     scan_ok: bool,
     reference_robot: Vec<(f64, f64)>,
+    last_command: Command,
+}
+
+/// The platform's velocity and acceleration limits, applied to every
+/// command the planner gives (a last line of defence: the dynamic window
+/// already keeps to them).
+#[derive(Debug, Clone, Copy)]
+struct Limits {
+    v: (f64, f64),
+    w: f64,
+    /// Largest change of v and of ω in one control period.
+    dv: f64,
+    dw: f64,
+}
+
+impl Limits {
+    /// `command` within the limits, changing from `last` by at most one
+    /// period's acceleration; a non-finite command becomes zero velocity.
+    fn apply(&self, command: Command, last: Command) -> Command {
+        if !(command.v.is_finite() && command.w.is_finite()) {
+            return Command::default();
+        }
+        let v = command
+            .v
+            .clamp(last.v - self.dv, last.v + self.dv)
+            .clamp(self.v.0, self.v.1);
+        let w = command
+            .w
+            .clamp(last.w - self.dw, last.w + self.dw)
+            .clamp(-self.w, self.w);
+        Command { v, w }
+    }
 }
 
 impl ControlLoop {
@@ -69,14 +105,24 @@ impl ControlLoop {
     pub fn new(platform: &PlatformConfig) -> Self {
         let builder = GridBuilder::new(platform.grid_options());
         let map = builder.new_map();
+        let r = &platform.robot;
+        let period = 1.0 / platform.planner.rate_hz;
         Self {
             builder,
             map,
             planner: Planner::new(platform.planner_params()),
             stale_after: platform.planner.stale_after,
+            limits: Limits {
+                v: (r.min_linear_velocity, r.max_linear_velocity),
+                w: r.max_angular_velocity,
+                dv: r.max_linear_acceleration * period,
+                dw: r.max_angular_acceleration * period,
+            },
             last_scan_stamp: None,
+            last_scan_received: None,
             scan_ok: false,
             reference_robot: Vec::with_capacity(64),
+            last_command: Command::default(),
         }
     }
 
@@ -90,9 +136,25 @@ impl ControlLoop {
         &self.planner
     }
 
+    /// When the scan the last step planned on reached its slot.
+    pub fn last_scan_received(&self) -> Option<Instant> {
+        self.last_scan_received
+    }
+
     /// One step at time `now` (same clock as the stamps). Never blocks; after
-    /// warm-up it allocates nothing.
-    pub fn step(&mut self, now: f64, inputs: &InputSlots) -> ControlOutput {
+    /// warm-up it allocates nothing. The command is finite and within the
+    /// platform's velocity and acceleration limits; a stop is immediate.
+    pub fn step(&mut self, now: Stamp, inputs: &InputSlots) -> ControlOutput {
+        let out = self.decide(now, inputs);
+        let command = match out.status {
+            ControlStatus::Planned(_) => self.limits.apply(out.command, self.last_command),
+            _ => Command::default(),
+        };
+        self.last_command = command;
+        ControlOutput { command, ..out }
+    }
+
+    fn decide(&mut self, now: Stamp, inputs: &InputSlots) -> ControlOutput {
         let stop = |status| ControlOutput {
             command: Command::default(),
             status,
@@ -101,18 +163,19 @@ impl ControlLoop {
         let Some(scan) = scan.as_deref() else {
             return stop(ControlStatus::Stale(StaleInput::Scan));
         };
-        if !fresh(now, scan.stamp, self.stale_after) {
+        if !scan.stamp.is_fresh_at(now, self.stale_after) {
             return stop(ControlStatus::Stale(StaleInput::Scan));
         }
         let odom = inputs.odom.load();
         let Some(odom) = odom.as_deref() else {
             return stop(ControlStatus::Stale(StaleInput::Odometry));
         };
-        if !fresh(now, odom.stamp, self.stale_after) || !odom.value.pose.is_finite() {
+        if !odom.stamp.is_fresh_at(now, self.stale_after) || !odom.value.pose.is_finite() {
             return stop(ControlStatus::Stale(StaleInput::Odometry));
         }
         if self.last_scan_stamp != Some(scan.stamp) {
             self.last_scan_stamp = Some(scan.stamp);
+            self.last_scan_received = Some(scan.received);
             self.scan_ok = self.builder.build(&scan.value, &mut self.map).is_ok();
         }
         if !self.scan_ok {
@@ -142,13 +205,6 @@ impl ControlLoop {
     }
 }
 
-/// Whether a stamp is recent enough (false for NaN stamps or clocks).
-fn fresh(now: f64, stamp: f64, stale_after: f64) -> bool {
-    (now - stamp)
-        .partial_cmp(&stale_after)
-        .is_some_and(|o| o.is_le())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -161,16 +217,14 @@ mod tests {
     fn setup() -> (ControlLoop, InputSlots) {
         let platform = parse_platform("").expect("defaults are valid");
         let slots = InputSlots::default();
-        slots.put_scan(
-            0.0,
+        slots.put_scan(Stamp::from_secs_f64(0.0),
             scan(
                 &corridor(1.5),
                 Pose2::default(),
                 &LidarModel::full_circle(720),
             ),
         );
-        slots.put_odom(
-            0.0,
+        slots.put_odom(Stamp::from_secs_f64(0.0),
             Odometry {
                 pose: Pose2::default(),
                 v: 0.2,
@@ -184,20 +238,19 @@ mod tests {
     fn stale_or_missing_inputs_stop_the_robot() {
         let (mut c, slots) = setup();
         assert_eq!(
-            c.step(0.1, &InputSlots::default()).status,
+            c.step(Stamp::from_secs_f64(0.1), &InputSlots::default()).status,
             ControlStatus::Stale(StaleInput::Scan)
         );
         // No goal yet: stand still.
-        assert_eq!(c.step(0.1, &slots).status, ControlStatus::NoGoal);
-        slots.put_goal(0.0, (8.0, 0.0));
-        let out = c.step(0.1, &slots);
+        assert_eq!(c.step(Stamp::from_secs_f64(0.1), &slots).status, ControlStatus::NoGoal);
+        slots.put_goal(Stamp::from_secs_f64(0.0), (8.0, 0.0));
+        let out = c.step(Stamp::from_secs_f64(0.1), &slots);
         assert!(out.command.v > 0.0, "{out:?}");
         // One second later nothing new arrived: stale scan, zero velocity.
-        let out = c.step(1.1, &slots);
+        let out = c.step(Stamp::from_secs_f64(1.1), &slots);
         assert_eq!(out.status, ControlStatus::Stale(StaleInput::Scan));
         assert_eq!(out.command, Command::default());
-        slots.put_scan(
-            1.1,
+        slots.put_scan(Stamp::from_secs_f64(1.1),
             scan(
                 &corridor(1.5),
                 Pose2::default(),
@@ -205,7 +258,7 @@ mod tests {
             ),
         );
         assert_eq!(
-            c.step(1.1, &slots).status,
+            c.step(Stamp::from_secs_f64(1.1), &slots).status,
             ControlStatus::Stale(StaleInput::Odometry)
         );
     }
@@ -213,17 +266,17 @@ mod tests {
     #[test]
     fn reference_path_switches_to_q2_and_goal_reached_stops() {
         let (mut c, slots) = setup();
-        slots.put_goal(0.0, (8.0, 0.0));
-        assert!(!c.step(0.0, &slots).used_reference());
+        slots.put_goal(Stamp::from_secs_f64(0.0), (8.0, 0.0));
+        assert!(!c.step(Stamp::from_secs_f64(0.0), &slots).used_reference());
         slots.put_reference(Some(ReferencePath::from_robot_frame(
             &[(2.5, -0.8)],
             Pose2::default(),
             "corridor",
         )));
-        assert!(c.step(0.0, &slots).used_reference());
-        slots.put_goal(0.0, (0.1, 0.0));
+        assert!(c.step(Stamp::from_secs_f64(0.0), &slots).used_reference());
+        slots.put_goal(Stamp::from_secs_f64(0.0), (0.1, 0.0));
         assert_eq!(
-            c.step(0.0, &slots).status,
+            c.step(Stamp::from_secs_f64(0.0), &slots).status,
             ControlStatus::Planned(PlanOutcome::GoalReached)
         );
     }

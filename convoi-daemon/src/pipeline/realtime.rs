@@ -1,83 +1,175 @@
-//! The control step on a wall-clock timer, for the robot side of the seam.
+//! The control step on a real clock: the thread that drives the robot.
 //!
-//! The thread owns its [`ControlLoop`]; each period it reads the newest inputs
-//! from the slots, plans, and hands the twist off through a bounded channel
-//! with `try_send` (a slow consumer loses old twists, the control thread never
-//! waits). It sleeps until the next period on a fixed schedule, so a late step
-//! does not shift the ones after it.
+//! Each period ends at an absolute deadline on `CLOCK_MONOTONIC`
+//! (`clock_nanosleep` with `TIMER_ABSTIME`); a late wake-up does not shift
+//! the schedule, and periods missed entirely are skipped and counted, never
+//! run in a burst. Each period the thread reads the newest inputs from the
+//! slots, plans, and writes the result to a latest-value mailbox (newest
+//! wins). In its loop it makes no DDS or tokio call, takes no lock, and
+//! neither allocates nor frees (superseded inputs are freed by their
+//! writers, see [`super::slots`]); it records its period error in a
+//! lock-free histogram and bumps a heartbeat the systemd watchdog follows.
 
 use super::control::{ControlLoop, ControlOutput};
+use super::histogram::Histogram;
+use super::mailbox::MailboxWriter;
+use super::rt_sys;
 use super::slots::InputSlots;
+use convoi_core::time::Stamp;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-/// One control step's result with the clock time it was computed at.
+/// One control step's result.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Stamped {
-    /// Clock time of the step, seconds.
-    pub t: f64,
+pub struct StepOutput {
+    /// Step number, from 1.
+    pub seq: u64,
+    /// The pipeline clock at the step (the stamps' clock).
+    pub stamp: Stamp,
     /// What the step commanded.
     pub output: ControlOutput,
-    /// How long the step took.
-    pub took: Duration,
+    /// How long the step took, ns.
+    pub took_ns: u64,
+    /// When the scan it planned on reached its slot.
+    pub scan_received: Option<Instant>,
+}
+
+impl Default for StepOutput {
+    fn default() -> Self {
+        Self {
+            seq: 0,
+            stamp: Stamp::ZERO,
+            output: ControlOutput {
+                command: Default::default(),
+                status: super::control::ControlStatus::NoGoal,
+            },
+            took_ns: 0,
+            scan_received: None,
+        }
+    }
+}
+
+/// How the control thread asks to be scheduled.
+#[derive(Debug, Clone, Default)]
+pub struct RealtimeOptions {
+    /// Control rate, Hz.
+    pub rate_hz: f64,
+    /// SCHED_FIFO priority (1–99); 0 keeps the normal scheduler.
+    pub priority: u8,
+    /// CPUs the thread may run on (empty: any).
+    pub cpus: Vec<usize>,
+    /// Called first on the new thread (to register it with a profiler or,
+    /// in tests, with a counting allocator).
+    pub on_start: Option<fn()>,
+}
+
+/// What the kernel granted the control thread.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Granted {
+    /// SCHED_FIFO at this priority, or why not (`None`: not asked for).
+    pub fifo: Option<Result<u8, String>>,
+    /// The CPU affinity, or why not (`None`: not asked for).
+    pub affinity: Option<Result<Vec<usize>, String>>,
+}
+
+/// Counters and histograms of the running thread.
+#[derive(Debug, Default)]
+pub struct LoopStats {
+    /// Periods run.
+    pub cycles: AtomicU64,
+    /// Periods skipped because the thread woke after their deadline had passed.
+    pub missed: AtomicU64,
+    /// Bumped once per period: the watchdog's sign of life.
+    pub heartbeat: AtomicU64,
+    /// Wake-up time minus deadline, ns.
+    pub period_error: Histogram,
+    /// Duration of the control step, ns.
+    pub step_time: Histogram,
 }
 
 /// A running control thread.
 pub struct ControlThread {
     stop: Arc<AtomicBool>,
     handle: Option<JoinHandle<ControlLoop>>,
-    /// Twists as they are computed (bounded; old ones are dropped when full).
-    pub outputs: Receiver<Stamped>,
+    stats: Arc<LoopStats>,
+    granted: Granted,
 }
 
+impl std::fmt::Debug for ControlThread {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ControlThread")
+            .field("granted", &self.granted)
+            .finish_non_exhaustive()
+    }
+}
+
+/// Stack of the control thread; this much is touched before the first period.
+const STACK: usize = 1 << 20;
+const PREFAULT: usize = 256 << 10;
+
 impl ControlThread {
-    /// Starts `control` at `rate_hz` on its own thread. `clock` gives the time
-    /// the inputs are stamped in (ROS time on the robot), seconds.
+    /// Starts `control` on its own thread. `clock` gives the time the inputs
+    /// are stamped in (ROS time on the robot); `out` receives every step.
     pub fn spawn(
         mut control: ControlLoop,
         slots: Arc<InputSlots>,
-        rate_hz: f64,
-        clock: impl Fn() -> f64 + Send + 'static,
+        options: RealtimeOptions,
+        clock: impl Fn() -> Stamp + Send + 'static,
+        mut out: MailboxWriter<StepOutput>,
     ) -> std::io::Result<Self> {
-        let period = Duration::from_secs_f64(1.0 / rate_hz.clamp(0.1, 1000.0));
+        let period_ns = (1e9 / options.rate_hz.clamp(0.1, 10_000.0)) as i64;
         let stop = Arc::new(AtomicBool::new(false));
-        let (tx, rx): (SyncSender<Stamped>, Receiver<Stamped>) = sync_channel(64);
-        let flag = stop.clone();
+        let stats = Arc::new(LoopStats::default());
+        let (granted_tx, granted_rx) = std::sync::mpsc::sync_channel(1);
+        let (flag, st) = (stop.clone(), stats.clone());
         let handle = std::thread::Builder::new()
             .name("convoi-control".into())
+            .stack_size(STACK)
             .spawn(move || {
-                let mut next = Instant::now();
-                while !flag.load(Ordering::Relaxed) {
-                    let started = Instant::now();
-                    let t = clock();
-                    let output = control.step(t, &slots);
-                    let item = Stamped {
-                        t,
-                        output,
-                        took: started.elapsed(),
-                    };
-                    if let Err(TrySendError::Disconnected(_)) = tx.try_send(item) {
-                        break;
-                    }
-                    next += period;
-                    let now = Instant::now();
-                    if next > now {
-                        std::thread::sleep(next - now);
-                    } else {
-                        // Overran: start the next period now rather than catching up in a burst.
-                        next = now;
-                    }
+                if let Some(f) = options.on_start {
+                    f();
                 }
+                let granted = Granted {
+                    fifo: (options.priority > 0).then(|| {
+                        rt_sys::set_fifo(options.priority)
+                            .map(|()| options.priority)
+                            .map_err(|e| e.to_string())
+                    }),
+                    affinity: (!options.cpus.is_empty()).then(|| {
+                        rt_sys::set_affinity(&options.cpus)
+                            .map(|()| options.cpus.clone())
+                            .map_err(|e| e.to_string())
+                    }),
+                };
+                let _ = granted_tx.send(granted);
+                rt_sys::prefault_stack::<PREFAULT>();
+                run_loop(&mut control, &slots, period_ns, &clock, &mut out, &flag, &st);
                 control
             })?;
+        let granted = granted_rx
+            .recv_timeout(Duration::from_secs(5))
+            .unwrap_or(Granted {
+                fifo: Some(Err("the control thread did not report".into())),
+                affinity: None,
+            });
         Ok(Self {
             stop,
             handle: Some(handle),
-            outputs: rx,
+            stats,
+            granted,
         })
+    }
+
+    /// What the kernel granted.
+    pub fn granted(&self) -> &Granted {
+        &self.granted
+    }
+
+    /// The thread's counters (shared; they keep counting).
+    pub fn stats(&self) -> Arc<LoopStats> {
+        self.stats.clone()
     }
 
     /// Stops the thread and returns its control loop.
@@ -96,9 +188,55 @@ impl Drop for ControlThread {
     }
 }
 
+/// The periodic loop; nothing in it allocates, frees, locks or blocks
+/// (other than the sleep to the next deadline).
+fn run_loop(
+    control: &mut ControlLoop,
+    slots: &InputSlots,
+    period_ns: i64,
+    clock: &dyn Fn() -> Stamp,
+    out: &mut MailboxWriter<StepOutput>,
+    stop: &AtomicBool,
+    stats: &LoopStats,
+) {
+    let mut deadline = rt_sys::monotonic_ns() + period_ns;
+    let mut seq = 0;
+    while !stop.load(Ordering::Relaxed) {
+        rt_sys::sleep_until_ns(deadline);
+        let woke = rt_sys::monotonic_ns();
+        stats
+            .period_error
+            .record(u64::try_from(woke - deadline).unwrap_or(0));
+        let stamp = clock();
+        let output = control.step(stamp, slots);
+        let done = rt_sys::monotonic_ns();
+        let took_ns = u64::try_from(done - woke).unwrap_or(0);
+        stats.step_time.record(took_ns);
+        seq += 1;
+        out.write(StepOutput {
+            seq,
+            stamp,
+            output,
+            took_ns,
+            scan_received: control.last_scan_received(),
+        });
+        stats.cycles.fetch_add(1, Ordering::Relaxed);
+        stats.heartbeat.fetch_add(1, Ordering::Release);
+        deadline += period_ns;
+        if deadline <= done {
+            // Woke (or finished) after the next deadline: skip the periods
+            // that are gone instead of running them back to back.
+            let behind = (done - deadline) / period_ns + 1;
+            stats.missed.fetch_add(behind as u64, Ordering::Relaxed);
+            deadline += behind * period_ns;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::pipeline::mailbox::mailbox;
     use crate::pipeline::slots::Odometry;
     use convoi_core::config::parse_platform;
     use convoi_core::frames::Pose2;
@@ -109,9 +247,9 @@ mod tests {
         let platform = parse_platform("").expect("defaults are valid");
         let slots = Arc::new(InputSlots::default());
         let epoch = Instant::now();
-        let clock = move || epoch.elapsed().as_secs_f64();
+        let clock = move || Stamp(epoch.elapsed().as_nanos() as i64);
         slots.put_scan(
-            0.0,
+            Stamp::from_secs_f64(0.0),
             scan(
                 &corridor(1.5),
                 Pose2::default(),
@@ -119,33 +257,56 @@ mod tests {
             ),
         );
         slots.put_odom(
-            0.0,
+            Stamp::from_secs_f64(0.0),
             Odometry {
                 pose: Pose2::default(),
                 v: 0.2,
                 w: 0.0,
             },
         );
-        slots.put_goal(0.0, (8.0, 0.0));
-        let thread =
-            ControlThread::spawn(ControlLoop::new(&platform), slots.clone(), 50.0, clock).unwrap();
+        slots.put_goal(Stamp::from_secs_f64(0.0), (8.0, 0.0));
+        let (writer, mut reader) = mailbox(StepOutput::default());
+        let thread = ControlThread::spawn(
+            ControlLoop::new(&platform),
+            slots.clone(),
+            RealtimeOptions {
+                rate_hz: 50.0,
+                ..RealtimeOptions::default()
+            },
+            clock,
+            writer,
+        )
+        .unwrap();
         // Bounded: at most 2 s of wall time.
         let deadline = Instant::now() + Duration::from_secs(2);
         let mut moving = 0;
-        let mut stale = 0;
-        while Instant::now() < deadline && stale == 0 {
-            if let Ok(s) = thread.outputs.recv_timeout(Duration::from_millis(200)) {
+        let mut stale_at = None;
+        let mut last_seq = 0;
+        while Instant::now() < deadline && stale_at.is_none() {
+            std::thread::sleep(Duration::from_millis(5));
+            if let Some(s) = reader.take() {
+                assert!(s.seq > last_seq, "the mailbox went back in time");
+                last_seq = s.seq;
                 if s.output.command.v > 0.0 {
                     moving += 1;
                 }
                 // No new scan arrives: after stale_after (0.5 s) the step stops the robot.
-                if s.t > 0.6 && s.output.command.v == 0.0 {
-                    stale += 1;
+                if s.output.command.v == 0.0 && s.stamp.as_secs_f64() > 0.5 {
+                    assert_eq!(
+                        s.output.status,
+                        crate::pipeline::control::ControlStatus::Stale(
+                            crate::pipeline::control::StaleInput::Scan
+                        )
+                    );
+                    stale_at = Some(s.stamp.as_secs_f64());
                 }
             }
         }
         assert!(moving >= 3, "planned {moving} moving steps");
-        assert_eq!(stale, 1, "the stale scan never stopped the robot");
+        assert!(stale_at.is_some(), "the stale scan never stopped the robot");
+        let stats = thread.stats();
+        assert!(stats.cycles.load(Ordering::Relaxed) >= 25);
+        assert!(stats.period_error.count() >= 25);
         assert!(thread.stop().is_some());
     }
 }

@@ -20,7 +20,12 @@ use convoi_core::policy::{Decision, PolicyInput, QueryReason, decide};
 use convoi_core::reference::ReferencePath;
 use image::RgbImage;
 use nalgebra::Point2;
+use convoi_core::time::Stamp;
 use std::sync::Arc;
+
+/// Seconds an image may be newer than the newest odometry and still take its
+/// pose (odometry at 20 Hz or faster arrives within this).
+const CAPTURE_POSE_TOLERANCE: f64 = 0.1;
 
 /// A query for the large VLM: the marked image, its table and the context.
 #[derive(Debug, Clone)]
@@ -66,6 +71,8 @@ pub struct TaskOptions {
     pub stuck_after: f64,
     /// Metres the robot must cover in `stuck_after` seconds.
     pub stuck_distance: f64,
+    /// An image older than this (by its stamp) is not marked, seconds.
+    pub image_max_age: f64,
 }
 
 impl Default for TaskOptions {
@@ -78,6 +85,7 @@ impl Default for TaskOptions {
             max_extrapolations: 3,
             stuck_after: 6.0,
             stuck_distance: 0.25,
+            image_max_age: 1.0,
         }
     }
 }
@@ -167,6 +175,15 @@ impl ReferenceTask {
         let scan = slots.scan.load_full()?;
         let odom = slots.odom.load_full()?;
         let pose = odom.value.pose;
+        // Only what is recent (and not from the future) is marked, and the
+        // capture pose is the odometry at the image's stamp, not the newest.
+        let clock = Stamp::from_secs_f64(now);
+        if !image.stamp.is_fresh_at(clock, self.options.image_max_age)
+            || !scan.stamp.is_fresh_at(clock, self.platform.planner.stale_after)
+        {
+            return None;
+        }
+        let capture = slots.pose_at(image.stamp, CAPTURE_POSE_TOLERANCE).ok()?;
         let estimate = perception.context(&image.value);
         let context = estimate
             .as_ref()
@@ -190,7 +207,7 @@ impl ReferenceTask {
             return self.start_query(
                 now,
                 QueryReason::Stuck,
-                pose,
+                capture,
                 &scan.value,
                 &image.value,
                 context,
@@ -238,7 +255,7 @@ impl ReferenceTask {
                 }
             }
         };
-        self.start_query(now, reason, pose, &scan.value, &image.value, context)
+        self.start_query(now, reason, capture, &scan.value, &image.value, context)
     }
 
     fn try_extrapolate(

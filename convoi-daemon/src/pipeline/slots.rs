@@ -1,38 +1,41 @@
 //! The newest inputs and the current reference path, shared without locks.
 //!
 //! Writers (the I/O side, the reference task) swap in a new `Arc`; the control
-//! step only loads, which neither blocks nor allocates.
+//! step only loads, which neither blocks nor allocates. A superseded value is
+//! kept by the writer's side until no reader holds it any more and is freed
+//! there ([`Retired`]), so the control thread never frees memory either: a
+//! guard it drops is never the last reference.
 
 use arc_swap::ArcSwapOption;
+pub use convoi_core::odometry::Odometry;
+use convoi_core::odometry::{HistoryGap, OdometryHistory};
 use convoi_core::frames::Pose2;
 use convoi_core::reference::ReferencePath;
 use convoi_core::scan::LaserScan;
+use convoi_core::time::Stamp;
 use image::RgbImage;
-use std::sync::Arc;
+use std::any::Any;
+use std::sync::{Arc, Mutex, PoisonError};
+use std::time::Instant;
 
-/// A value with the time it was measured, seconds on the side's clock
-/// (sim time in the simulator, ROS time on the robot).
+/// A value with the time it was measured (the message header's stamp, on the
+/// side's clock: sim time in the simulator, ROS time on the robot) and when
+/// it reached the pipeline (this process's monotonic clock).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Stamped<T> {
-    /// Measurement time, seconds.
-    pub stamp: f64,
+    /// Measurement time.
+    pub stamp: Stamp,
+    /// When it was put into its slot.
+    pub received: Instant,
     /// The value.
     pub value: T,
 }
 
-/// `nav_msgs/Odometry` as the pipeline uses it.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Odometry {
-    /// Pose in the odom frame.
-    pub pose: Pose2,
-    /// Forward velocity, m/s.
-    pub v: f64,
-    /// Yaw rate, rad/s.
-    pub w: f64,
-}
+/// Odometry poses kept for looking up the pose at an image's stamp: 10 s at 50 Hz.
+const ODOMETRY_HISTORY: usize = 512;
 
 /// Every input of the pipeline, newest value each.
-#[derive(Debug, Default)]
+#[derive(Debug)]
 pub struct InputSlots {
     /// The newest laser scan (lidar frame).
     pub scan: ArcSwapOption<Stamped<LaserScan>>,
@@ -44,37 +47,112 @@ pub struct InputSlots {
     pub goal: ArcSwapOption<Stamped<(f64, f64)>>,
     /// The reference path the planner follows (odom frame), if any.
     pub reference: ArcSwapOption<ReferencePath>,
+    /// Recent odometry poses (never touched by the control step).
+    history: Mutex<OdometryHistory>,
+    retired: Retired,
+}
+
+impl Default for InputSlots {
+    fn default() -> Self {
+        Self {
+            scan: ArcSwapOption::empty(),
+            odom: ArcSwapOption::empty(),
+            image: ArcSwapOption::empty(),
+            goal: ArcSwapOption::empty(),
+            reference: ArcSwapOption::empty(),
+            history: Mutex::new(OdometryHistory::new(ODOMETRY_HISTORY)),
+            retired: Retired::default(),
+        }
+    }
+}
+
+fn stamped<T>(stamp: Stamp, value: T) -> Arc<Stamped<T>> {
+    Arc::new(Stamped {
+        stamp,
+        received: Instant::now(),
+        value,
+    })
 }
 
 impl InputSlots {
     /// Publishes a scan.
-    pub fn put_scan(&self, stamp: f64, scan: LaserScan) {
-        self.scan
-            .store(Some(Arc::new(Stamped { stamp, value: scan })));
+    pub fn put_scan(&self, stamp: Stamp, scan: LaserScan) {
+        self.retired.keep(self.scan.swap(Some(stamped(stamp, scan))));
     }
 
-    /// Publishes odometry.
-    pub fn put_odom(&self, stamp: f64, odom: Odometry) {
-        self.odom
-            .store(Some(Arc::new(Stamped { stamp, value: odom })));
+    /// Publishes odometry (and records its pose in the history).
+    pub fn put_odom(&self, stamp: Stamp, odom: Odometry) {
+        self.history
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .push(stamp, odom.pose);
+        self.retired.keep(self.odom.swap(Some(stamped(stamp, odom))));
     }
 
     /// Publishes a camera image.
-    pub fn put_image(&self, stamp: f64, image: RgbImage) {
-        self.image.store(Some(Arc::new(Stamped {
-            stamp,
-            value: image,
-        })));
+    pub fn put_image(&self, stamp: Stamp, image: RgbImage) {
+        self.retired
+            .keep(self.image.swap(Some(stamped(stamp, image))));
     }
 
     /// Sets the goal (odom frame).
-    pub fn put_goal(&self, stamp: f64, goal: (f64, f64)) {
-        self.goal
-            .store(Some(Arc::new(Stamped { stamp, value: goal })));
+    pub fn put_goal(&self, stamp: Stamp, goal: (f64, f64)) {
+        self.retired.keep(self.goal.swap(Some(stamped(stamp, goal))));
+    }
+
+    /// Clears the goal: the robot stands still.
+    pub fn clear_goal(&self) {
+        self.retired.keep(self.goal.swap(None));
     }
 
     /// Replaces (or with `None` clears) the reference path.
     pub fn put_reference(&self, path: Option<ReferencePath>) {
-        self.reference.store(path.map(Arc::new));
+        self.retired
+            .keep(self.reference.swap(path.map(Arc::new)));
+    }
+
+    /// The odometry pose at `stamp`, interpolated in the recent history;
+    /// up to `tolerance` seconds past the newest odometry give the newest pose.
+    pub fn pose_at(&self, stamp: Stamp, tolerance: f64) -> Result<Pose2, HistoryGap> {
+        self.history
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .pose_at(stamp, (tolerance * 1e9) as i64)
+    }
+
+    /// Superseded values still held by a reader (for tests and diagnostics).
+    pub fn retired_held(&self) -> usize {
+        self.retired.sweep()
+    }
+}
+
+/// Superseded slot values, kept until their last reader is gone and then
+/// freed by the next writer.
+#[derive(Default)]
+struct Retired(Mutex<Vec<Arc<dyn Any + Send + Sync>>>);
+
+impl std::fmt::Debug for Retired {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_tuple("Retired").finish_non_exhaustive()
+    }
+}
+
+impl Retired {
+    /// Keeps `old` (just swapped out of a slot) and frees what nobody holds.
+    fn keep<T: Send + Sync + 'static>(&self, old: Option<Arc<T>>) {
+        let mut held = self.0.lock().unwrap_or_else(PoisonError::into_inner);
+        // After the swap arc-swap has turned every reader's borrow of `old` into
+        // a counted reference, so a count of 1 (ours) means nobody reads it.
+        held.retain(|a| Arc::strong_count(a) > 1);
+        if let Some(old) = old {
+            held.push(old);
+        }
+    }
+
+    /// Frees what nobody holds; returns how many are still held.
+    fn sweep(&self) -> usize {
+        let mut held = self.0.lock().unwrap_or_else(PoisonError::into_inner);
+        held.retain(|a| Arc::strong_count(a) > 1);
+        held.len()
     }
 }

@@ -13,6 +13,7 @@ use convoi_core::config::{Catalogue, PlatformConfig};
 use convoi_core::frames::Pose2;
 use convoi_core::marking::MarkerTable;
 use convoi_core::planner::PlanOutcome;
+use convoi_core::time::Stamp;
 use convoi_sim::{Annotator, Scenario, SimOptions, World};
 use image::RgbImage;
 use nalgebra::Point2;
@@ -152,7 +153,7 @@ pub fn run(
 
     let dt = 1.0 / platform.planner.rate_hz;
     let goal = scenario.goal();
-    slots.put_goal(0.0, goal);
+    slots.put_goal(Stamp::ZERO, goal);
     let (mut next_scan, mut next_tick) = (0.0, 0.0);
     let mut pending: Vec<Pending> = Vec::new();
     let mut queries: Vec<QueryLog> = Vec::new();
@@ -178,14 +179,15 @@ pub fn run(
     };
     while world.time() < options.timeout {
         let t = world.time();
+        let stamp = Stamp::from_secs_f64(t);
         if t + 1e-9 >= next_scan {
             let scan = world.scan();
-            slots.put_scan(t, scan);
+            slots.put_scan(stamp, scan);
             next_scan += options.scan_period;
         }
         let odom = world.odometry();
         slots.put_odom(
-            t,
+            stamp,
             Odometry {
                 pose: odom.pose,
                 v: odom.v,
@@ -195,7 +197,7 @@ pub fn run(
 
         if method.uses_vlm() && t + 1e-9 >= next_tick {
             next_tick += options.tick_period;
-            slots.put_image(t, world.render());
+            slots.put_image(stamp, world.render());
             let mut truth = SimPerception { world: &world };
             let mut clip = options
                 .clip
@@ -274,7 +276,7 @@ pub fn run(
         }
 
         let started = Instant::now();
-        let out = control.step(t, &slots);
+        let out = control.step(stamp, &slots);
         result
             .step_times_us
             .push(started.elapsed().as_secs_f64() * 1e6);

@@ -1,0 +1,11 @@
+//! # convoi-ros
+//!
+//! The DDS side of convoi's robot-I/O seam, without ROS installed: the ROS 2
+//! message types written to the IDL ([`msgs`], CDR in [`cdr`]), pure
+//! conversions between them and the pipeline's types ([`convert`]), and the
+//! node on `ros2-client` / RustDDS ([`node`]). No pipeline logic lives here.
+
+pub mod cdr;
+pub mod convert;
+pub mod msgs;
+pub mod node;

@@ -1,0 +1,229 @@
+//! The DDS node: a ROS 2 participant on `ros2-client` / RustDDS with typed
+//! publishers and subscriptions, the QoS profiles ROS uses, the domain from
+//! `ROS_DOMAIN_ID` (which ros2-client does not read) and the network
+//! interfaces pinned when asked. It knows topics and types, not the
+//! pipeline: the daemon wires the streams into its slots.
+
+use crate::msgs::RosMessage;
+use ros2_client::dds::rustdds::DomainParticipantBuilder;
+use ros2_client::qos::{Durability, History, Reliability, WhenFull};
+use ros2_client::{MessageTypeName, Name, NodeName, NodeOptions, QosProfile};
+use std::net::IpAddr;
+use std::time::Duration;
+use thiserror::Error;
+
+pub use ros2_client::dds::{Publisher, Spinner, Subscription};
+pub use ros2_client::MessageInfo;
+
+/// Why the node or one of its endpoints could not be made.
+#[derive(Debug, Error)]
+pub enum NodeError {
+    /// `ROS_DOMAIN_ID` is set but not a domain number.
+    #[error("ROS_DOMAIN_ID = {0:?} is not a DDS domain (0 to 232)")]
+    DomainEnv(String),
+    /// The DDS participant could not be created.
+    #[error("DDS participant on domain {domain}: {message}")]
+    Participant {
+        /// The domain.
+        domain: u16,
+        /// RustDDS's message.
+        message: String,
+    },
+    /// The node could not be created.
+    #[error("ROS node {name:?}: {message}")]
+    Node {
+        /// The node name.
+        name: String,
+        /// ros2-client's message.
+        message: String,
+    },
+    /// A topic name ROS does not accept.
+    #[error("topic {topic:?}: {message}")]
+    Topic {
+        /// The name.
+        topic: String,
+        /// Why.
+        message: String,
+    },
+}
+
+/// How a topic's endpoints behave (the ROS 2 QoS profiles convoi uses).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Qos {
+    /// rclcpp's `SensorDataQoS`: best-effort, volatile, keep last 5. A
+    /// best-effort reader matches reliable and best-effort writers alike.
+    SensorData,
+    /// Reliable, volatile, keep last `depth`; a full send window waits at
+    /// most `max_blocking` before the sample is dropped.
+    Reliable {
+        /// History depth.
+        depth: usize,
+        /// Longest wait of a publish.
+        max_blocking: Duration,
+    },
+    /// Reliable and transient-local, keep last 1 (latched: late joiners get
+    /// the last sample, as RViz's goal tool and `/tf_static` need).
+    Latched,
+}
+
+impl Qos {
+    /// The ros2-client profile.
+    pub fn profile(self) -> QosProfile {
+        match self {
+            Qos::SensorData => QosProfile::subscription_default()
+                .reliability(Reliability::BestEffort)
+                .history(History::KeepLast { depth: 5 }),
+            Qos::Reliable {
+                depth,
+                max_blocking,
+            } => QosProfile::subscription_default()
+                .reliability(Reliability::Reliable {
+                    when_full: WhenFull::Wait(max_blocking),
+                })
+                .history(History::KeepLast { depth }),
+            Qos::Latched => QosProfile::subscription_default()
+                .reliability(Reliability::Reliable {
+                    when_full: WhenFull::Wait(Duration::from_millis(10)),
+                })
+                .durability(Durability::TransientLocal)
+                .history(History::KeepLast { depth: 1 }),
+        }
+    }
+}
+
+/// Where the node lives on the network.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NodeConfig {
+    /// The DDS domain.
+    pub domain_id: u16,
+    /// The node's namespace (`/` or `/robot1`).
+    pub namespace: String,
+    /// The node's name.
+    pub name: String,
+    /// Addresses of the interfaces DDS may use (empty: all).
+    pub interfaces: Vec<IpAddr>,
+}
+
+/// The domain a node should join: `ROS_DOMAIN_ID` when it is set (as every
+/// ROS 2 node does), else `configured`.
+pub fn domain_from_env(configured: u16) -> Result<(u16, &'static str), NodeError> {
+    match std::env::var("ROS_DOMAIN_ID") {
+        Ok(v) if v.trim().is_empty() => Ok((configured, "ros.domain_id")),
+        Ok(v) => match v.trim().parse::<u16>() {
+            Ok(d) if d <= 232 => Ok((d, "ROS_DOMAIN_ID")),
+            _ => Err(NodeError::DomainEnv(v)),
+        },
+        Err(_) => Ok((configured, "ros.domain_id")),
+    }
+}
+
+/// A ROS 2 node on DDS.
+pub struct RosNode {
+    node: ros2_client::dds::Node,
+    domain_id: u16,
+}
+
+impl std::fmt::Debug for RosNode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RosNode")
+            .field("domain_id", &self.domain_id)
+            .finish_non_exhaustive()
+    }
+}
+
+impl RosNode {
+    /// Joins the domain and creates the node.
+    pub fn new(config: &NodeConfig) -> Result<Self, NodeError> {
+        let mut builder = DomainParticipantBuilder::new(config.domain_id);
+        if !config.interfaces.is_empty() {
+            builder = builder.with_only_networks(config.interfaces.iter().copied());
+        }
+        let participant = builder.build().map_err(|e| NodeError::Participant {
+            domain: config.domain_id,
+            message: e.to_string(),
+        })?;
+        let context = ros2_client::dds::Context::from_domain_participant(participant).map_err(
+            |e| NodeError::Participant {
+                domain: config.domain_id,
+                message: format!("{e:?}"),
+            },
+        )?;
+        let node_error = |message: String| NodeError::Node {
+            name: config.name.clone(),
+            message,
+        };
+        let name = NodeName::new(&config.namespace, &config.name)
+            .map_err(|e| node_error(e.to_string()))?;
+        let node = context
+            .new_node(name, NodeOptions::new().enable_rosout(false))
+            .map_err(|e| node_error(format!("{e:?}")))?;
+        Ok(Self {
+            node,
+            domain_id: config.domain_id,
+        })
+    }
+
+    /// The domain joined.
+    pub fn domain_id(&self) -> u16 {
+        self.domain_id
+    }
+
+    /// The node's background task (discovery and graph); run it on the async
+    /// runtime for as long as the node lives.
+    pub fn spinner(&mut self) -> Result<Spinner, NodeError> {
+        self.node.spinner().map_err(|e| NodeError::Node {
+            name: "spinner".into(),
+            message: format!("{e:?}"),
+        })
+    }
+
+    fn topic<M: RosMessage>(
+        &mut self,
+        name: &str,
+        qos: Qos,
+    ) -> Result<ros2_client::dds::rustdds::Topic, NodeError> {
+        let topic_error = |message: String| NodeError::Topic {
+            topic: name.to_string(),
+            message,
+        };
+        let parsed = Name::parse(name).map_err(|e| topic_error(e.to_string()))?;
+        self.node
+            .create_topic(
+                &parsed,
+                MessageTypeName::new(M::PACKAGE, M::NAME),
+                &qos.profile(),
+            )
+            .map_err(|e| topic_error(format!("{e:?}")))
+    }
+
+    /// Subscribes `name` (relative to the node's namespace unless it starts
+    /// with `/`) with `qos`.
+    pub fn subscribe<M: RosMessage>(
+        &mut self,
+        name: &str,
+        qos: Qos,
+    ) -> Result<Subscription<M>, NodeError> {
+        let topic = self.topic::<M>(name, qos)?;
+        self.node
+            .create_subscription(&topic, Some(qos.profile()))
+            .map_err(|e| NodeError::Topic {
+                topic: name.to_string(),
+                message: format!("{e:?}"),
+            })
+    }
+
+    /// Advertises `name` with `qos`.
+    pub fn publisher<M: RosMessage>(
+        &mut self,
+        name: &str,
+        qos: Qos,
+    ) -> Result<Publisher<M>, NodeError> {
+        let topic = self.topic::<M>(name, qos)?;
+        self.node
+            .create_publisher(&topic, Some(qos.profile()))
+            .map_err(|e| NodeError::Topic {
+                topic: name.to_string(),
+                message: format!("{e:?}"),
+            })
+    }
+}
