@@ -27,7 +27,9 @@ pub enum Command {
     ComparePaths(ComparePathsArgs),
     /// Query the large VLM by hand: `convoi vlm ask` prints the marker numbers, latency, provider and raw answer.
     Vlm(crate::vlm_ask::VlmArgs),
-    /// The built-in simulator's tools: `convoi sim render` writes a scenario's camera view and top-down map.
+    /// The daemon on the robot: ROS 2 over DDS, the real-time control thread, sd_notify (see docs/robot.md).
+    Run(crate::commands::run::RunArgs),
+    /// The built-in simulator's tools: `convoi sim render` writes a scenario's camera view and top-down map; `convoi sim serve` runs it as a ROS 2 robot.
     Sim(SimArgs),
     /// CLIP by hand: `convoi clip tokenize TEXT`, `convoi clip preprocess IMAGE --npy OUT`.
     Clip(crate::clip_cmd::ClipArgs),
@@ -149,6 +151,8 @@ pub struct SimArgs {
 pub enum SimCommand {
     /// Write the camera view (and optionally the top-down map) of a scenario as PNG.
     Render(SimRenderArgs),
+    /// Run a scenario as a ROS 2 robot over DDS in real time: scan, odometry, camera, goal and /tf out, cmd_vel in.
+    Serve(crate::commands::sim_serve::SimServeArgs),
 }
 
 /// Arguments of `convoi sim render`.

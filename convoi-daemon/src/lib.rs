@@ -3,4 +3,5 @@
 
 pub mod pipeline;
 pub mod report;
+pub mod robot;
 pub mod simulation;

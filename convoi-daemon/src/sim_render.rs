@@ -12,6 +12,7 @@ use std::process::ExitCode;
 pub fn run(args: &SimArgs) -> Result<ExitCode> {
     match &args.command {
         SimCommand::Render(a) => render(a),
+        SimCommand::Serve(a) => crate::commands::sim_serve::run(a),
     }
 }
 

@@ -30,10 +30,15 @@ impl LiveVlm {
             .thread_name("convoi-vlm")
             .enable_all()
             .build()?;
-        Ok(Self {
+        Ok(Self::on_runtime(client, Arc::new(runtime)))
+    }
+
+    /// Wraps `client`; its requests run on `runtime` (the daemon's one runtime).
+    pub fn on_runtime(client: VlmClient, runtime: Arc<tokio::runtime::Runtime>) -> Self {
+        Self {
             client: Arc::new(client),
-            runtime: Arc::new(runtime),
-        })
+            runtime,
+        }
     }
 
     /// The providers' labels, in the order they are tried.

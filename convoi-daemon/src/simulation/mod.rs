@@ -19,5 +19,5 @@ pub use live_vlm::LiveVlm;
 pub use method::Method;
 pub use oracle::Oracle;
 pub use perception::SimPerception;
-pub use run::{QueryLog, RunOptions, RunResult, run};
+pub use run::{QueryLog, RunOptions, RunResult, run, scale_camera};
 pub use summary::{RunMetrics, quantile, summarize};

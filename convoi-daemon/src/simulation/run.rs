@@ -307,7 +307,7 @@ pub fn run(
 }
 
 /// Scales the configured camera to `scale` of its resolution (same lens).
-fn scale_camera(platform: &mut PlatformConfig, scale: f64) {
+pub fn scale_camera(platform: &mut PlatformConfig, scale: f64) {
     if !(scale > 0.0 && scale < 1.0) {
         return;
     }

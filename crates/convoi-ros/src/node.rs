@@ -121,6 +121,7 @@ pub fn domain_from_env(configured: u16) -> Result<(u16, &'static str), NodeError
 pub struct RosNode {
     node: ros2_client::dds::Node,
     domain_id: u16,
+    namespace: String,
 }
 
 impl std::fmt::Debug for RosNode {
@@ -160,7 +161,20 @@ impl RosNode {
         Ok(Self {
             node,
             domain_id: config.domain_id,
+            namespace: config.namespace.clone(),
         })
+    }
+
+    /// The absolute name of topic `name`: as given when it starts with `/`,
+    /// else inside the node's namespace (`scan` → `/scan`, or `/robot1/scan`).
+    /// Resolved here because ros2-client turns a relative name in the root
+    /// namespace into `rt//scan`, which no other ROS 2 node subscribes.
+    pub fn resolve(&self, name: &str) -> String {
+        if name.starts_with('/') {
+            name.to_string()
+        } else {
+            format!("{}/{name}", self.namespace.trim_end_matches('/'))
+        }
     }
 
     /// The domain joined.
@@ -186,7 +200,8 @@ impl RosNode {
             topic: name.to_string(),
             message,
         };
-        let parsed = Name::parse(name).map_err(|e| topic_error(e.to_string()))?;
+        let parsed =
+            Name::parse(&self.resolve(name)).map_err(|e| topic_error(e.to_string()))?;
         self.node
             .create_topic(
                 &parsed,

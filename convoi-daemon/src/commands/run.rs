@@ -1,0 +1,445 @@
+//! `convoi run`: the daemon on the robot. Lifecycle, one log line per step:
+//! configure (config, catalogue, VLM keys, CLIP, topics — every failure
+//! reported before DDS opens, exit 78 so systemd does not restart-loop) →
+//! activate (DDS node, control thread, publishers, reference task) → run
+//! until SIGTERM/SIGINT → deactivate (zero twist, stop the tasks, exit 0).
+
+use crate::config_file;
+use anyhow::{Context, Result, anyhow};
+use convoi_core::config::{Extrinsics, ImageTransport, PlatformConfig, RosSection};
+use convoi_core::time::Stamp;
+use convoi_daemon::pipeline::clip_perception::{ClipPerception, NoPerception};
+use convoi_daemon::pipeline::control::ControlLoop;
+use convoi_daemon::pipeline::mailbox::mailbox;
+use convoi_daemon::pipeline::perception::Perception;
+use convoi_daemon::pipeline::realtime::{ControlThread, RealtimeOptions, StepOutput};
+use convoi_daemon::pipeline::reference_task::{ReferenceTask, TaskOptions};
+use convoi_daemon::pipeline::rt_sys;
+use convoi_daemon::pipeline::slots::InputSlots;
+use convoi_daemon::robot::inputs::{InputCounters, subscribe_inputs};
+use convoi_daemon::robot::outputs::{CmdVelStats, CmdVelThread, Outputs};
+use convoi_daemon::robot::reference_loop::{ReferenceLoop, ReferenceLoopConfig, ReferenceStats};
+use convoi_daemon::robot::status::{StatusSources, status_json, status_line};
+use convoi_daemon::robot::systemd::{Notifier, spawn_watchdog, watchdog_interval};
+use convoi_daemon::simulation::LiveVlm;
+use convoi_ros::node::{NodeConfig, Qos, RosNode, domain_from_env};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// Exit code of a configuration error (sysexits' EX_CONFIG): the unit's
+/// `RestartPreventExitStatus=78` keeps systemd from restarting into it.
+pub const EXIT_CONFIG: u8 = 78;
+
+/// Arguments of `convoi run`.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// The platform TOML (with its `[ros]` and `[realtime]` sections).
+    #[arg(long)]
+    pub config: PathBuf,
+    /// Stop by itself after this many seconds (for measurements and tests).
+    #[arg(long)]
+    pub exit_after: Option<f64>,
+    /// At exit, write the timing figures (control period error, step time,
+    /// scan → cmd_vel latency, missed periods) as JSON to this file.
+    #[arg(long)]
+    pub stats_out: Option<PathBuf>,
+}
+
+/// The time the inputs are stamped in: ROS time, the system clock.
+fn ros_now() -> Stamp {
+    match std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH) {
+        Ok(d) => Stamp(d.as_nanos() as i64),
+        Err(_) => Stamp::ZERO,
+    }
+}
+
+/// What `configure` resolved.
+struct Configured {
+    platform: PlatformConfig,
+    catalogue: convoi_core::config::Catalogue,
+    base: PathBuf,
+    domain: u16,
+    interfaces: Vec<std::net::IpAddr>,
+    vlm: Option<convoi_vlm::VlmClient>,
+    notes: Vec<String>,
+}
+
+/// Runs the daemon.
+pub fn run(args: &RunArgs) -> ExitCode {
+    let configured = match configure(args) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            tracing::error!("configuration failed: {e:#}");
+            return ExitCode::from(EXIT_CONFIG);
+        }
+    };
+    match activate_and_run(args, configured) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn configure(args: &RunArgs) -> Result<Configured> {
+    let loaded = config_file::load(&args.config)?;
+    let platform = loaded.platform;
+    let base = args
+        .config
+        .parent()
+        .unwrap_or_else(|| Path::new("."))
+        .to_path_buf();
+    let (domain, from) = domain_from_env(platform.ros.domain_id)?;
+    let interfaces = platform
+        .ros
+        .interfaces
+        .iter()
+        .map(|a| a.parse().map_err(|_| anyhow!("ros.interfaces: {a:?} is not an IP address")))
+        .collect::<Result<Vec<_>>>()?;
+    let mut notes = Vec::new();
+    let vlm = if platform.vlm.provider.is_empty() {
+        notes.push("no [[vlm.provider]] is configured".to_string());
+        None
+    } else {
+        match convoi_vlm::VlmClient::from_config(&platform.vlm) {
+            Ok(c) => Some(c),
+            Err(e) => {
+                notes.push(format!("the VLM cannot be used: {e}"));
+                None
+            }
+        }
+    };
+    if vlm.is_none() && platform.vlm.required {
+        return Err(anyhow!(
+            "vlm.required = true, but {}",
+            notes.last().map_or("no VLM is usable", |s| s.as_str())
+        ));
+    }
+    if platform.ros.image_transport == ImageTransport::None {
+        notes.push("ros.image_transport = \"none\": no camera".to_string());
+    }
+    // The reference task needs a usable camera model even when unused.
+    platform
+        .camera
+        .homography()
+        .map_err(|e| anyhow!("[camera]: {e}"))?;
+    tracing::info!(
+        config = %args.config.display(),
+        domain,
+        domain_from = from,
+        "configured: platform {}, catalogue {}",
+        platform.platform.name,
+        loaded.catalogue_path.display()
+    );
+    Ok(Configured {
+        catalogue: loaded.catalogue,
+        platform,
+        base,
+        domain,
+        interfaces,
+        vlm,
+        notes,
+    })
+}
+
+/// Locks memory when it cannot starve the process later: only with an
+/// unlimited RLIMIT_MEMLOCK (or as root), since with MCL_FUTURE every later
+/// allocation must fit under the limit.
+fn lock_memory(wanted: bool) -> Result<(), String> {
+    if !wanted {
+        return Err("not asked for (realtime.lock_memory = false)".into());
+    }
+    let (_, memlock) = rt_sys::rt_limits();
+    if memlock.is_some() && !rt_sys::is_root() {
+        return Err(format!(
+            "RLIMIT_MEMLOCK is {} bytes, not unlimited (LimitMEMLOCK=infinity in the unit)",
+            memlock.unwrap_or(0)
+        ));
+    }
+    rt_sys::lock_memory().map_err(|e| e.to_string())
+}
+
+/// base_frame → lidar_frame (and camera_frame) from `/tf_static`.
+fn extrinsics_from_tf(node: &mut RosNode, platform: &mut PlatformConfig) -> Result<()> {
+    let ros: RosSection = platform.ros.clone();
+    let sub = node.subscribe::<convoi_ros::msgs::TfMessage>("/tf_static", Qos::Latched)?;
+    let want_camera = ros.image_transport != ImageTransport::None && platform.camera.homography.is_none();
+    let deadline = Instant::now() + Duration::from_secs_f64(ros.tf_static_timeout_s);
+    let (mut lidar, mut camera) = (false, !want_camera);
+    while !(lidar && camera) {
+        if Instant::now() > deadline {
+            return Err(anyhow!(
+                "ros.extrinsics = \"tf_static\": no {} on /tf_static within {} s",
+                [
+                    (!lidar).then(|| format!("{} → {}", ros.base_frame, ros.lidar_frame)),
+                    (!camera).then(|| format!("{} → {}", ros.base_frame, ros.camera_frame)),
+                ]
+                .into_iter()
+                .flatten()
+                .collect::<Vec<_>>()
+                .join(" or "),
+                ros.tf_static_timeout_s
+            ));
+        }
+        match sub.take() {
+            Ok(Some((msg, _))) => {
+                for t in msg.transforms.iter().filter(|t| t.header.frame_id == ros.base_frame) {
+                    let (pose, z, roll, pitch) = convoi_ros::convert::transform_pose(t)?;
+                    if t.child_frame_id == ros.lidar_frame {
+                        platform.lidar.x = pose.x;
+                        platform.lidar.y = pose.y;
+                        platform.lidar.yaw_deg = pose.yaw.to_degrees();
+                        lidar = true;
+                    } else if want_camera && t.child_frame_id == ros.camera_frame {
+                        let c = &mut platform.camera;
+                        (c.x, c.y, c.z) = (pose.x, pose.y, z);
+                        (c.roll_deg, c.pitch_deg, c.yaw_deg) =
+                            (roll.to_degrees(), pitch.to_degrees(), pose.yaw.to_degrees());
+                        camera = true;
+                    }
+                }
+            }
+            Ok(None) => std::thread::sleep(Duration::from_millis(50)),
+            Err(e) => tracing::warn!("/tf_static: {e:?}"),
+        }
+    }
+    tracing::info!(
+        lidar = ?(platform.lidar.x, platform.lidar.y, platform.lidar.yaw_deg),
+        "extrinsics from /tf_static"
+    );
+    Ok(())
+}
+
+fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
+    let Configured {
+        mut platform,
+        catalogue,
+        base,
+        domain,
+        interfaces,
+        vlm,
+        mut notes,
+    } = c;
+    let notifier = Arc::new(Notifier::from_env().context("NOTIFY_SOCKET")?);
+    let runtime = Arc::new(
+        tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(2)
+            .thread_name("convoi-io")
+            .enable_all()
+            .build()
+            .context("cannot start the async runtime")?,
+    );
+    let memory = lock_memory(platform.realtime.lock_memory);
+    let mut node = RosNode::new(&NodeConfig {
+        domain_id: domain,
+        namespace: platform.ros.namespace.clone(),
+        name: platform.ros.node_name.clone(),
+        interfaces: interfaces.clone(),
+    })?;
+    tracing::info!(
+        domain,
+        interfaces = ?interfaces,
+        "DDS node {} joined domain {domain}",
+        platform.ros.node_name
+    );
+    let spinner = node.spinner()?;
+    runtime.spawn(async move {
+        if let Err(e) = spinner.spin().await {
+            tracing::error!("DDS spinner: {e:?}");
+        }
+    });
+    if platform.ros.extrinsics == Extrinsics::TfStatic {
+        extrinsics_from_tf(&mut node, &mut platform)?;
+    }
+
+    // Perception: CLIP when configured and loadable.
+    let camera = platform.ros.image_transport != ImageTransport::None;
+    let perception: Box<dyn Perception + Send> = match ClipPerception::load(&platform.clip, &base, &catalogue) {
+        Ok(Some(clip)) => {
+            notes.push(format!("context detection: CLIP ({})", clip.models()));
+            Box::new(clip)
+        }
+        Ok(None) => {
+            notes.push("context detection off: no [clip] model (queries use the generic prompt; extrapolation is not trusted)".into());
+            Box::new(NoPerception)
+        }
+        Err(e) => {
+            notes.push(format!("context detection off: [clip] cannot be used: {e}"));
+            Box::new(NoPerception)
+        }
+    };
+    let mode = if vlm.is_some() && camera { "convoi" } else { "dwa" };
+    tracing::info!(mode, notes = ?notes, "mode {mode}");
+
+    let slots = Arc::new(InputSlots::default());
+    let counters = Arc::new(InputCounters::default());
+    subscribe_inputs(&mut node, &platform.ros, slots.clone(), counters.clone(), runtime.handle())?;
+    let outputs = Arc::new(Outputs::advertise(&mut node, &platform.ros)?);
+
+    let (mut writer, reader) = mailbox(StepOutput::default());
+    let cmd_stats = Arc::new(CmdVelStats::default());
+    let ready = notifier.clone();
+    let (cmd_vel, cmd_thread) = CmdVelThread::start(&mut node, &platform.ros, reader, cmd_stats.clone(), move || {
+        tracing::info!("first scan planned on: ready");
+        if let Err(e) = ready.send("READY=1") {
+            tracing::warn!("sd_notify READY=1: {e}");
+        }
+    })?;
+    writer.wake(cmd_thread);
+    let rt = &platform.realtime;
+    let control = ControlThread::spawn(
+        ControlLoop::new(&platform),
+        slots.clone(),
+        RealtimeOptions {
+            rate_hz: platform.planner.rate_hz,
+            priority: rt.priority,
+            cpus: rt.cpus.clone(),
+            on_start: None,
+        },
+        ros_now,
+        writer,
+    )
+    .context("cannot start the control thread")?;
+    let granted = control.granted().clone();
+    let (rtprio, memlock) = rt_sys::rt_limits();
+    let say = |r: &Option<Result<String, String>>| match r {
+        None => "not asked for".to_string(),
+        Some(Ok(s)) => s.clone(),
+        Some(Err(e)) => format!("refused ({e})"),
+    };
+    tracing::info!(
+        "real time: SCHED_FIFO {}; memory lock {}; CPU affinity {} (RLIMIT_RTPRIO {:?}, RLIMIT_MEMLOCK {:?})",
+        say(&granted.fifo.clone().map(|r| r.map(|p| format!("granted at priority {p}")))),
+        match &memory {
+            Ok(()) => "granted".to_string(),
+            Err(e) => format!("not granted: {e}"),
+        },
+        say(&granted.affinity.clone().map(|r| r.map(|c| format!("granted {c:?}")))),
+        rtprio.map_or("unlimited".into(), |v| v.to_string()),
+        memlock.map_or("unlimited".into(), |v| v.to_string()),
+    );
+    if rt.required
+        && (!matches!(granted.fifo, Some(Ok(_))) || (rt.lock_memory && memory.is_err()))
+    {
+        return Err(anyhow!(
+            "realtime.required = true, but SCHED_FIFO or the memory lock was not granted (see the log line above)"
+        ));
+    }
+    let stop = Arc::new(AtomicBool::new(false));
+    let watchdog = match watchdog_interval() {
+        Some(interval) if notifier.enabled() => {
+            tracing::info!("systemd watchdog every {interval:?}, pinged from the control thread's heartbeat");
+            Some(spawn_watchdog(notifier.clone(), control.stats(), interval, stop.clone())?)
+        }
+        _ => None,
+    };
+
+    let reference_stats = Arc::new(ReferenceStats::default());
+    let reference = match (vlm, camera) {
+        (Some(client), true) => {
+            let live = LiveVlm::on_runtime(client, runtime.clone());
+            tracing::info!("VLM: {}", live.describe());
+            let task = ReferenceTask::new(
+                &platform,
+                &catalogue,
+                TaskOptions {
+                    image_max_age: platform.ros.image_max_age_s,
+                    ..TaskOptions::default()
+                },
+            )
+            .map_err(|e| anyhow!("[camera]: {e}"))?;
+            let v = &platform.vlm;
+            let deadline = v.timeout_s * f64::from(v.max_retries + 1) * v.provider.len().max(1) as f64
+                + v.retry_max_wait_s
+                + 5.0;
+            Some(ReferenceLoop::start(
+                task,
+                perception,
+                live,
+                catalogue.clone(),
+                ReferenceLoopConfig {
+                    tick_period: 0.5,
+                    query_deadline: Duration::from_secs_f64(deadline),
+                    no_cbp: v.no_cbp,
+                },
+                slots.clone(),
+                outputs.clone(),
+                reference_stats.clone(),
+                ros_now,
+            )?)
+        }
+        _ => None,
+    };
+    tracing::info!("activated: subscribed {}, {}, {}, publishing {}", platform.ros.scan_topic, platform.ros.odom_topic, platform.ros.goal_topic, platform.ros.cmd_vel_topic);
+
+    // Status once per interval, until a signal or --exit-after.
+    let stats = control.stats();
+    let status_every = Duration::from_secs_f64(platform.realtime.status_interval_s);
+    let exit_after = args.exit_after.map(Duration::from_secs_f64);
+    let started = Instant::now();
+    let signal = runtime.block_on(async {
+        use tokio::signal::unix::{SignalKind, signal};
+        let mut term = signal(SignalKind::terminate()).context("SIGTERM handler")?;
+        let mut int = signal(SignalKind::interrupt()).context("SIGINT handler")?;
+        let mut tick = tokio::time::interval(status_every);
+        loop {
+            tokio::select! {
+                _ = term.recv() => return Ok::<_, anyhow::Error>("SIGTERM"),
+                _ = int.recv() => return Ok("SIGINT"),
+                _ = tick.tick() => {
+                    let json = status_json(&StatusSources {
+                        mode,
+                        notes: &notes,
+                        slots: &slots,
+                        inputs: &counters,
+                        control: &stats,
+                        cmd_vel: &cmd_stats,
+                        reference: reference.is_some().then_some(reference_stats.as_ref()),
+                    }, ros_now());
+                    let _ = notifier.send(&format!("STATUS={}", status_line(&json)));
+                    outputs.status(json.to_string());
+                    if exit_after.is_some_and(|d| started.elapsed() >= d) {
+                        return Ok("--exit-after");
+                    }
+                }
+            }
+        }
+    })?;
+
+    tracing::info!("{signal}: deactivating");
+    let _ = notifier.send("STOPPING=1");
+    stop.store(true, Ordering::Relaxed);
+    if let Some(r) = reference {
+        r.stop();
+    }
+    drop(control);
+    cmd_vel.stop();
+    if let Some(w) = watchdog {
+        let _ = w.join();
+    }
+    if let Some(path) = &args.stats_out {
+        let json = serde_json::json!({
+            "seconds": started.elapsed().as_secs_f64(),
+            "rate_hz": platform.planner.rate_hz,
+            "sched_fifo": matches!(granted.fifo, Some(Ok(_))),
+            "memory_locked": memory.is_ok(),
+            "cycles": stats.cycles.load(Ordering::Relaxed),
+            "missed_periods": stats.missed.load(Ordering::Relaxed),
+            "period_error_us": stats.period_error.summary(),
+            "step_us": stats.step_time.summary(),
+            "scan_to_cmd_vel_us": cmd_stats.latency.summary(),
+            "cmd_vel_published": cmd_stats.published.load(Ordering::Relaxed),
+            "queries": reference_stats.queries.load(Ordering::Relaxed),
+            "answers": reference_stats.answers.load(Ordering::Relaxed),
+        });
+        std::fs::write(path, serde_json::to_string_pretty(&json)?)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    tracing::info!("stopped: zero velocity published");
+    Ok(())
+}

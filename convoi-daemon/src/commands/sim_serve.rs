@@ -1,0 +1,261 @@
+//! `convoi sim serve`: the built-in simulator as a ROS 2 robot. It publishes
+//! the simulated lidar, odometry, camera, goal and `/tf` over DDS in real
+//! time and drives its robot with the cmd_vel it receives — so `convoi run`
+//! (or RViz, Foxglove, any ROS 2 node) can be tried without a robot.
+
+use crate::config_file;
+use anyhow::{Context, Result, anyhow};
+use convoi_core::config::{ImageTransport, PlatformConfig};
+use convoi_core::frames::Pose2;
+use convoi_core::planner::Command;
+use convoi_core::time::Stamp;
+use convoi_daemon::simulation;
+use convoi_ros::convert;
+use convoi_ros::msgs::{self, TfMessage, TransformStamped};
+use convoi_ros::node::{NodeConfig, Qos, RosNode, domain_from_env};
+use convoi_sim::{SimOptions, World};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+/// Arguments of `convoi sim serve`.
+#[derive(Debug, clap::Args)]
+pub struct SimServeArgs {
+    /// Built-in scenario name or a scenario file.
+    #[arg(long, default_value = crate::demo::DEFAULT_SCENARIO)]
+    pub scenario: String,
+    /// Platform TOML: robot, sensors and `[ros]` topics (default: the
+    /// scenario family's built-in platform). Use the same file as `convoi run`.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Seed of the world's noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Stop after this many seconds of simulation.
+    #[arg(long, default_value_t = 300.0)]
+    pub duration: f64,
+    /// Stop once the robot is at the goal and standing still.
+    #[arg(long)]
+    pub exit_at_goal: bool,
+    /// Write the outcome (goal reached, collisions, time, path) as JSON here.
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+    /// Render the camera at this fraction of the configured resolution.
+    #[arg(long, default_value_t = 0.5)]
+    pub render_scale: f64,
+}
+
+/// The ROS time (system clock).
+fn ros_now() -> Stamp {
+    match std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH) {
+        Ok(d) => Stamp(d.as_nanos() as i64),
+        Err(_) => Stamp::ZERO,
+    }
+}
+
+fn transform(stamp: Stamp, parent: &str, child: &str, pose: Pose2, z: f64) -> TransformStamped {
+    let p = convert::pose3(pose);
+    TransformStamped {
+        header: convert::header(stamp, parent),
+        child_frame_id: child.to_string(),
+        transform: msgs::Transform {
+            translation: msgs::Vector3 {
+                x: pose.x,
+                y: pose.y,
+                z,
+            },
+            rotation: p.orientation,
+        },
+    }
+}
+
+/// Runs the simulator as a ROS 2 robot.
+pub fn run(args: &SimServeArgs) -> Result<ExitCode> {
+    let scenario = crate::demo::find_scenario(&args.scenario)?;
+    let platform: PlatformConfig = match &args.config {
+        Some(path) => config_file::load(path)?.platform,
+        None => simulation::platform_for(scenario.family()).map_err(|e| anyhow!(e))?.1,
+    };
+    if !(args.render_scale > 0.0 && args.render_scale <= 1.0) {
+        return Err(anyhow!("--render-scale must be in (0, 1], not {}", args.render_scale));
+    }
+    let ros = platform.ros.clone();
+    let mut world_platform = platform.clone();
+    simulation::scale_camera(&mut world_platform, args.render_scale);
+    let mut world = World::new(
+        scenario.clone(),
+        &world_platform,
+        SimOptions {
+            seed: args.seed,
+            ..SimOptions::default()
+        },
+    );
+    let (domain, _) = domain_from_env(ros.domain_id)?;
+    let interfaces = ros
+        .interfaces
+        .iter()
+        .map(|a| a.parse().map_err(|_| anyhow!("ros.interfaces: {a:?} is not an IP address")))
+        .collect::<Result<Vec<_>>>()?;
+    let mut node = RosNode::new(&NodeConfig {
+        domain_id: domain,
+        namespace: ros.namespace.clone(),
+        name: "convoi_sim".into(),
+        interfaces,
+    })?;
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(1)
+        .enable_all()
+        .build()
+        .context("cannot start the async runtime")?;
+    let spinner = node.spinner()?;
+    runtime.spawn(async move {
+        let _ = spinner.spin().await;
+    });
+    let scan_pub = node.publisher::<msgs::LaserScan>(&ros.scan_topic, Qos::SensorData)?;
+    let odom_pub = node.publisher::<msgs::Odometry>(
+        &ros.odom_topic,
+        Qos::Reliable {
+            depth: 5,
+            max_blocking: Duration::from_millis(5),
+        },
+    )?;
+    let goal_pub = node.publisher::<msgs::PoseStamped>(&ros.goal_topic, Qos::Latched)?;
+    let tf_pub = node.publisher::<TfMessage>("/tf", Qos::SensorData)?;
+    let tf_static = node.publisher::<TfMessage>("/tf_static", Qos::Latched)?;
+    let raw_pub = match ros.image_transport {
+        ImageTransport::Raw => Some(node.publisher::<msgs::Image>(&ros.image_topic, Qos::SensorData)?),
+        _ => None,
+    };
+    let jpeg_pub = match ros.image_transport {
+        ImageTransport::Compressed => Some(
+            node.publisher::<msgs::CompressedImage>(&ros.compressed_image_topic(), Qos::SensorData)?,
+        ),
+        _ => None,
+    };
+    let cmd_sub = node.subscribe::<msgs::Twist>(&ros.cmd_vel_topic, Qos::SensorData)?;
+
+    let stamp = ros_now();
+    let cam = &platform.camera;
+    let _ = tf_static.publish(TfMessage {
+        transforms: vec![
+            transform(
+                stamp,
+                &ros.base_frame,
+                &ros.lidar_frame,
+                Pose2::new(platform.lidar.x, platform.lidar.y, platform.lidar.yaw_deg.to_radians()),
+                0.3,
+            ),
+            transform(stamp, &ros.base_frame, &ros.camera_frame, Pose2::new(cam.x, cam.y, cam.yaw_deg.to_radians()), cam.z),
+        ],
+    });
+    println!(
+        "convoi sim serve: scenario {} on ROS domain {domain}: publishing {}, {}, {}{}; driving from {}",
+        scenario.name(),
+        ros.scan_topic,
+        ros.odom_topic,
+        ros.goal_topic,
+        match ros.image_transport {
+            ImageTransport::Raw => format!(", {}", ros.image_topic),
+            ImageTransport::Compressed => format!(", {}", ros.compressed_image_topic()),
+            ImageTransport::None => String::new(),
+        },
+        ros.cmd_vel_topic
+    );
+
+    let dt = 0.02;
+    let goal = scenario.goal();
+    let (mut next_scan, mut next_image, mut next_goal) = (0.0, 0.0, 0.0);
+    let mut command = (Command::default(), Instant::now());
+    let mut trajectory = vec![(world.robot_pose().x, world.robot_pose().y)];
+    let mut reached = false;
+    let mut at_goal_since: Option<f64> = None;
+    let start = Instant::now();
+    let mut received = 0u64;
+    while world.time() < args.duration {
+        let t = world.time();
+        let stamp = ros_now();
+        while let Ok(Some((twist, _))) = cmd_sub.take() {
+            command = (convert::command_from_twist(&twist), Instant::now());
+            received += 1;
+        }
+        // A base driver stops when cmd_vel stops coming.
+        let c = if command.1.elapsed() < Duration::from_millis(500) {
+            command.0
+        } else {
+            Command::default()
+        };
+        if t + 1e-9 >= next_scan {
+            next_scan += 0.1;
+            let _ = scan_pub.publish(convert::scan_to_msg(stamp, &ros.lidar_frame, &world.scan()));
+        }
+        let odom = world.odometry();
+        let odom = convoi_core::odometry::Odometry {
+            pose: odom.pose,
+            v: odom.v,
+            w: odom.w,
+        };
+        let _ = odom_pub.publish(convert::odometry_to_msg(stamp, &ros.odom_frame, &ros.base_frame, &odom));
+        let _ = tf_pub.publish(TfMessage {
+            transforms: vec![transform(stamp, &ros.odom_frame, &ros.base_frame, odom.pose, 0.0)],
+        });
+        if t + 1e-9 >= next_goal {
+            next_goal += 1.0;
+            let _ = goal_pub.publish(msgs::PoseStamped {
+                header: convert::header(stamp, &ros.odom_frame),
+                pose: convert::pose3(Pose2::new(goal.0, goal.1, 0.0)),
+            });
+        }
+        if t + 1e-9 >= next_image && ros.image_transport != ImageTransport::None {
+            next_image += 0.5;
+            let image = world.render();
+            if let Some(p) = &raw_pub {
+                let _ = p.publish(convert::image_to_msg(stamp, &ros.camera_frame, &image));
+            }
+            if let Some(p) = &jpeg_pub
+                && let Ok(jpeg) = convoi_core::marking::encode_jpeg(&image, 85)
+            {
+                let _ = p.publish(convert::compressed_jpeg(stamp, &ros.camera_frame, jpeg));
+            }
+        }
+        world.step(c.v, c.w, dt);
+        let pose = world.robot_pose();
+        trajectory.push((pose.x, pose.y));
+        if (pose.x - goal.0).hypot(pose.y - goal.1) <= platform.planner.goal_tolerance + 0.05 {
+            reached = true;
+            let since = *at_goal_since.get_or_insert(t);
+            if args.exit_at_goal && c.v.abs() < 1e-3 && t - since > 0.5 {
+                break;
+            }
+        }
+        // Real time: the next step when its wall-clock time comes.
+        let due = start + Duration::from_secs_f64(world.time());
+        if let Some(wait) = due.checked_duration_since(Instant::now()) {
+            std::thread::sleep(wait);
+        }
+    }
+    let pose = world.robot_pose();
+    println!(
+        "convoi sim serve: {} after {:.1} s, {} collision(s), {} twists received, final pose ({:.2}, {:.2})",
+        if reached { "goal reached" } else { "goal not reached" },
+        world.time(),
+        world.collisions(),
+        received,
+        pose.x,
+        pose.y
+    );
+    if let Some(path) = &args.report {
+        let json = serde_json::json!({
+            "scenario": scenario.name(),
+            "reached_goal": reached,
+            "collisions": world.collisions(),
+            "duration_s": world.time(),
+            "twists_received": received,
+            "final_pose": [pose.x, pose.y, pose.yaw],
+            "goal": [goal.0, goal.1],
+            "trajectory": trajectory.iter().step_by(10).collect::<Vec<_>>(),
+        });
+        std::fs::write(path, serde_json::to_string_pretty(&json)?)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,164 @@
+//! DDS subscriptions → the pipeline's input slots: scan, odometry, goal and
+//! the camera (raw or compressed, decoded off the control thread, a frame
+//! dropped rather than queued while the previous one decodes). Every
+//! message is converted by `convoi_ros::convert`; one in an unexpected frame,
+//! or otherwise unusable, is logged once per kind and counted, never guessed.
+
+use super::log_once::LogOnce;
+use crate::pipeline::slots::InputSlots;
+use convoi_core::config::{ImageTransport, RosSection};
+use convoi_ros::convert;
+use convoi_ros::msgs::{self, RosMessage};
+use convoi_ros::node::{NodeError, Qos, RosNode, Subscription};
+use futures::StreamExt;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use tokio::runtime::Handle;
+
+/// Messages received and dropped per input (for the status topic).
+#[derive(Debug, Default)]
+pub struct InputCounters {
+    /// Scans put into the slot.
+    pub scans: AtomicU64,
+    /// Odometry messages put into the slot.
+    pub odoms: AtomicU64,
+    /// Goals accepted.
+    pub goals: AtomicU64,
+    /// Images put into the slot.
+    pub images: AtomicU64,
+    /// Messages dropped (wrong frame, bad fields, undecodable, busy decoder).
+    pub dropped: AtomicU64,
+}
+
+/// Subscribes the inputs `[ros]` names and feeds `slots` from tasks on `rt`.
+pub fn subscribe_inputs(
+    node: &mut RosNode,
+    ros: &RosSection,
+    slots: Arc<InputSlots>,
+    counters: Arc<InputCounters>,
+    rt: &Handle,
+) -> Result<(), NodeError> {
+    let scan = node.subscribe::<msgs::LaserScan>(&ros.scan_topic, Qos::SensorData)?;
+    let frame = ros.lidar_frame.clone();
+    pump(rt, scan, "scan", counters.clone(), {
+        let (slots, counters) = (slots.clone(), counters.clone());
+        move |msg| {
+            let (stamp, scan) = convert::scan_from_msg(msg, &frame).map_err(|e| e.to_string())?;
+            slots.put_scan(stamp, scan);
+            counters.scans.fetch_add(1, Ordering::Relaxed);
+            Ok(())
+        }
+    });
+
+    let odom = node.subscribe::<msgs::Odometry>(&ros.odom_topic, Qos::SensorData)?;
+    let (odom_frame, base_frame) = (ros.odom_frame.clone(), ros.base_frame.clone());
+    pump(rt, odom, "odom", counters.clone(), {
+        let (slots, counters) = (slots.clone(), counters.clone());
+        move |msg| {
+            let (stamp, odom) = convert::odometry_from_msg(&msg, &odom_frame, &base_frame)
+                .map_err(|e| e.to_string())?;
+            slots.put_odom(stamp, odom);
+            counters.odoms.fetch_add(1, Ordering::Relaxed);
+            Ok(())
+        }
+    });
+
+    // Goals: RViz and Foxglove publish reliable (Foxglove also transient-local);
+    // a best-effort reader matches both.
+    let goal = node.subscribe::<msgs::PoseStamped>(&ros.goal_topic, Qos::SensorData)?;
+    let (odom_frame, base_frame) = (ros.odom_frame.clone(), ros.base_frame.clone());
+    pump(rt, goal, "goal", counters.clone(), {
+        let (slots, counters) = (slots.clone(), counters.clone());
+        move |msg| {
+            let robot = slots.odom.load().as_deref().map(|o| o.value.pose);
+            let (stamp, goal) = convert::goal_from_msg(&msg, &odom_frame, &base_frame, robot)
+                .map_err(|e| e.to_string())?;
+            let changed = slots.goal.load().as_deref().map(|g| g.value) != Some(goal);
+            slots.put_goal(stamp, goal);
+            if changed {
+                tracing::info!(x = goal.0, y = goal.1, frame = %odom_frame, "new goal");
+            }
+            counters.goals.fetch_add(1, Ordering::Relaxed);
+            Ok(())
+        }
+    });
+
+    let camera_frame = ros.camera_frame.clone();
+    match ros.image_transport {
+        ImageTransport::None => {}
+        ImageTransport::Raw => {
+            let sub = node.subscribe::<msgs::Image>(&ros.image_topic, Qos::SensorData)?;
+            pump(rt, sub, "image", counters.clone(), {
+                let (slots, counters) = (slots.clone(), counters.clone());
+                move |msg| {
+                    convert::expect_frame("header.frame_id", &msg.header.frame_id, &camera_frame)
+                        .map_err(|e| e.to_string())?;
+                    let stamp = convert::stamp(&msg.header).map_err(|e| e.to_string())?;
+                    let image = convert::image_from_msg(&msg).map_err(|e| e.to_string())?;
+                    slots.put_image(stamp, image);
+                    counters.images.fetch_add(1, Ordering::Relaxed);
+                    Ok(())
+                }
+            });
+        }
+        ImageTransport::Compressed => {
+            let sub = node
+                .subscribe::<msgs::CompressedImage>(&ros.compressed_image_topic(), Qos::SensorData)?;
+            let busy = Arc::new(AtomicBool::new(false));
+            let handle = rt.clone();
+            pump(rt, sub, "image", counters.clone(), {
+                let (slots, counters) = (slots.clone(), counters.clone());
+                move |msg| {
+                    convert::expect_frame("header.frame_id", &msg.header.frame_id, &camera_frame)
+                        .map_err(|e| e.to_string())?;
+                    let stamp = convert::stamp(&msg.header).map_err(|e| e.to_string())?;
+                    if busy.swap(true, Ordering::AcqRel) {
+                        return Err("the previous image is still being decoded".into());
+                    }
+                    let (slots, counters, busy) = (slots.clone(), counters.clone(), busy.clone());
+                    handle.spawn_blocking(move || {
+                        match convert::image_from_compressed(&msg) {
+                            Ok(image) => {
+                                slots.put_image(stamp, image);
+                                counters.images.fetch_add(1, Ordering::Relaxed);
+                            }
+                            Err(e) => {
+                                counters.dropped.fetch_add(1, Ordering::Relaxed);
+                                tracing::warn!(input = "image", "dropped: {e}");
+                            }
+                        }
+                        busy.store(false, Ordering::Release);
+                    });
+                    Ok(())
+                }
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Runs `handle` on every message of `sub` on a task of `rt`; its errors are
+/// logged once per kind and counted.
+fn pump<M: RosMessage + Send + Sync>(
+    rt: &Handle,
+    sub: Subscription<M>,
+    input: &'static str,
+    counters: Arc<InputCounters>,
+    mut handle: impl FnMut(M) -> Result<(), String> + Send + 'static,
+) {
+    rt.spawn(async move {
+        let mut log = LogOnce::default();
+        let stream = sub.async_stream();
+        futures::pin_mut!(stream);
+        while let Some(item) = stream.next().await {
+            let result = match item {
+                Ok((msg, _info)) => handle(msg),
+                Err(e) => Err(format!("{} does not decode: {e:?}", M::type_name())),
+            };
+            if let Err(e) = result {
+                counters.dropped.fetch_add(1, Ordering::Relaxed);
+                log.warn(input, &e);
+            }
+        }
+    });
+}

@@ -1,0 +1,200 @@
+//! What the daemon publishes: cmd_vel from the control thread's mailbox (on
+//! a thread of its own, so a reliable publish that waits for a full send
+//! window never touches the control thread), and the reference path, the
+//! marked image, the context and the status.
+
+use crate::pipeline::histogram::Histogram;
+use crate::pipeline::mailbox::MailboxReader;
+use crate::pipeline::realtime::StepOutput;
+use arc_swap::ArcSwapOption;
+use convoi_core::config::{CmdVelType, RosSection};
+use convoi_core::planner::Command;
+use convoi_core::time::Stamp;
+use convoi_ros::convert;
+use convoi_ros::msgs;
+use convoi_ros::node::{NodeError, Publisher, Qos, RosNode};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::thread::JoinHandle;
+use std::time::Duration;
+
+/// The cmd_vel publisher's counters.
+#[derive(Debug, Default)]
+pub struct CmdVelStats {
+    /// Twists published.
+    pub published: AtomicU64,
+    /// Publishes that failed (send window full past the blocking time).
+    pub failed: AtomicU64,
+    /// Scan arrival (slot) → twist publish, ns.
+    pub latency: Histogram,
+    /// The newest step output published.
+    pub last: ArcSwapOption<StepOutput>,
+}
+
+enum CmdVel {
+    Twist(Publisher<msgs::Twist>),
+    Stamped(Publisher<msgs::TwistStamped>, String),
+}
+
+impl CmdVel {
+    fn publish(&self, stamp: Stamp, c: Command) -> bool {
+        match self {
+            CmdVel::Twist(p) => p.publish(convert::twist(c)).is_ok(),
+            CmdVel::Stamped(p, frame) => p.publish(convert::twist_stamped(stamp, frame, c)).is_ok(),
+        }
+    }
+}
+
+/// The thread that publishes each new twist from the mailbox.
+pub struct CmdVelThread {
+    handle: Option<JoinHandle<()>>,
+    stop: Arc<AtomicBool>,
+}
+
+impl CmdVelThread {
+    /// Advertises cmd_vel (reliable, bounded blocking) and starts the thread.
+    /// The control thread's mailbox writer must then wake [`Self::thread`].
+    pub fn start(
+        node: &mut RosNode,
+        ros: &RosSection,
+        mut mailbox: MailboxReader<StepOutput>,
+        stats: Arc<CmdVelStats>,
+        on_first_plan: impl FnOnce() + Send + 'static,
+    ) -> Result<(Self, std::thread::Thread), NodeError> {
+        let qos = Qos::Reliable {
+            depth: 1,
+            max_blocking: Duration::from_millis(ros.cmd_vel_max_blocking_ms),
+        };
+        let publisher = match ros.cmd_vel_type {
+            CmdVelType::Twist => CmdVel::Twist(node.publisher(&ros.cmd_vel_topic, qos)?),
+            CmdVelType::TwistStamped => CmdVel::Stamped(
+                node.publisher(&ros.cmd_vel_topic, qos)?,
+                ros.base_frame.clone(),
+            ),
+        };
+        let stop = Arc::new(AtomicBool::new(false));
+        let flag = stop.clone();
+        let handle = std::thread::Builder::new()
+            .name("convoi-cmd-vel".into())
+            .spawn(move || {
+                let mut first = Some(on_first_plan);
+                let mut last_stamp = Stamp::ZERO;
+                let mut last_scan = None;
+                while !flag.load(Ordering::Relaxed) {
+                    let Some(out) = mailbox.wait(Duration::from_millis(100)).copied() else {
+                        continue;
+                    };
+                    let ok = publisher.publish(out.stamp, out.output.command);
+                    last_stamp = out.stamp;
+                    if ok {
+                        stats.published.fetch_add(1, Ordering::Relaxed);
+                    } else {
+                        stats.failed.fetch_add(1, Ordering::Relaxed);
+                    }
+                    // Latency from a scan's arrival to the first twist planned on it.
+                    if let Some(t) = out.scan_received
+                        && last_scan != Some(t)
+                    {
+                        last_scan = Some(t);
+                        stats.latency.record(t.elapsed().as_nanos() as u64);
+                    }
+                    use crate::pipeline::control::ControlStatus::{NoGoal, Planned};
+                    if matches!(out.output.status, Planned(_) | NoGoal)
+                        && let Some(f) = first.take()
+                    {
+                        f();
+                    }
+                    stats.last.store(Some(Arc::new(out)));
+                }
+                // Stopping: the robot is left standing.
+                for _ in 0..3 {
+                    publisher.publish(last_stamp, Command::default());
+                    std::thread::sleep(Duration::from_millis(20));
+                }
+            })
+            .map_err(|e| NodeError::Node {
+                name: "convoi-cmd-vel thread".into(),
+                message: e.to_string(),
+            })?;
+        let thread = handle.thread().clone();
+        Ok((
+            Self {
+                handle: Some(handle),
+                stop,
+            },
+            thread,
+        ))
+    }
+
+    /// Publishes zero velocity and ends the thread.
+    pub fn stop(mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(h) = self.handle.take() {
+            h.thread().unpark();
+            let _ = h.join();
+        }
+    }
+}
+
+impl Drop for CmdVelThread {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(h) = self.handle.take() {
+            h.thread().unpark();
+            let _ = h.join();
+        }
+    }
+}
+
+/// The publishers of what the pipeline decided, for people to watch.
+pub struct Outputs {
+    path: Publisher<msgs::Path>,
+    marked: Publisher<msgs::CompressedImage>,
+    context: Publisher<msgs::StringMsg>,
+    status: Publisher<msgs::StringMsg>,
+    odom_frame: String,
+    camera_frame: String,
+}
+
+impl Outputs {
+    /// Advertises the path, marked image, context and status topics
+    /// (reliable, so that RViz's and Foxglove's default subscriptions match).
+    pub fn advertise(node: &mut RosNode, ros: &RosSection) -> Result<Self, NodeError> {
+        let qos = Qos::Reliable {
+            depth: 1,
+            max_blocking: Duration::from_millis(5),
+        };
+        Ok(Self {
+            path: node.publisher(&ros.path_topic, qos)?,
+            marked: node.publisher(&ros.marked_image_topic, qos)?,
+            context: node.publisher(&ros.context_topic, qos)?,
+            status: node.publisher(&ros.status_topic, qos)?,
+            odom_frame: ros.odom_frame.clone(),
+            camera_frame: ros.camera_frame.clone(),
+        })
+    }
+
+    /// The reference path (odom frame).
+    pub fn path(&self, stamp: Stamp, points: &[(f64, f64)]) {
+        let _ = self
+            .path
+            .publish(convert::path_msg(stamp, &self.odom_frame, points));
+    }
+
+    /// The marked image of a query (JPEG).
+    pub fn marked_image(&self, stamp: Stamp, jpeg: Vec<u8>) {
+        let _ = self
+            .marked
+            .publish(convert::compressed_jpeg(stamp, &self.camera_frame, jpeg));
+    }
+
+    /// The context as JSON.
+    pub fn context(&self, json: String) {
+        let _ = self.context.publish(convert::string_msg(json));
+    }
+
+    /// The status as JSON.
+    pub fn status(&self, json: String) {
+        let _ = self.status.publish(convert::string_msg(json));
+    }
+}

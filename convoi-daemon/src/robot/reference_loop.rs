@@ -1,0 +1,187 @@
+//! The reference task on the robot: a thread that ticks it on the newest
+//! image (CLIP runs here, on ONNX Runtime's own threads), sends its queries
+//! to the VLM providers (HTTP on the daemon's tokio runtime), delivers the
+//! answers — or, past the query deadline, a failure — and publishes what
+//! was decided: the marked image, the context, the reference path.
+
+use super::outputs::Outputs;
+use crate::pipeline::decisions::DecisionRecord;
+use crate::pipeline::perception::{Perception, UNKNOWN_CONTEXT};
+use crate::pipeline::reference_task::{Answer, ReferenceTask};
+use crate::pipeline::slots::InputSlots;
+use crate::simulation::LiveVlm;
+use convoi_core::config::Catalogue;
+use convoi_core::time::Stamp;
+use convoi_vlm::prompt::prompt_for;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::{Receiver, TryRecvError};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// Counters of the reference loop (for the status topic).
+#[derive(Debug, Default)]
+pub struct ReferenceStats {
+    /// Queries sent.
+    pub queries: AtomicU64,
+    /// Answers that became a path.
+    pub answers: AtomicU64,
+    /// Queries that failed or timed out.
+    pub failures: AtomicU64,
+    /// The context last detected (JSON), for the status.
+    pub context: arc_swap::ArcSwapOption<String>,
+}
+
+/// How the loop runs.
+pub struct ReferenceLoopConfig {
+    /// Seconds between ticks of the task.
+    pub tick_period: f64,
+    /// A query with no answer after this long fails (the providers' own
+    /// timeouts and retries should end it sooner).
+    pub query_deadline: Duration,
+    /// Use the generic prompt (no CbP) for every query.
+    pub no_cbp: bool,
+}
+
+struct InFlight {
+    id: u64,
+    sent: Instant,
+    rx: Receiver<Answer>,
+}
+
+/// The running loop.
+pub struct ReferenceLoop {
+    handle: Option<JoinHandle<()>>,
+    stop: Arc<AtomicBool>,
+}
+
+impl ReferenceLoop {
+    /// Starts the loop on its own thread.
+    #[allow(clippy::too_many_arguments)]
+    pub fn start(
+        mut task: ReferenceTask,
+        mut perception: Box<dyn Perception + Send>,
+        vlm: LiveVlm,
+        catalogue: Catalogue,
+        config: ReferenceLoopConfig,
+        slots: Arc<InputSlots>,
+        outputs: Arc<Outputs>,
+        stats: Arc<ReferenceStats>,
+        clock: fn() -> Stamp,
+    ) -> std::io::Result<Self> {
+        let stop = Arc::new(AtomicBool::new(false));
+        let flag = stop.clone();
+        let handle = std::thread::Builder::new()
+            .name("convoi-reference".into())
+            .spawn(move || {
+                let mut in_flight: Option<InFlight> = None;
+                let mut next_tick = Instant::now();
+                let mut published = 0;
+                let mut last_path: Option<Vec<(f64, f64)>> = None;
+                while !flag.load(Ordering::Relaxed) {
+                    let now = clock();
+                    if let Some(f) = &in_flight {
+                        let answer = match f.rx.try_recv() {
+                            Ok(a) => Some(a),
+                            Err(TryRecvError::Empty) if f.sent.elapsed() > config.query_deadline => {
+                                Some(Err(format!(
+                                    "no answer within {:.0} s: the query is abandoned",
+                                    config.query_deadline.as_secs_f64()
+                                )))
+                            }
+                            Err(TryRecvError::Empty) => None,
+                            Err(TryRecvError::Disconnected) => {
+                                Some(Err("the VLM request ended without an answer".into()))
+                            }
+                        };
+                        if let Some(answer) = answer {
+                            let id = f.id;
+                            in_flight = None;
+                            let ok = answer.is_ok();
+                            if task.on_answer(now.as_secs_f64(), id, answer, &slots).is_some() {
+                                stats.answers.fetch_add(1, Ordering::Relaxed);
+                            } else if !ok {
+                                stats.failures.fetch_add(1, Ordering::Relaxed);
+                            }
+                        }
+                    }
+                    if Instant::now() >= next_tick {
+                        next_tick += Duration::from_secs_f64(config.tick_period);
+                        if let Some(req) = task.tick(now.as_secs_f64(), &slots, perception.as_mut()) {
+                            outputs.marked_image(now, req.jpeg.as_ref().clone());
+                            let markers = req.table.len() as u32;
+                            let no_cbp = config.no_cbp || req.context == UNKNOWN_CONTEXT;
+                            match prompt_for(&catalogue, Some(&req.context), no_cbp, markers) {
+                                Ok(prompt) => {
+                                    stats.queries.fetch_add(1, Ordering::Relaxed);
+                                    in_flight = Some(InFlight {
+                                        id: req.id,
+                                        sent: Instant::now(),
+                                        rx: vlm.ask(&req.jpeg, prompt, markers),
+                                    });
+                                }
+                                Err(e) => {
+                                    task.on_answer(now.as_secs_f64(), req.id, Err(e.to_string()), &slots);
+                                }
+                            }
+                        }
+                    }
+                    // Publish what the task decided since the last round.
+                    for r in &task.records()[published..] {
+                        match r {
+                            DecisionRecord::Context {
+                                name,
+                                probabilities,
+                                ..
+                            } => {
+                                let json = serde_json::json!({
+                                    "context": name,
+                                    "probabilities": probabilities
+                                        .iter()
+                                        .map(|(n, p)| (n.clone(), serde_json::json!(p)))
+                                        .collect::<serde_json::Map<_, _>>(),
+                                })
+                                .to_string();
+                                stats.context.store(Some(Arc::new(json.clone())));
+                                outputs.context(json);
+                            }
+                            DecisionRecord::Failure { error, .. } => {
+                                tracing::warn!("reference path: {error}");
+                            }
+                            _ => {}
+                        }
+                    }
+                    published = task.records().len();
+                    let path = task.path().map(|p| p.points.clone());
+                    if path != last_path {
+                        if let Some(points) = &path {
+                            outputs.path(now, points);
+                        }
+                        last_path = path;
+                    }
+                    std::thread::sleep(Duration::from_millis(20));
+                }
+            })?;
+        Ok(Self {
+            handle: Some(handle),
+            stop,
+        })
+    }
+
+    /// Ends the loop (a query in flight is abandoned).
+    pub fn stop(mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
+    }
+}
+
+impl Drop for ReferenceLoop {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
+    }
+}

@@ -1,0 +1,116 @@
+//! The daemon's state in one JSON object (the status topic, once a
+//! second) and one line (systemd's STATUS=).
+
+use super::inputs::InputCounters;
+use super::outputs::CmdVelStats;
+use super::reference_loop::ReferenceStats;
+use crate::pipeline::control::{ControlStatus, StaleInput};
+use crate::pipeline::realtime::LoopStats;
+use crate::pipeline::slots::InputSlots;
+use convoi_core::planner::PlanOutcome;
+use convoi_core::time::Stamp;
+use std::sync::atomic::Ordering;
+
+/// Everything the status reads.
+pub struct StatusSources<'a> {
+    /// `convoi` (VLM reference paths) or `dwa` (plain DWA).
+    pub mode: &'a str,
+    /// Why the mode is what it is, and what context detection is.
+    pub notes: &'a [String],
+    /// The inputs.
+    pub slots: &'a InputSlots,
+    /// Input counters.
+    pub inputs: &'a InputCounters,
+    /// The control thread's counters.
+    pub control: &'a LoopStats,
+    /// The cmd_vel publisher's counters.
+    pub cmd_vel: &'a CmdVelStats,
+    /// The reference loop's counters, when it runs.
+    pub reference: Option<&'a ReferenceStats>,
+}
+
+/// The control status in words.
+pub fn describe(status: ControlStatus) -> &'static str {
+    match status {
+        ControlStatus::Planned(PlanOutcome::GoalReached) => "goal reached",
+        ControlStatus::Planned(PlanOutcome::Drive {
+            used_reference: true,
+            ..
+        }) => "driving on the reference path",
+        ControlStatus::Planned(PlanOutcome::Drive { .. }) => "driving toward the goal",
+        ControlStatus::Planned(_) => "no admissible velocity",
+        ControlStatus::NoGoal => "waiting for a goal",
+        ControlStatus::Stale(StaleInput::Scan) => "stopped: no recent scan",
+        ControlStatus::Stale(StaleInput::Odometry) => "stopped: no recent odometry",
+        ControlStatus::BadScan => "stopped: unusable scan",
+    }
+}
+
+fn age(now: Stamp, stamp: Option<Stamp>) -> serde_json::Value {
+    stamp.map_or(serde_json::Value::Null, |s| {
+        serde_json::json!((now.seconds_since(s) * 1000.0).round() / 1000.0)
+    })
+}
+
+/// The status JSON at `now`.
+pub fn status_json(s: &StatusSources<'_>, now: Stamp) -> serde_json::Value {
+    let last = s.cmd_vel.last.load_full();
+    let (state, v, w) = match last.as_deref() {
+        Some(o) => (
+            describe(o.output.status),
+            o.output.command.v,
+            o.output.command.w,
+        ),
+        None => ("starting", 0.0, 0.0),
+    };
+    let period = s.control.period_error.summary();
+    let latency = s.cmd_vel.latency.summary();
+    let context = s
+        .reference
+        .and_then(|r| r.context.load_full())
+        .and_then(|c| serde_json::from_str::<serde_json::Value>(&c).ok());
+    serde_json::json!({
+        "mode": s.mode,
+        "notes": s.notes,
+        "state": state,
+        "cmd_vel": {"v": v, "w": w},
+        "goal": s.slots.goal.load().as_deref().map(|g| [g.value.0, g.value.1]),
+        "context": context,
+        "input_age_s": {
+            "scan": age(now, s.slots.scan.load().as_deref().map(|x| x.stamp)),
+            "odom": age(now, s.slots.odom.load().as_deref().map(|x| x.stamp)),
+            "image": age(now, s.slots.image.load().as_deref().map(|x| x.stamp)),
+        },
+        "received": {
+            "scans": s.inputs.scans.load(Ordering::Relaxed),
+            "odom": s.inputs.odoms.load(Ordering::Relaxed),
+            "images": s.inputs.images.load(Ordering::Relaxed),
+            "goals": s.inputs.goals.load(Ordering::Relaxed),
+            "dropped": s.inputs.dropped.load(Ordering::Relaxed),
+        },
+        "control": {
+            "cycles": s.control.cycles.load(Ordering::Relaxed),
+            "missed_periods": s.control.missed.load(Ordering::Relaxed),
+            "period_error_us": period,
+            "step_us": s.control.step_time.summary(),
+        },
+        "cmd_vel_published": s.cmd_vel.published.load(Ordering::Relaxed),
+        "scan_to_cmd_vel_us": latency,
+        "queries": s.reference.map(|r| serde_json::json!({
+            "sent": r.queries.load(Ordering::Relaxed),
+            "answered": r.answers.load(Ordering::Relaxed),
+            "failed": r.failures.load(Ordering::Relaxed),
+        })),
+    })
+}
+
+/// One line for systemd's STATUS=.
+pub fn status_line(json: &serde_json::Value) -> String {
+    let context = json["context"]["context"].as_str().unwrap_or("-");
+    format!(
+        "{}: {}, v {:.2} m/s, context {context}",
+        json["mode"].as_str().unwrap_or("?"),
+        json["state"].as_str().unwrap_or("?"),
+        json["cmd_vel"]["v"].as_f64().unwrap_or(0.0),
+    )
+}
