@@ -25,9 +25,16 @@ impl Drop for Reap {
 /// The shipped TurtleBot 2 file on loopback, without a camera (plain DWA:
 /// the test needs no VLM), in `dir`.
 fn loopback_config(dir: &Path) -> std::path::PathBuf {
-    shipped_turtlebot(dir, |text| {
-        format!("{text}\n[ros]\ninterfaces = [\"127.0.0.1\"]\nimage_transport = \"none\"\n")
-    })
+    let path = shipped_turtlebot(dir, |text| {
+        text.replace("\ninterfaces = []", "\ninterfaces = [\"127.0.0.1\"]")
+            .replace("\nimage_transport = \"raw\"", "\nimage_transport = \"none\"")
+    });
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(
+        text.contains("\ninterfaces = [\"127.0.0.1\"]") && text.contains("\nimage_transport = \"none\""),
+        "the shipped [ros] section changed: DDS must stay on loopback"
+    );
+    path
 }
 
 fn wait_exit(child: &mut Child, limit: Duration) -> Option<std::process::ExitStatus> {

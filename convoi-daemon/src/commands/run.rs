@@ -313,7 +313,7 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
         Some(Err(e)) => format!("refused ({e})"),
     };
     tracing::info!(
-        "real time: SCHED_FIFO {}; memory lock {}; CPU affinity {} (RLIMIT_RTPRIO {:?}, RLIMIT_MEMLOCK {:?})",
+        "real time: SCHED_FIFO {}; memory lock {}; CPU affinity {} (RLIMIT_RTPRIO {}, RLIMIT_MEMLOCK {})",
         say(&granted.fifo.clone().map(|r| r.map(|p| format!("granted at priority {p}")))),
         match &memory {
             Ok(()) => "granted".to_string(),

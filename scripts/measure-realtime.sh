@@ -1,0 +1,78 @@
+#!/usr/bin/env bash
+# Measures `convoi run` on this machine: the control thread's period error
+# (wake-up minus deadline) and the scan → cmd_vel latency (scan in its slot →
+# first twist planned on it published), over N seconds (default 60) at the
+# platform rate, while the pipeline's other work runs: `convoi sim serve`
+# publishing scans, odometry and 640×360 JPEG frames over DDS (loopback),
+# CLIP (the tiny generated test models: a stand-in for ViT-B/32, which cannot
+# be downloaded here) classifying every frame, queries marked and sent to a
+# VLM stand-in on 127.0.0.1, and one more core kept busy (a shell loop), as
+# an on-robot driver or perception stack would. Runs twice: with SCHED_FIFO
+# (realtime.priority = 80, as root) and without (priority = 0).
+#
+#   scripts/measure-realtime.sh [SECONDS]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+secs="${1:-60}"
+# shellcheck source=scripts/clip-test-env.sh
+source scripts/clip-test-env.sh
+cargo build --release --locked -p convoi-daemon
+convoi="$PWD/target/release/convoi"
+dir="$(mktemp -d)"
+pids=()
+cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; }
+trap cleanup EXIT
+
+# The VLM stand-in: answers every chat completion with marker 1, for at most secs × 3.
+port_file="$dir/port"
+.venv/bin/python - "$port_file" "$((secs * 3))" <<'PY' &
+import http.server, json, sys, threading
+class H(http.server.BaseHTTPRequestHandler):
+    def do_POST(self):
+        self.rfile.read(int(self.headers.get("content-length", 0)))
+        body = json.dumps({"choices": [{"index": 0, "message": {"role": "assistant", "content": "[1]"}, "finish_reason": "stop"}]}).encode()
+        self.send_response(200); self.send_header("content-type", "application/json")
+        self.send_header("content-length", str(len(body))); self.end_headers(); self.wfile.write(body)
+    def log_message(self, *a): pass
+s = http.server.ThreadingHTTPServer(("127.0.0.1", 0), H)
+open(sys.argv[1], "w").write(str(s.server_address[1]))
+threading.Timer(float(sys.argv[2]), s.shutdown).start()
+s.serve_forever()
+PY
+pids+=($!)
+for _ in $(seq 50); do [ -s "$port_file" ] && break; sleep 0.1; done
+port="$(cat "$port_file")"
+
+for mode in fifo normal; do
+    prio=80; [ "$mode" = normal ] && prio=0
+    sed -e "s|catalogue = \"contexts/default.toml\"|catalogue = \"$PWD/config/contexts/default.toml\"|" \
+        -e "s|^base_url = \"https://api.openai.com/v1\"|base_url = \"http://127.0.0.1:$port/v1\"|" \
+        -e "s|^api_key_env = \"OPENAI_API_KEY\"|api_key_env = \"CONVOI_MEASURE_KEY\"|" \
+        -e "s|^# vision_model = .*|vision_model = \"$CONVOI_CLIP_TEST_MODELS/vision.onnx\"|" \
+        -e "s|^# text_model = .*|text_model = \"$CONVOI_CLIP_TEST_MODELS/text.onnx\"|" \
+        -e 's|^interfaces = \[\]|interfaces = ["127.0.0.1"]|' \
+        -e 's|^image_transport = "raw"|image_transport = "compressed"|' \
+        -e "s|^priority = 80 |priority = $prio |" \
+        config/turtlebot2.toml > "$dir/$mode.toml"
+    export ROS_DOMAIN_ID=$((180 + RANDOM % 40))
+    "$convoi" sim serve --config "$dir/$mode.toml" --duration "$((secs + 30))" > "$dir/$mode-sim.log" 2>&1 &
+    pids+=($!)
+    timeout "$((secs + 5))" sh -c 'while :; do :; done' &
+    pids+=($!)
+    CONVOI_MEASURE_KEY=stand-in "$convoi" run --config "$dir/$mode.toml" --exit-after "$secs" \
+        --stats-out "$dir/$mode.json" > "$dir/$mode-run.log" 2>&1
+    grep -m1 'real time:' "$dir/$mode-run.log" | sed 's/^.*real time:/  real time:/' || true
+    cleanup; pids=("${pids[0]}")
+done
+.venv/bin/python - "$dir" <<'PY'
+import json, sys
+d = sys.argv[1]
+print("| scheduler | periods | missed | period error p50 / p99 / max (µs) | step p50 / p99 (µs) | scan → cmd_vel p50 / p99 / max (ms) | queries |")
+print("|---|---|---|---|---|---|---|")
+for mode, name in (("fifo", "SCHED_FIFO 80, memory locked"), ("normal", "SCHED_OTHER")):
+    s = json.load(open(f"{d}/{mode}.json"))
+    e, st, l = s["period_error_us"], s["step_us"], s["scan_to_cmd_vel_us"]
+    print(f"| {name} | {s['cycles']} | {s['missed_periods']} | {e['p50_us']:.0f} / {e['p99_us']:.0f} / {e['max_us']:.0f} "
+          f"| {st['p50_us']:.0f} / {st['p99_us']:.0f} | {l['p50_us']/1000:.1f} / {l['p99_us']/1000:.1f} / {l['max_us']/1000:.1f} | {s['queries']} |")
+PY
+echo "(logs and stats in $dir)"
