@@ -112,7 +112,9 @@ mod tests {
         assert_eq!(yaw_from_quaternion(f64::NAN, 0.0, 0.0, 1.0), None);
         // Not normalised: the same yaw.
         let (x, y, z, w) = quaternion_from_yaw(1.0);
-        assert!((yaw_from_quaternion(2.0 * x, 2.0 * y, 2.0 * z, 2.0 * w).unwrap() - 1.0).abs() < 1e-12);
+        assert!(
+            (yaw_from_quaternion(2.0 * x, 2.0 * y, 2.0 * z, 2.0 * w).unwrap() - 1.0).abs() < 1e-12
+        );
     }
 
     use super::*;

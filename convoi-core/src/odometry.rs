@@ -118,8 +118,14 @@ mod tests {
         assert!((p.x - 0.25).abs() < 1e-12 && (p.y - 0.5).abs() < 1e-12);
         // 3.0 → −3.0 turns the short way through π.
         let mid = h.pose_at(Stamp(50), 0).unwrap();
-        assert!((mid.yaw.abs() - std::f64::consts::PI).abs() < 1e-9, "{mid:?}");
-        assert_eq!(h.pose_at(Stamp(110), 10).unwrap(), Pose2::new(1.0, 2.0, -3.0));
+        assert!(
+            (mid.yaw.abs() - std::f64::consts::PI).abs() < 1e-9,
+            "{mid:?}"
+        );
+        assert_eq!(
+            h.pose_at(Stamp(110), 10).unwrap(),
+            Pose2::new(1.0, 2.0, -3.0)
+        );
         assert_eq!(h.pose_at(Stamp(111), 10), Err(HistoryGap::TooNew(11)));
         // Out of order: ignored.
         h.push(Stamp(50), Pose2::default());

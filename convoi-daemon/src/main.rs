@@ -1,24 +1,50 @@
-//! `convoi`: the CoNVOI navigation daemon and its tools.
+//! `convoi`: the CoNVOI navigation daemon and its tools. This file parses
+//! the command line and dispatches; each subcommand lives in `commands/`
+//! with its arguments.
 
-mod check_config;
-mod cli;
 mod commands;
-mod clip_cmd;
-mod compare_paths;
 mod config_file;
-mod demo;
-mod eval;
-mod mark;
-mod models_cmd;
-mod sim_render;
-mod vlm_ask;
 
-use clap::Parser;
+use clap::{Parser, Subcommand};
 
 /// The log filter without `RUST_LOG`: RustDDS and ros2-client log every
 /// topic they create and, at shutdown, errors about sockets they are closing;
 /// `RUST_LOG=info,rustdds=info` shows them when DDS itself needs debugging.
 const DEFAULT_LOG: &str = "info,rustdds=off,ros2_client=error";
+
+/// CoNVOI: context-aware robot navigation with vision-language models.
+#[derive(Debug, Parser)]
+#[command(name = "convoi", version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Validate platform files and context catalogues: prints "ok" or every problem, exit 1 on problems.
+    CheckConfig(crate::commands::check_config::CheckConfigArgs),
+    /// Number the free space of one camera image (for tuning a camera): writes the marked PNG and its marker table as JSON.
+    Mark(crate::commands::mark::MarkArgs),
+    /// The main job: CoNVOI and plain DWA through a scenario of the built-in simulator, with plots and metrics.
+    Demo(crate::commands::demo::DemoArgs),
+    /// Every scenario × method in the simulator: tables like the paper's Table I and II (CSV, JSON, Markdown).
+    Eval(crate::commands::eval::EvalArgs),
+    /// Compare a candidate path with a reference path (CSV `x,y`): discrete Fréchet distance, lengths, normalised length.
+    ComparePaths(crate::commands::compare_paths::ComparePathsArgs),
+    /// Query the large VLM by hand: `convoi vlm ask` prints the marker numbers, latency, provider and raw answer.
+    Vlm(crate::commands::vlm::VlmArgs),
+    /// The daemon on the robot: ROS 2 over DDS, the real-time control thread, sd_notify (see docs/robot.md).
+    Run(crate::commands::run::RunArgs),
+    /// The built-in simulator's tools: `convoi sim render` writes a scenario's camera view and top-down map; `convoi sim serve` runs it as a ROS 2 robot.
+    Sim(crate::commands::sim::SimArgs),
+    /// CLIP by hand: `convoi clip tokenize TEXT`, `convoi clip preprocess IMAGE --npy OUT`.
+    Clip(crate::commands::clip::ClipArgs),
+    /// Model downloads: `convoi models fetch [NAME...]` (resumes, verifies size and sha256), `convoi models list`.
+    Models(crate::commands::models::ModelsArgs),
+}
 
 fn main() -> std::process::ExitCode {
     tracing_subscriber::fmt()
@@ -28,18 +54,18 @@ fn main() -> std::process::ExitCode {
         )
         .with_writer(std::io::stderr)
         .init();
-    let cli = cli::Cli::parse();
+    let cli = Cli::parse();
     match cli.command {
-        cli::Command::CheckConfig(args) => check_config::run(&args),
-        cli::Command::Mark(args) => report(mark::run(&args)),
-        cli::Command::ComparePaths(args) => report(compare_paths::run(&args)),
-        cli::Command::Demo(args) => report(demo::run(&args)),
-        cli::Command::Run(args) => commands::run::run(&args),
-        cli::Command::Eval(args) => report(eval::run(&args)),
-        cli::Command::Vlm(args) => report(vlm_ask::run(&args)),
-        cli::Command::Sim(args) => report(sim_render::run(&args)),
-        cli::Command::Clip(args) => report(clip_cmd::run(&args)),
-        cli::Command::Models(args) => report(models_cmd::run(&args)),
+        Command::CheckConfig(args) => commands::check_config::run(&args),
+        Command::Mark(args) => report(commands::mark::run(&args)),
+        Command::ComparePaths(args) => report(commands::compare_paths::run(&args)),
+        Command::Demo(args) => report(commands::demo::run(&args)),
+        Command::Run(args) => commands::run::run(&args),
+        Command::Eval(args) => report(commands::eval::run(&args)),
+        Command::Vlm(args) => report(commands::vlm::run(&args)),
+        Command::Sim(args) => report(commands::sim::run(&args)),
+        Command::Clip(args) => report(commands::clip::run(&args)),
+        Command::Models(args) => report(commands::models::run(&args)),
     }
 }
 

@@ -96,7 +96,7 @@ fn control_thread_neither_allocates_nor_frees_while_inputs_change() {
         );
         // A new path every few scans: the old one is superseded while the
         // control thread may still hold it.
-        if i % 3 == 0 {
+        if i.is_multiple_of(3) {
             slots.put_reference(Some(ReferencePath::from_robot_frame(
                 &[(2.5, -0.6 + 0.01 * i as f64), (5.0, -0.6)],
                 Pose2::default(),
@@ -154,5 +154,9 @@ fn control_thread_neither_allocates_nor_frees_while_inputs_change() {
     assert_eq!(FREES.load(Ordering::SeqCst), 0, "the control thread freed");
     // What the control thread held has been freed by the writers since.
     slots.put_reference(None);
-    assert!(slots.retired_held() <= 1, "{} retired values still held", slots.retired_held());
+    assert!(
+        slots.retired_held() <= 1,
+        "{} retired values still held",
+        slots.retired_held()
+    );
 }

@@ -27,11 +27,15 @@ impl Drop for Reap {
 fn loopback_config(dir: &Path) -> std::path::PathBuf {
     let path = shipped_turtlebot(dir, |text| {
         text.replace("\ninterfaces = []", "\ninterfaces = [\"127.0.0.1\"]")
-            .replace("\nimage_transport = \"raw\"", "\nimage_transport = \"none\"")
+            .replace(
+                "\nimage_transport = \"raw\"",
+                "\nimage_transport = \"none\"",
+            )
     });
     let text = std::fs::read_to_string(&path).unwrap();
     assert!(
-        text.contains("\ninterfaces = [\"127.0.0.1\"]") && text.contains("\nimage_transport = \"none\""),
+        text.contains("\ninterfaces = [\"127.0.0.1\"]")
+            && text.contains("\nimage_transport = \"none\""),
         "the shipped [ros] section changed: DDS must stay on loopback"
     );
     path
@@ -62,7 +66,14 @@ fn run_drives_sim_serve_to_the_goal_and_speaks_sd_notify() {
     let report = dir.join("sim.json");
     let mut sim = Reap(
         Command::new(env!("CARGO_BIN_EXE_convoi"))
-            .args(["sim", "serve", "--exit-at-goal", "--duration", "150", "--config"])
+            .args([
+                "sim",
+                "serve",
+                "--exit-at-goal",
+                "--duration",
+                "150",
+                "--config",
+            ])
             .arg(&config)
             .arg("--report")
             .arg(&report)
@@ -91,7 +102,10 @@ fn run_drives_sim_serve_to_the_goal_and_speaks_sd_notify() {
     let mut buf = [0u8; 4096];
     let sim_status = loop {
         if let Ok(n) = socket.recv(&mut buf) {
-            messages.push((Instant::now(), String::from_utf8_lossy(&buf[..n]).into_owned()));
+            messages.push((
+                Instant::now(),
+                String::from_utf8_lossy(&buf[..n]).into_owned(),
+            ));
         }
         if let Ok(Some(s)) = sim.0.try_wait() {
             break Some(s);
@@ -100,32 +114,52 @@ fn run_drives_sim_serve_to_the_goal_and_speaks_sd_notify() {
             break None;
         }
     };
-    assert!(sim_status.is_some_and(|s| s.success()), "sim serve did not finish in time");
+    assert!(
+        sim_status.is_some_and(|s| s.success()),
+        "sim serve did not finish in time"
+    );
     // SIGTERM: zero twist, tasks stopped, exit 0.
     let pid = run.0.id().to_string();
-    assert!(Command::new("kill").args(["-TERM", &pid]).status().unwrap().success());
+    assert!(
+        Command::new("kill")
+            .args(["-TERM", &pid])
+            .status()
+            .unwrap()
+            .success()
+    );
     let end = Instant::now() + Duration::from_secs(10);
     while Instant::now() < end {
         if let Ok(n) = socket.recv(&mut buf) {
-            messages.push((Instant::now(), String::from_utf8_lossy(&buf[..n]).into_owned()));
+            messages.push((
+                Instant::now(),
+                String::from_utf8_lossy(&buf[..n]).into_owned(),
+            ));
         }
         if let Ok(Some(_)) = run.0.try_wait() {
             break;
         }
     }
-    let status = wait_exit(&mut run.0, Duration::from_secs(5)).expect("convoi run exits after SIGTERM");
+    let status =
+        wait_exit(&mut run.0, Duration::from_secs(5)).expect("convoi run exits after SIGTERM");
     let mut stderr = String::new();
     if let Some(mut e) = run.0.stderr.take() {
         use std::io::Read;
         let _ = e.read_to_string(&mut stderr);
     }
-    assert_eq!(status.code(), Some(0), "exit status after SIGTERM; stderr:\n{stderr}");
+    assert_eq!(
+        status.code(),
+        Some(0),
+        "exit status after SIGTERM; stderr:\n{stderr}"
+    );
 
     let result: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&report).expect("sim report")).unwrap();
     assert_eq!(result["reached_goal"], true, "{result}");
     assert_eq!(result["collisions"], 0, "{result}");
-    assert!(result["twists_received"].as_u64().unwrap() > 100, "{result}");
+    assert!(
+        result["twists_received"].as_u64().unwrap() > 100,
+        "{result}"
+    );
 
     let texts: Vec<&str> = messages.iter().map(|(_, m)| m.as_str()).collect();
     let ready = texts.iter().position(|m| m.contains("READY=1"));
@@ -143,9 +177,18 @@ fn run_drives_sim_serve_to_the_goal_and_speaks_sd_notify() {
         pings.len()
     );
     let longest_gap = pings.windows(2).map(|w| w[1] - w[0]).max().unwrap();
-    assert!(longest_gap < Duration::from_millis(1000), "a {longest_gap:?} gap between pings");
-    assert!(texts.iter().any(|m| m.starts_with("STATUS=dwa: ")), "{texts:?}");
-    assert!(texts.iter().any(|m| m.contains("STOPPING=1")), "no STOPPING=1");
+    assert!(
+        longest_gap < Duration::from_millis(1000),
+        "a {longest_gap:?} gap between pings"
+    );
+    assert!(
+        texts.iter().any(|m| m.starts_with("STATUS=dwa: ")),
+        "{texts:?}"
+    );
+    assert!(
+        texts.iter().any(|m| m.contains("STOPPING=1")),
+        "no STOPPING=1"
+    );
     assert!(stderr.contains("real time: SCHED_FIFO"), "{stderr}");
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -167,8 +210,10 @@ fn a_broken_config_exits_78_naming_the_key() {
     assert!(stderr.contains("planner.rate_hz"), "{stderr}");
     // vlm.required without a key is a config error too, said before DDS opens.
     let config = shipped_turtlebot(&dir, |t| {
-        in_section(&t, "vlm", "required = true\n")
-            .replace("api_key_env = \"OPENAI_API_KEY\"", "api_key_env = \"CONVOI_TEST_NO_SUCH_KEY\"")
+        in_section(&t, "vlm", "required = true\n").replace(
+            "api_key_env = \"OPENAI_API_KEY\"",
+            "api_key_env = \"CONVOI_TEST_NO_SUCH_KEY\"",
+        )
     });
     let out = Command::new(env!("CARGO_BIN_EXE_convoi"))
         .args(["run", "--config"])
@@ -180,6 +225,9 @@ fn a_broken_config_exits_78_naming_the_key() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(78), "{stderr}");
     assert!(stderr.contains("vlm.required"), "{stderr}");
-    assert!(!stderr.contains("joined domain"), "DDS was opened: {stderr}");
+    assert!(
+        !stderr.contains("joined domain"),
+        "DDS was opened: {stderr}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -28,7 +28,10 @@ fn verify_passes_in_a_scratch_root() {
         .arg(root.join("usr/lib/systemd/"))
         .status()
         .expect("cp");
-    assert!(copied.success(), "systemd's own units are in /usr/lib/systemd/system");
+    assert!(
+        copied.success(),
+        "systemd's own units are in /usr/lib/systemd/system"
+    );
     let bin = root.join("usr/local/bin/convoi");
     std::fs::write(&bin, "").unwrap();
     use std::os::unix::fs::PermissionsExt;

@@ -73,10 +73,20 @@ fn no_watchdog_ping_once_the_control_thread_is_stuck() {
     stop.store(true, Ordering::Relaxed);
     let _ = watchdog.join();
     assert!(thread.stop().is_some());
-    let before: Vec<_> = pings.iter().filter(|t| **t < Duration::from_millis(1400)).collect();
-    let after: Vec<_> = pings.iter().filter(|t| **t > Duration::from_millis(1800)).collect();
+    let before: Vec<_> = pings
+        .iter()
+        .filter(|t| **t < Duration::from_millis(1400))
+        .collect();
+    let after: Vec<_> = pings
+        .iter()
+        .filter(|t| **t > Duration::from_millis(1800))
+        .collect();
     // Every 100 ms while running (about 13 by 1.4 s; the machine may be busy).
-    assert!(before.len() >= 8, "only {} pings while running: {pings:?}", before.len());
+    assert!(
+        before.len() >= 8,
+        "only {} pings while running: {pings:?}",
+        before.len()
+    );
     assert!(after.is_empty(), "pings while stuck: {after:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }

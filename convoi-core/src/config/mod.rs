@@ -73,8 +73,8 @@ pub fn parse_platform(text: &str) -> Result<PlatformConfig, ConfigError> {
         };
     }
     sections!(
-        platform, robot, lidar, grid, planner, marking, reference, contexts, vlm, camera, clip, ros,
-        realtime
+        platform, robot, lidar, grid, planner, marking, reference, contexts, vlm, camera, clip,
+        ros, realtime
     );
     platform_rules::explain_secret_keys(&mut problems);
     finish(cfg, problems, validate_platform)

@@ -219,7 +219,9 @@ pub(crate) fn check_ros(r: &RosSection, k: &mut Checker) {
         if a.parse::<std::net::IpAddr>().is_err() {
             k.problem(
                 format!("ros.interfaces[{i}]"),
-                format!("{a:?} is not an IP address (give the address of each interface DDS may use)"),
+                format!(
+                    "{a:?} is not an IP address (give the address of each interface DDS may use)"
+                ),
             );
         }
     }

@@ -99,7 +99,10 @@ fn configure(args: &RunArgs) -> Result<Configured> {
         .ros
         .interfaces
         .iter()
-        .map(|a| a.parse().map_err(|_| anyhow!("ros.interfaces: {a:?} is not an IP address")))
+        .map(|a| {
+            a.parse()
+                .map_err(|_| anyhow!("ros.interfaces: {a:?} is not an IP address"))
+        })
         .collect::<Result<Vec<_>>>()?;
     let mut notes = Vec::new();
     let vlm = if platform.vlm.provider.is_empty() {
@@ -168,7 +171,8 @@ fn lock_memory(wanted: bool) -> Result<(), String> {
 fn extrinsics_from_tf(node: &mut RosNode, platform: &mut PlatformConfig) -> Result<()> {
     let ros: RosSection = platform.ros.clone();
     let sub = node.subscribe::<convoi_ros::msgs::TfMessage>("/tf_static", Qos::Latched)?;
-    let want_camera = ros.image_transport != ImageTransport::None && platform.camera.homography.is_none();
+    let want_camera =
+        ros.image_transport != ImageTransport::None && platform.camera.homography.is_none();
     let deadline = Instant::now() + Duration::from_secs_f64(ros.tf_static_timeout_s);
     let (mut lidar, mut camera) = (false, !want_camera);
     while !(lidar && camera) {
@@ -188,7 +192,11 @@ fn extrinsics_from_tf(node: &mut RosNode, platform: &mut PlatformConfig) -> Resu
         }
         match sub.take() {
             Ok(Some((msg, _))) => {
-                for t in msg.transforms.iter().filter(|t| t.header.frame_id == ros.base_frame) {
+                for t in msg
+                    .transforms
+                    .iter()
+                    .filter(|t| t.header.frame_id == ros.base_frame)
+                {
                     let (pose, z, roll, pitch) = convoi_ros::convert::transform_pose(t)?;
                     if t.child_frame_id == ros.lidar_frame {
                         platform.lidar.x = pose.x;
@@ -259,7 +267,11 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
 
     // Perception: CLIP when configured and loadable.
     let camera = platform.ros.image_transport != ImageTransport::None;
-    let perception: Box<dyn Perception + Send> = match ClipPerception::load(&platform.clip, &base, &catalogue) {
+    let perception: Box<dyn Perception + Send> = match ClipPerception::load(
+        &platform.clip,
+        &base,
+        &catalogue,
+    ) {
         Ok(Some(clip)) => {
             notes.push(format!("context detection: CLIP ({})", clip.models()));
             Box::new(clip)
@@ -273,23 +285,39 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
             Box::new(NoPerception)
         }
     };
-    let mode = if vlm.is_some() && camera { "convoi" } else { "dwa" };
+    let mode = if vlm.is_some() && camera {
+        "convoi"
+    } else {
+        "dwa"
+    };
     tracing::info!(mode, notes = ?notes, "mode {mode}");
 
     let slots = Arc::new(InputSlots::default());
     let counters = Arc::new(InputCounters::default());
-    subscribe_inputs(&mut node, &platform.ros, slots.clone(), counters.clone(), runtime.handle())?;
+    subscribe_inputs(
+        &mut node,
+        &platform.ros,
+        slots.clone(),
+        counters.clone(),
+        runtime.handle(),
+    )?;
     let outputs = Arc::new(Outputs::advertise(&mut node, &platform.ros)?);
 
     let (mut writer, reader) = mailbox(StepOutput::default());
     let cmd_stats = Arc::new(CmdVelStats::default());
     let ready = notifier.clone();
-    let (cmd_vel, cmd_thread) = CmdVelThread::start(&mut node, &platform.ros, reader, cmd_stats.clone(), move || {
-        tracing::info!("first scan planned on: ready");
-        if let Err(e) = ready.send("READY=1") {
-            tracing::warn!("sd_notify READY=1: {e}");
-        }
-    })?;
+    let (cmd_vel, cmd_thread) = CmdVelThread::start(
+        &mut node,
+        &platform.ros,
+        reader,
+        cmd_stats.clone(),
+        move || {
+            tracing::info!("first scan planned on: ready");
+            if let Err(e) = ready.send("READY=1") {
+                tracing::warn!("sd_notify READY=1: {e}");
+            }
+        },
+    )?;
     writer.wake(cmd_thread);
     let rt = &platform.realtime;
     let control = ControlThread::spawn(
@@ -314,17 +342,22 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
     };
     tracing::info!(
         "real time: SCHED_FIFO {}; memory lock {}; CPU affinity {} (RLIMIT_RTPRIO {}, RLIMIT_MEMLOCK {})",
-        say(&granted.fifo.clone().map(|r| r.map(|p| format!("granted at priority {p}")))),
+        say(&granted
+            .fifo
+            .clone()
+            .map(|r| r.map(|p| format!("granted at priority {p}")))),
         match &memory {
             Ok(()) => "granted".to_string(),
             Err(e) => format!("not granted: {e}"),
         },
-        say(&granted.affinity.clone().map(|r| r.map(|c| format!("granted {c:?}")))),
+        say(&granted
+            .affinity
+            .clone()
+            .map(|r| r.map(|c| format!("granted {c:?}")))),
         rtprio.map_or("unlimited".into(), |v| v.to_string()),
         memlock.map_or("unlimited".into(), |v| v.to_string()),
     );
-    if rt.required
-        && (!matches!(granted.fifo, Some(Ok(_))) || (rt.lock_memory && memory.is_err()))
+    if rt.required && (!matches!(granted.fifo, Some(Ok(_))) || (rt.lock_memory && memory.is_err()))
     {
         return Err(anyhow!(
             "realtime.required = true, but SCHED_FIFO or the memory lock was not granted (see the log line above)"
@@ -333,8 +366,15 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
     let stop = Arc::new(AtomicBool::new(false));
     let watchdog = match watchdog_interval() {
         Some(interval) if notifier.enabled() => {
-            tracing::info!("systemd watchdog every {interval:?}, pinged from the control thread's heartbeat");
-            Some(spawn_watchdog(notifier.clone(), control.stats(), interval, stop.clone())?)
+            tracing::info!(
+                "systemd watchdog every {interval:?}, pinged from the control thread's heartbeat"
+            );
+            Some(spawn_watchdog(
+                notifier.clone(),
+                control.stats(),
+                interval,
+                stop.clone(),
+            )?)
         }
         _ => None,
     };
@@ -354,9 +394,10 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
             )
             .map_err(|e| anyhow!("[camera]: {e}"))?;
             let v = &platform.vlm;
-            let deadline = v.timeout_s * f64::from(v.max_retries + 1) * v.provider.len().max(1) as f64
-                + v.retry_max_wait_s
-                + 5.0;
+            let deadline =
+                v.timeout_s * f64::from(v.max_retries + 1) * v.provider.len().max(1) as f64
+                    + v.retry_max_wait_s
+                    + 5.0;
             Some(ReferenceLoop::start(
                 task,
                 perception,
@@ -375,7 +416,13 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
         }
         _ => None,
     };
-    tracing::info!("activated: subscribed {}, {}, {}, publishing {}", platform.ros.scan_topic, platform.ros.odom_topic, platform.ros.goal_topic, platform.ros.cmd_vel_topic);
+    tracing::info!(
+        "activated: subscribed {}, {}, {}, publishing {}",
+        platform.ros.scan_topic,
+        platform.ros.odom_topic,
+        platform.ros.goal_topic,
+        platform.ros.cmd_vel_topic
+    );
 
     // Status once per interval, until a signal or --exit-after.
     let stats = control.stats();

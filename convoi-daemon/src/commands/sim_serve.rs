@@ -22,7 +22,7 @@ use std::time::{Duration, Instant};
 #[derive(Debug, clap::Args)]
 pub struct SimServeArgs {
     /// Built-in scenario name or a scenario file.
-    #[arg(long, default_value = crate::demo::DEFAULT_SCENARIO)]
+    #[arg(long, default_value = crate::commands::demo::DEFAULT_SCENARIO)]
     pub scenario: String,
     /// Platform TOML: robot, sensors and `[ros]` topics (default: the
     /// scenario family's built-in platform). Use the same file as `convoi run`.
@@ -71,13 +71,20 @@ fn transform(stamp: Stamp, parent: &str, child: &str, pose: Pose2, z: f64) -> Tr
 
 /// Runs the simulator as a ROS 2 robot.
 pub fn run(args: &SimServeArgs) -> Result<ExitCode> {
-    let scenario = crate::demo::find_scenario(&args.scenario)?;
+    let scenario = crate::commands::demo::find_scenario(&args.scenario)?;
     let platform: PlatformConfig = match &args.config {
         Some(path) => config_file::load(path)?.platform,
-        None => simulation::platform_for(scenario.family()).map_err(|e| anyhow!(e))?.1,
+        None => {
+            simulation::platform_for(scenario.family())
+                .map_err(|e| anyhow!(e))?
+                .1
+        }
     };
     if !(args.render_scale > 0.0 && args.render_scale <= 1.0) {
-        return Err(anyhow!("--render-scale must be in (0, 1], not {}", args.render_scale));
+        return Err(anyhow!(
+            "--render-scale must be in (0, 1], not {}",
+            args.render_scale
+        ));
     }
     let ros = platform.ros.clone();
     let mut world_platform = platform.clone();
@@ -94,7 +101,10 @@ pub fn run(args: &SimServeArgs) -> Result<ExitCode> {
     let interfaces = ros
         .interfaces
         .iter()
-        .map(|a| a.parse().map_err(|_| anyhow!("ros.interfaces: {a:?} is not an IP address")))
+        .map(|a| {
+            a.parse()
+                .map_err(|_| anyhow!("ros.interfaces: {a:?} is not an IP address"))
+        })
         .collect::<Result<Vec<_>>>()?;
     let mut node = RosNode::new(&NodeConfig {
         domain_id: domain,
@@ -123,15 +133,19 @@ pub fn run(args: &SimServeArgs) -> Result<ExitCode> {
     let tf_pub = node.publisher::<TfMessage>("/tf", Qos::SensorData)?;
     let tf_static = node.publisher::<TfMessage>("/tf_static", Qos::Latched)?;
     let raw_pub = match ros.image_transport {
-        ImageTransport::Raw => Some(node.publisher::<msgs::Image>(&ros.image_topic, Qos::SensorData)?),
+        ImageTransport::Raw => {
+            Some(node.publisher::<msgs::Image>(&ros.image_topic, Qos::SensorData)?)
+        }
         _ => None,
     };
-    let jpeg_pub = match ros.image_transport {
-        ImageTransport::Compressed => Some(
-            node.publisher::<msgs::CompressedImage>(&ros.compressed_image_topic(), Qos::SensorData)?,
-        ),
-        _ => None,
-    };
+    let jpeg_pub =
+        match ros.image_transport {
+            ImageTransport::Compressed => Some(node.publisher::<msgs::CompressedImage>(
+                &ros.compressed_image_topic(),
+                Qos::SensorData,
+            )?),
+            _ => None,
+        };
     let cmd_sub = node.subscribe::<msgs::Twist>(&ros.cmd_vel_topic, Qos::SensorData)?;
 
     let stamp = ros_now();
@@ -142,10 +156,20 @@ pub fn run(args: &SimServeArgs) -> Result<ExitCode> {
                 stamp,
                 &ros.base_frame,
                 &ros.lidar_frame,
-                Pose2::new(platform.lidar.x, platform.lidar.y, platform.lidar.yaw_deg.to_radians()),
+                Pose2::new(
+                    platform.lidar.x,
+                    platform.lidar.y,
+                    platform.lidar.yaw_deg.to_radians(),
+                ),
                 0.3,
             ),
-            transform(stamp, &ros.base_frame, &ros.camera_frame, Pose2::new(cam.x, cam.y, cam.yaw_deg.to_radians()), cam.z),
+            transform(
+                stamp,
+                &ros.base_frame,
+                &ros.camera_frame,
+                Pose2::new(cam.x, cam.y, cam.yaw_deg.to_radians()),
+                cam.z,
+            ),
         ],
     });
     println!(
@@ -194,9 +218,20 @@ pub fn run(args: &SimServeArgs) -> Result<ExitCode> {
             v: odom.v,
             w: odom.w,
         };
-        let _ = odom_pub.publish(convert::odometry_to_msg(stamp, &ros.odom_frame, &ros.base_frame, &odom));
+        let _ = odom_pub.publish(convert::odometry_to_msg(
+            stamp,
+            &ros.odom_frame,
+            &ros.base_frame,
+            &odom,
+        ));
         let _ = tf_pub.publish(TfMessage {
-            transforms: vec![transform(stamp, &ros.odom_frame, &ros.base_frame, odom.pose, 0.0)],
+            transforms: vec![transform(
+                stamp,
+                &ros.odom_frame,
+                &ros.base_frame,
+                odom.pose,
+                0.0,
+            )],
         });
         if t + 1e-9 >= next_goal {
             next_goal += 1.0;
@@ -236,7 +271,11 @@ pub fn run(args: &SimServeArgs) -> Result<ExitCode> {
     let pose = world.robot_pose();
     println!(
         "convoi sim serve: {} after {:.1} s, {} collision(s), {} twists received, final pose ({:.2}, {:.2})",
-        if reached { "goal reached" } else { "goal not reached" },
+        if reached {
+            "goal reached"
+        } else {
+            "goal not reached"
+        },
         world.time(),
         world.collisions(),
         received,

@@ -217,14 +217,16 @@ mod tests {
     fn setup() -> (ControlLoop, InputSlots) {
         let platform = parse_platform("").expect("defaults are valid");
         let slots = InputSlots::default();
-        slots.put_scan(Stamp::from_secs_f64(0.0),
+        slots.put_scan(
+            Stamp::from_secs_f64(0.0),
             scan(
                 &corridor(1.5),
                 Pose2::default(),
                 &LidarModel::full_circle(720),
             ),
         );
-        slots.put_odom(Stamp::from_secs_f64(0.0),
+        slots.put_odom(
+            Stamp::from_secs_f64(0.0),
             Odometry {
                 pose: Pose2::default(),
                 v: 0.2,
@@ -238,11 +240,15 @@ mod tests {
     fn stale_or_missing_inputs_stop_the_robot() {
         let (mut c, slots) = setup();
         assert_eq!(
-            c.step(Stamp::from_secs_f64(0.1), &InputSlots::default()).status,
+            c.step(Stamp::from_secs_f64(0.1), &InputSlots::default())
+                .status,
             ControlStatus::Stale(StaleInput::Scan)
         );
         // No goal yet: stand still.
-        assert_eq!(c.step(Stamp::from_secs_f64(0.1), &slots).status, ControlStatus::NoGoal);
+        assert_eq!(
+            c.step(Stamp::from_secs_f64(0.1), &slots).status,
+            ControlStatus::NoGoal
+        );
         slots.put_goal(Stamp::from_secs_f64(0.0), (8.0, 0.0));
         let out = c.step(Stamp::from_secs_f64(0.1), &slots);
         assert!(out.command.v > 0.0, "{out:?}");
@@ -250,7 +256,8 @@ mod tests {
         let out = c.step(Stamp::from_secs_f64(1.1), &slots);
         assert_eq!(out.status, ControlStatus::Stale(StaleInput::Scan));
         assert_eq!(out.command, Command::default());
-        slots.put_scan(Stamp::from_secs_f64(1.1),
+        slots.put_scan(
+            Stamp::from_secs_f64(1.1),
             scan(
                 &corridor(1.5),
                 Pose2::default(),

@@ -145,7 +145,15 @@ impl ControlThread {
                 };
                 let _ = granted_tx.send(granted);
                 rt_sys::prefault_stack::<PREFAULT>();
-                run_loop(&mut control, &slots, period_ns, &clock, &mut out, &flag, &st);
+                run_loop(
+                    &mut control,
+                    &slots,
+                    period_ns,
+                    &clock,
+                    &mut out,
+                    &flag,
+                    &st,
+                );
                 control
             })?;
         let granted = granted_rx

@@ -18,9 +18,9 @@ use convoi_core::grid::{GridBuilder, LocalMap};
 use convoi_core::marking::{LabelStyle, MarkerTable, MarkingParams, encode_jpeg, mark};
 use convoi_core::policy::{Decision, PolicyInput, QueryReason, decide};
 use convoi_core::reference::ReferencePath;
+use convoi_core::time::Stamp;
 use image::RgbImage;
 use nalgebra::Point2;
-use convoi_core::time::Stamp;
 use std::sync::Arc;
 
 /// Seconds an image may be newer than the newest odometry and still take its
@@ -179,7 +179,9 @@ impl ReferenceTask {
         // capture pose is the odometry at the image's stamp, not the newest.
         let clock = Stamp::from_secs_f64(now);
         if !image.stamp.is_fresh_at(clock, self.options.image_max_age)
-            || !scan.stamp.is_fresh_at(clock, self.platform.planner.stale_after)
+            || !scan
+                .stamp
+                .is_fresh_at(clock, self.platform.planner.stale_after)
         {
             return None;
         }

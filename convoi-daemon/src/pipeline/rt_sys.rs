@@ -6,6 +6,7 @@ use std::io;
 
 /// Nanoseconds on `CLOCK_MONOTONIC` (the clock the control thread's
 /// deadlines are on; not affected by changes of the system time).
+#[allow(clippy::useless_conversion)] // time_t and c_long are i64 on 64-bit Linux only
 pub fn monotonic_ns() -> i64 {
     let mut ts = libc::timespec {
         tv_sec: 0,
@@ -13,7 +14,7 @@ pub fn monotonic_ns() -> i64 {
     };
     // SAFETY: `ts` is a valid timespec to write to; CLOCK_MONOTONIC always exists on Linux.
     unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
-    ts.tv_sec as i64 * 1_000_000_000 + ts.tv_nsec as i64
+    i64::from(ts.tv_sec) * 1_000_000_000 + i64::from(ts.tv_nsec)
 }
 
 /// Sleeps until `deadline_ns` on `CLOCK_MONOTONIC` (`TIMER_ABSTIME`: a late

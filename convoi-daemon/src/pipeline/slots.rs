@@ -7,9 +7,9 @@
 //! guard it drops is never the last reference.
 
 use arc_swap::ArcSwapOption;
+use convoi_core::frames::Pose2;
 pub use convoi_core::odometry::Odometry;
 use convoi_core::odometry::{HistoryGap, OdometryHistory};
-use convoi_core::frames::Pose2;
 use convoi_core::reference::ReferencePath;
 use convoi_core::scan::LaserScan;
 use convoi_core::time::Stamp;
@@ -77,7 +77,8 @@ fn stamped<T>(stamp: Stamp, value: T) -> Arc<Stamped<T>> {
 impl InputSlots {
     /// Publishes a scan.
     pub fn put_scan(&self, stamp: Stamp, scan: LaserScan) {
-        self.retired.keep(self.scan.swap(Some(stamped(stamp, scan))));
+        self.retired
+            .keep(self.scan.swap(Some(stamped(stamp, scan))));
     }
 
     /// Publishes odometry (and records its pose in the history).
@@ -86,7 +87,8 @@ impl InputSlots {
             .lock()
             .unwrap_or_else(PoisonError::into_inner)
             .push(stamp, odom.pose);
-        self.retired.keep(self.odom.swap(Some(stamped(stamp, odom))));
+        self.retired
+            .keep(self.odom.swap(Some(stamped(stamp, odom))));
     }
 
     /// Publishes a camera image.
@@ -97,7 +99,8 @@ impl InputSlots {
 
     /// Sets the goal (odom frame).
     pub fn put_goal(&self, stamp: Stamp, goal: (f64, f64)) {
-        self.retired.keep(self.goal.swap(Some(stamped(stamp, goal))));
+        self.retired
+            .keep(self.goal.swap(Some(stamped(stamp, goal))));
     }
 
     /// Clears the goal: the robot stands still.
@@ -107,8 +110,7 @@ impl InputSlots {
 
     /// Replaces (or with `None` clears) the reference path.
     pub fn put_reference(&self, path: Option<ReferencePath>) {
-        self.retired
-            .keep(self.reference.swap(path.map(Arc::new)));
+        self.retired.keep(self.reference.swap(path.map(Arc::new)));
     }
 
     /// The odometry pose at `stamp`, interpolated in the recent history;

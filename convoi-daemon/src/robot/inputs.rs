@@ -102,8 +102,10 @@ pub fn subscribe_inputs(
             });
         }
         ImageTransport::Compressed => {
-            let sub = node
-                .subscribe::<msgs::CompressedImage>(&ros.compressed_image_topic(), Qos::SensorData)?;
+            let sub = node.subscribe::<msgs::CompressedImage>(
+                &ros.compressed_image_topic(),
+                Qos::SensorData,
+            )?;
             let busy = Arc::new(AtomicBool::new(false));
             let handle = rt.clone();
             pump(rt, sub, "image", counters.clone(), {

@@ -25,7 +25,10 @@ impl LogOnce {
             return;
         }
         self.seen.insert(message.to_string());
-        tracing::warn!(input, "dropped: {message} (logged once; later ones are counted in the status)");
+        tracing::warn!(
+            input,
+            "dropped: {message} (logged once; later ones are counted in the status)"
+        );
     }
 
     /// Messages dropped without a log line.

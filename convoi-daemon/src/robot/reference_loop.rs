@@ -83,7 +83,9 @@ impl ReferenceLoop {
                     if let Some(f) = &in_flight {
                         let answer = match f.rx.try_recv() {
                             Ok(a) => Some(a),
-                            Err(TryRecvError::Empty) if f.sent.elapsed() > config.query_deadline => {
+                            Err(TryRecvError::Empty)
+                                if f.sent.elapsed() > config.query_deadline =>
+                            {
                                 Some(Err(format!(
                                     "no answer within {:.0} s: the query is abandoned",
                                     config.query_deadline.as_secs_f64()
@@ -98,7 +100,10 @@ impl ReferenceLoop {
                             let id = f.id;
                             in_flight = None;
                             let ok = answer.is_ok();
-                            if task.on_answer(now.as_secs_f64(), id, answer, &slots).is_some() {
+                            if task
+                                .on_answer(now.as_secs_f64(), id, answer, &slots)
+                                .is_some()
+                            {
                                 stats.answers.fetch_add(1, Ordering::Relaxed);
                             } else if !ok {
                                 stats.failures.fetch_add(1, Ordering::Relaxed);
@@ -107,7 +112,8 @@ impl ReferenceLoop {
                     }
                     if Instant::now() >= next_tick {
                         next_tick += Duration::from_secs_f64(config.tick_period);
-                        if let Some(req) = task.tick(now.as_secs_f64(), &slots, perception.as_mut()) {
+                        if let Some(req) = task.tick(now.as_secs_f64(), &slots, perception.as_mut())
+                        {
                             outputs.marked_image(now, req.jpeg.as_ref().clone());
                             let markers = req.table.len() as u32;
                             let no_cbp = config.no_cbp || req.context == UNKNOWN_CONTEXT;
@@ -121,7 +127,12 @@ impl ReferenceLoop {
                                     });
                                 }
                                 Err(e) => {
-                                    task.on_answer(now.as_secs_f64(), req.id, Err(e.to_string()), &slots);
+                                    task.on_answer(
+                                        now.as_secs_f64(),
+                                        req.id,
+                                        Err(e.to_string()),
+                                        &slots,
+                                    );
                                 }
                             }
                         }

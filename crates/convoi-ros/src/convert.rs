@@ -172,7 +172,11 @@ pub fn pose2(pose: &Pose, what: &'static str) -> Result<Pose2, ConvertError> {
 pub fn pose3(p: Pose2) -> Pose {
     let (x, y, z, w) = quaternion_from_yaw(p.yaw);
     Pose {
-        position: Point { x: p.x, y: p.y, z: 0.0 },
+        position: Point {
+            x: p.x,
+            y: p.y,
+            z: 0.0,
+        },
         orientation: Quaternion { x, y, z, w },
     }
 }
@@ -252,8 +256,16 @@ pub fn twist(c: Command) -> Twist {
         (0.0, 0.0)
     };
     Twist {
-        linear: Vector3 { x: v, y: 0.0, z: 0.0 },
-        angular: Vector3 { x: 0.0, y: 0.0, z: w },
+        linear: Vector3 {
+            x: v,
+            y: 0.0,
+            z: 0.0,
+        },
+        angular: Vector3 {
+            x: 0.0,
+            y: 0.0,
+            z: w,
+        },
     }
 }
 

@@ -12,8 +12,8 @@ use std::net::IpAddr;
 use std::time::Duration;
 use thiserror::Error;
 
-pub use ros2_client::dds::{Publisher, Spinner, Subscription};
 pub use ros2_client::MessageInfo;
+pub use ros2_client::dds::{Publisher, Spinner, Subscription};
 
 /// Why the node or one of its endpoints could not be made.
 #[derive(Debug, Error)]
@@ -143,12 +143,13 @@ impl RosNode {
             domain: config.domain_id,
             message: e.to_string(),
         })?;
-        let context = ros2_client::dds::Context::from_domain_participant(participant).map_err(
-            |e| NodeError::Participant {
-                domain: config.domain_id,
-                message: format!("{e:?}"),
-            },
-        )?;
+        let context =
+            ros2_client::dds::Context::from_domain_participant(participant).map_err(|e| {
+                NodeError::Participant {
+                    domain: config.domain_id,
+                    message: format!("{e:?}"),
+                }
+            })?;
         let node_error = |message: String| NodeError::Node {
             name: config.name.clone(),
             message,
@@ -200,8 +201,7 @@ impl RosNode {
             topic: name.to_string(),
             message,
         };
-        let parsed =
-            Name::parse(&self.resolve(name)).map_err(|e| topic_error(e.to_string()))?;
+        let parsed = Name::parse(&self.resolve(name)).map_err(|e| topic_error(e.to_string()))?;
         self.node
             .create_topic(
                 &parsed,

@@ -43,7 +43,11 @@ fn scans_in_another_frame_or_with_bad_headers_are_refused() {
     assert_eq!(s, Stamp(12_000_000_345));
     assert_eq!(scan.ranges.len(), 5);
     let err = scan_from_msg(msg.clone(), "base_scan").unwrap_err();
-    assert!(err.to_string().contains("\"laser\", expected \"base_scan\""), "{err}");
+    assert!(
+        err.to_string()
+            .contains("\"laser\", expected \"base_scan\""),
+        "{err}"
+    );
     let mut zero = msg;
     zero.angle_increment = 0.0;
     assert!(matches!(
@@ -100,7 +104,10 @@ fn goals_in_odom_or_base_frame_only() {
         Some(Pose2::new(1.0, 0.0, std::f64::consts::FRAC_PI_2)),
     )
     .unwrap();
-    assert!((x - 0.0).abs() < 1e-12 && (y - 4.0).abs() < 1e-12, "{x} {y}");
+    assert!(
+        (x - 0.0).abs() < 1e-12 && (y - 4.0).abs() < 1e-12,
+        "{x} {y}"
+    );
     // Relative to the robot without a pose yet: refused, not guessed.
     assert!(goal_from_msg(&g, "odom", "base_link", None).is_err());
     g.header.frame_id = "map".into();

@@ -1,15 +1,42 @@
 //! `convoi eval`: every scenario × method × seed in the simulator, tables
 //! shaped like the paper's Table I and Table II, as CSV, JSON and Markdown.
 
-use crate::cli::EvalArgs;
+use crate::commands::demo::{find_scenario, metrics_markdown};
 use crate::config_file;
-use crate::demo::{find_scenario, metrics_markdown};
 use anyhow::{Context, Result, anyhow};
 use convoi_daemon::simulation::{self, Method, Oracle, RunMetrics, RunOptions, summarize};
 use convoi_sim::Annotator;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
+use std::path::PathBuf;
 use std::process::ExitCode;
+
+/// Arguments of `convoi eval`.
+#[derive(Debug, clap::Args)]
+pub struct EvalArgs {
+    /// Scenario names or files (default: every built-in scenario).
+    #[arg(long, num_args = 1..)]
+    pub scenarios: Vec<String>,
+    /// Methods (default: all five).
+    #[arg(long, value_enum, num_args = 1..)]
+    pub methods: Vec<convoi_daemon::simulation::Method>,
+    /// Seeds per scenario and method.
+    #[arg(long, default_value_t = 1)]
+    pub seeds: u64,
+    /// Simulated VLM latency, seconds.
+    #[arg(long, default_value_t = 5.0)]
+    pub latency: f64,
+    /// Where to write eval.md, eval.json, eval.csv.
+    #[arg(long, default_value = "convoi-eval")]
+    pub out: PathBuf,
+    /// Start queries early so that answers arrive before the path runs out.
+    #[arg(long)]
+    pub predictive: bool,
+    /// Ask the [vlm] providers of this platform file instead of the ground-truth
+    /// annotator (runs in real time while a query is in flight).
+    #[arg(long)]
+    pub vlm: Option<PathBuf>,
+}
 
 /// Runs the evaluation.
 pub fn run(args: &EvalArgs) -> Result<ExitCode> {
@@ -36,7 +63,7 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode> {
         Some(path) => {
             let loaded = config_file::load(path)?;
             Oracle::Vlm(
-                crate::demo::live_vlm(&loaded.platform.vlm)
+                crate::commands::demo::live_vlm(&loaded.platform.vlm)
                     .with_context(|| format!("in {}", path.display()))?,
             )
         }

@@ -1,13 +1,36 @@
 //! `convoi mark`: the marked image for one camera frame and scan, for a person
 //! tuning a camera or the marking parameters.
 
-use crate::cli::MarkArgs;
 use crate::config_file;
 use anyhow::{Context, Result};
 use convoi_core::grid::GridBuilder;
 use convoi_core::marking::{DropReason, LabelStyle, MarkingParams, mark};
 use convoi_core::scan::{LaserScan, quote_non_finite_json};
+use std::path::PathBuf;
 use std::process::ExitCode;
+
+/// Arguments of `convoi mark`.
+#[derive(Debug, clap::Args)]
+pub struct MarkArgs {
+    /// Platform TOML (camera, grid, marking).
+    #[arg(long)]
+    pub config: PathBuf,
+    /// Camera image (PNG or JPEG), rectified.
+    #[arg(long)]
+    pub image: PathBuf,
+    /// LaserScan as JSON with the sensor_msgs/LaserScan field names.
+    #[arg(long)]
+    pub scan: PathBuf,
+    /// Where to write the marked PNG; the marker table goes beside it as .json.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Context whose marker rows to use (default: the platform's).
+    #[arg(long)]
+    pub context: Option<String>,
+    /// The "no MMVM" ablation: number every candidate, obstacles included.
+    #[arg(long)]
+    pub no_mmvm: bool,
+}
 
 /// Runs the command; errors are printed by the caller.
 pub fn run(args: &MarkArgs) -> Result<ExitCode> {

@@ -2,7 +2,6 @@
 //! simulator, with a trajectory plot, the marked image of each query, and a
 //! metrics table.
 
-use crate::cli::DemoArgs;
 use crate::config_file;
 use anyhow::{Context, Result, anyhow};
 use convoi_daemon::pipeline::clip_perception::ClipPerception;
@@ -14,8 +13,38 @@ use convoi_sim::{Annotator, Scenario};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
 use std::path::Path;
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::{Arc, Mutex};
+
+/// Arguments of `convoi demo`.
+#[derive(Debug, clap::Args)]
+pub struct DemoArgs {
+    /// A built-in scenario name (see docs/scenarios.md) or a scenario file.
+    #[arg(long)]
+    pub scenario: Option<String>,
+    /// Where to write the plot, marked images and metrics.
+    #[arg(long, default_value = "convoi-demo")]
+    pub out: PathBuf,
+    /// Platform file (default: the built-in TurtleBot 2 indoors, Spot outdoors).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Seed of the simulated sensor noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Simulated VLM latency in seconds (default: reference.t_query).
+    #[arg(long)]
+    pub latency: Option<f64>,
+    /// Start queries early so that answers arrive before the path runs out.
+    #[arg(long)]
+    pub predictive: bool,
+    /// Use the ground-truth annotator (a stand-in) even when [vlm] providers are configured.
+    #[arg(long)]
+    pub annotator: bool,
+    /// Give up a run after this many sim seconds.
+    #[arg(long, default_value_t = 120.0)]
+    pub timeout: f64,
+}
 
 /// The scenario `convoi demo` drives without `--scenario`.
 pub const DEFAULT_SCENARIO: &str = "corridor_right";

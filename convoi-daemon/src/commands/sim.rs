@@ -1,12 +1,65 @@
 //! `convoi sim render`: the camera view and the top-down map of a scenario,
 //! for people writing scenarios and for the docs.
 
-use crate::cli::{SimArgs, SimCommand, SimRenderArgs};
 use crate::config_file;
 use anyhow::{Context, Result, bail};
+use clap::Subcommand;
 use convoi_core::frames::{Pose2, wrap_angle};
 use convoi_sim::{SimOptions, World, resolve};
+use std::path::PathBuf;
 use std::process::ExitCode;
+
+/// Arguments of `convoi sim`.
+#[derive(Debug, clap::Args)]
+pub struct SimArgs {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: SimCommand,
+}
+
+/// Subcommands of `convoi sim`.
+#[derive(Debug, Subcommand)]
+pub enum SimCommand {
+    /// Write the camera view (and optionally the top-down map) of a scenario as PNG.
+    Render(SimRenderArgs),
+    /// Run a scenario as a ROS 2 robot over DDS in real time: scan, odometry, camera, goal and /tf out, cmd_vel in.
+    Serve(crate::commands::sim_serve::SimServeArgs),
+}
+
+/// Arguments of `convoi sim render`.
+#[derive(Debug, clap::Args)]
+pub struct SimRenderArgs {
+    /// A built-in scenario name (e.g. corridor_right) or a scenario TOML file.
+    #[arg(long)]
+    pub scenario: String,
+    /// Where to write the camera view (PNG).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Platform TOML whose [camera] renders the view.
+    #[arg(long, default_value = "config/turtlebot2.toml")]
+    pub config: PathBuf,
+    /// Also write the top-down map here (PNG).
+    #[arg(long)]
+    pub top_down: Option<PathBuf>,
+    /// Map scale, pixels per metre.
+    #[arg(long, default_value_t = 40.0)]
+    pub px_per_m: f64,
+    /// Put the robot here instead of the start (world x, metres).
+    #[arg(long, allow_hyphen_values = true)]
+    pub x: Option<f64>,
+    /// Put the robot here instead of the start (world y, metres).
+    #[arg(long, allow_hyphen_values = true)]
+    pub y: Option<f64>,
+    /// Robot heading instead of the start's, degrees.
+    #[arg(long, allow_hyphen_values = true)]
+    pub yaw_deg: Option<f64>,
+    /// Let the pedestrians walk this many seconds first.
+    #[arg(long, default_value_t = 0.0)]
+    pub time: f64,
+    /// Render the camera view this many pixels wide (same lens and aspect ratio) instead of [camera] width.
+    #[arg(long)]
+    pub width: Option<u32>,
+}
 
 /// Runs `convoi sim …`; errors are printed by the caller.
 pub fn run(args: &SimArgs) -> Result<ExitCode> {

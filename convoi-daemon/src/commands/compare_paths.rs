@@ -1,10 +1,24 @@
 //! `convoi compare-paths`: Fréchet distance and lengths of two recorded paths.
 
-use crate::cli::ComparePathsArgs;
 use anyhow::{Context, Result, bail};
 use convoi_core::metrics::{discrete_frechet, normalized_length, path_length};
 use std::path::Path;
+use std::path::PathBuf;
 use std::process::ExitCode;
+
+/// Arguments of `convoi compare-paths`.
+#[derive(Debug, clap::Args)]
+pub struct ComparePathsArgs {
+    /// The reference path (e.g. a teleoperated drive), CSV with header `x,y`, metres.
+    #[arg(long)]
+    pub reference: PathBuf,
+    /// The path to compare, same format.
+    #[arg(long)]
+    pub candidate: PathBuf,
+    /// Print one JSON object (keys: frechet, reference_length, candidate_length, normalized_length, …).
+    #[arg(long)]
+    pub json: bool,
+}
 
 /// Reads a CSV of `x,y` rows (a header line `x,y` first), metres.
 pub fn read_xy_csv(path: &Path) -> Result<Vec<(f64, f64)>> {

@@ -1,9 +1,17 @@
 //! `convoi check-config FILE…`
 
-use crate::cli::CheckConfigArgs;
 use convoi_core::config::{FileKind, file_kind, parse_catalogue, parse_platform};
 use std::path::Path;
+use std::path::PathBuf;
 use std::process::ExitCode;
+
+/// Arguments of `convoi check-config`.
+#[derive(Debug, clap::Args)]
+pub struct CheckConfigArgs {
+    /// Platform TOML files or context catalogues (the kind is recognised from the content).
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+}
 
 /// Checks each file; a platform file's catalogue is checked with it.
 pub fn run(args: &CheckConfigArgs) -> ExitCode {
