@@ -287,4 +287,63 @@ mod tests {
             ControlStatus::Planned(PlanOutcome::GoalReached)
         );
     }
+
+    #[test]
+    fn a_stamp_from_the_future_is_stale() {
+        let (mut c, slots) = setup();
+        slots.put_goal(Stamp::from_secs_f64(0.0), (8.0, 0.0));
+        assert!(c.step(Stamp::from_secs_f64(0.1), &slots).command.v > 0.0);
+        // The lidar driver's clock runs 2 s ahead: its scan is not fresh, it is broken.
+        slots.put_scan(
+            Stamp::from_secs_f64(2.1),
+            scan(
+                &corridor(1.5),
+                Pose2::default(),
+                &LidarModel::full_circle(720),
+            ),
+        );
+        let out = c.step(Stamp::from_secs_f64(0.1), &slots);
+        assert_eq!(out.status, ControlStatus::Stale(StaleInput::Scan));
+        assert_eq!(out.command, Command::default());
+    }
+
+    #[test]
+    fn commands_are_finite_and_within_velocity_and_acceleration_limits() {
+        let platform = parse_platform("").expect("defaults are valid");
+        let c = ControlLoop::new(&platform);
+        let l = c.limits;
+        let rest = Command::default();
+        assert_eq!(
+            l.apply(
+                Command {
+                    v: f64::NAN,
+                    w: 0.1
+                },
+                rest
+            ),
+            rest
+        );
+        assert_eq!(
+            l.apply(
+                Command {
+                    v: 0.1,
+                    w: f64::INFINITY
+                },
+                rest
+            ),
+            rest
+        );
+        // From rest, one period (0.1 s) at 0.5 m/s² and 2 rad/s²: 0.05 m/s, 0.2 rad/s.
+        let out = l.apply(Command { v: 5.0, w: -9.0 }, rest);
+        assert!(
+            (out.v - 0.05).abs() < 1e-12 && (out.w + 0.2).abs() < 1e-12,
+            "{out:?}"
+        );
+        // Never beyond the platform's limits, however fast it already goes.
+        let fast = Command { v: 0.3, w: 1.0 };
+        let out = l.apply(Command { v: 9.0, w: 9.0 }, fast);
+        assert_eq!(out, fast);
+        // No reversing below min_linear_velocity = 0.
+        assert_eq!(l.apply(Command { v: -0.2, w: 0.0 }, rest).v, 0.0);
+    }
 }
