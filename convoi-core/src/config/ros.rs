@@ -132,6 +132,17 @@ pub enum Extrinsics {
 }
 
 impl RosSection {
+    /// `interfaces` as addresses (a validated section parses; the error names the entry).
+    pub fn interface_addrs(&self) -> Result<Vec<std::net::IpAddr>, String> {
+        self.interfaces
+            .iter()
+            .map(|a| {
+                a.parse()
+                    .map_err(|_| format!("ros.interfaces: {a:?} is not an IP address"))
+            })
+            .collect()
+    }
+
     /// The compressed image topic (`image_topic` + `/compressed`).
     pub fn compressed_image_topic(&self) -> String {
         format!("{}/compressed", self.image_topic.trim_end_matches('/'))

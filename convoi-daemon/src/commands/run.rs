@@ -7,7 +7,6 @@
 use crate::config_file;
 use anyhow::{Context, Result, anyhow};
 use convoi_core::config::{Extrinsics, ImageTransport, PlatformConfig, RosSection};
-use convoi_core::time::Stamp;
 use convoi_daemon::pipeline::clip_perception::{ClipPerception, NoPerception};
 use convoi_daemon::pipeline::control::ControlLoop;
 use convoi_daemon::pipeline::mailbox::mailbox;
@@ -19,6 +18,7 @@ use convoi_daemon::pipeline::slots::InputSlots;
 use convoi_daemon::robot::inputs::{InputCounters, subscribe_inputs};
 use convoi_daemon::robot::outputs::{CmdVelStats, CmdVelThread, Outputs};
 use convoi_daemon::robot::reference_loop::{ReferenceLoop, ReferenceLoopConfig, ReferenceStats};
+use convoi_daemon::robot::ros_now;
 use convoi_daemon::robot::status::{StatusSources, status_json, status_line};
 use convoi_daemon::robot::systemd::{Notifier, spawn_watchdog, watchdog_interval};
 use convoi_daemon::simulation::LiveVlm;
@@ -46,14 +46,6 @@ pub struct RunArgs {
     /// scan → cmd_vel latency, missed periods) as JSON to this file.
     #[arg(long)]
     pub stats_out: Option<PathBuf>,
-}
-
-/// The time the inputs are stamped in: ROS time, the system clock.
-fn ros_now() -> Stamp {
-    match std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH) {
-        Ok(d) => Stamp(d.as_nanos() as i64),
-        Err(_) => Stamp::ZERO,
-    }
 }
 
 /// What `configure` resolved.
@@ -95,15 +87,7 @@ fn configure(args: &RunArgs) -> Result<Configured> {
         .unwrap_or_else(|| Path::new("."))
         .to_path_buf();
     let (domain, from) = domain_from_env(platform.ros.domain_id)?;
-    let interfaces = platform
-        .ros
-        .interfaces
-        .iter()
-        .map(|a| {
-            a.parse()
-                .map_err(|_| anyhow!("ros.interfaces: {a:?} is not an IP address"))
-        })
-        .collect::<Result<Vec<_>>>()?;
+    let interfaces = platform.ros.interface_addrs().map_err(|e| anyhow!(e))?;
     let mut notes = Vec::new();
     let vlm = if platform.vlm.provider.is_empty() {
         notes.push("no [[vlm.provider]] is configured".to_string());

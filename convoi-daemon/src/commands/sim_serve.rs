@@ -9,6 +9,7 @@ use convoi_core::config::{ImageTransport, PlatformConfig};
 use convoi_core::frames::Pose2;
 use convoi_core::planner::Command;
 use convoi_core::time::Stamp;
+use convoi_daemon::robot::ros_now;
 use convoi_daemon::simulation;
 use convoi_ros::convert;
 use convoi_ros::msgs::{self, TfMessage, TransformStamped};
@@ -43,14 +44,6 @@ pub struct SimServeArgs {
     /// Render the camera at this fraction of the configured resolution.
     #[arg(long, default_value_t = 0.5)]
     pub render_scale: f64,
-}
-
-/// The ROS time (system clock).
-fn ros_now() -> Stamp {
-    match std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH) {
-        Ok(d) => Stamp(d.as_nanos() as i64),
-        Err(_) => Stamp::ZERO,
-    }
 }
 
 fn transform(stamp: Stamp, parent: &str, child: &str, pose: Pose2, z: f64) -> TransformStamped {
@@ -98,14 +91,7 @@ pub fn run(args: &SimServeArgs) -> Result<ExitCode> {
         },
     );
     let (domain, _) = domain_from_env(ros.domain_id)?;
-    let interfaces = ros
-        .interfaces
-        .iter()
-        .map(|a| {
-            a.parse()
-                .map_err(|_| anyhow!("ros.interfaces: {a:?} is not an IP address"))
-        })
-        .collect::<Result<Vec<_>>>()?;
+    let interfaces = ros.interface_addrs().map_err(|e| anyhow!(e))?;
     let mut node = RosNode::new(&NodeConfig {
         domain_id: domain,
         namespace: ros.namespace.clone(),

@@ -11,3 +11,11 @@ pub mod outputs;
 pub mod reference_loop;
 pub mod status;
 pub mod systemd;
+
+/// ROS time: the system clock, as the robot's other nodes stamp with it.
+pub fn ros_now() -> convoi_core::time::Stamp {
+    match std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH) {
+        Ok(d) => convoi_core::time::Stamp(d.as_nanos() as i64),
+        Err(_) => convoi_core::time::Stamp::ZERO,
+    }
+}
