@@ -54,7 +54,9 @@ mod tests {
         assert!(s.is_fresh_at(s, 0.5));
         assert!(!s.is_fresh_at(Stamp(2_000_000_001), 0.5), "too old");
         assert!(!s.is_fresh_at(Stamp(1_499_999_999), 0.5), "from the future");
-        assert!(!Stamp(i64::MIN).is_fresh_at(Stamp(i64::MAX), 1e300));
+        // 584 years apart: no overflow, and too old for any sensible limit.
+        assert!(Stamp(i64::MIN).is_fresh_at(Stamp(i64::MAX), 1e300));
+        assert!(!Stamp(i64::MIN).is_fresh_at(Stamp(i64::MAX), 1e9));
         assert_eq!(Stamp::from_secs_f64(f64::NAN), Stamp(0));
     }
 }
