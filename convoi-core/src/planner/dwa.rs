@@ -218,9 +218,12 @@ impl Planner {
                 // A rollout that passes through the goal region reaches the goal: its
                 // end heading no longer matters (else a goal nearer than the horizon's
                 // reach is never driven into, since every rollout overshoots it).
+                // "Through" is within half the tolerance: one that only grazes the
+                // region's edge is chosen again from every pose it leads to, and the
+                // robot circles the goal at the tolerance without ever being within it.
                 if goal_near
                     && row.iter().any(|&(gx, gy)| {
-                        (v * gx - goal.0).hypot(v * gy - goal.1) <= p.goal_tolerance
+                        (v * gx - goal.0).hypot(v * gy - goal.1) <= 0.5 * p.goal_tolerance
                     })
                 {
                     s.head = 0.0;
