@@ -403,3 +403,49 @@ fn raw_camera_images_go_to_the_vlm_and_the_results_come_back() {
 fn compressed_camera_images_go_to_the_vlm_and_the_results_come_back() {
     camera_and_vlm("camera-compressed", 7, "compressed");
 }
+
+/// With `ros.extrinsics = "tf_static"` the lidar's pose comes from the
+/// peer's `/tf_static` (base_link → laser), and the robot drives on it.
+#[test]
+fn the_lidar_pose_comes_from_tf_static() {
+    let env = PeerEnv::get();
+    let dir = test_dir("tf-static");
+    let config = robot_config(&dir, "none", None);
+    let text = std::fs::read_to_string(&config).unwrap();
+    let text = common::dds::set_key(&text, "ros", "extrinsics", "\"tf_static\"");
+    std::fs::write(&config, text).unwrap();
+    let d = domain(8);
+    let peer = start_peer(&env, &dir, d, 60.0, &["--goal", "5,0", "--tf"]);
+    let convoi = start_convoi(&dir, &config, d, &[]);
+    let out = finish(peer, convoi, &dir, Duration::from_secs(90));
+    assert!(
+        out.convoi_log.contains("extrinsics from /tf_static"),
+        "the transform was not read\n{}",
+        out.logs
+    );
+    assert_eq!(out.report["reached_goal"], true, "{}", out.logs);
+}
+
+/// Without the transform on `/tf_static` the daemon does not guess: it stops
+/// after `tf_static_timeout_s`, naming the transform it waited for.
+#[test]
+fn a_missing_tf_static_transform_is_named_not_guessed() {
+    let _env = PeerEnv::get();
+    let dir = test_dir("tf-static-missing");
+    let config = robot_config(&dir, "none", None);
+    let text = std::fs::read_to_string(&config).unwrap();
+    let text = common::dds::set_key(&text, "ros", "extrinsics", "\"tf_static\"");
+    let text = common::dds::set_key(&text, "ros", "tf_static_timeout_s", "2.0");
+    std::fs::write(&config, text).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_convoi"))
+        .args(["run", "--config"])
+        .arg(&config)
+        .env("ROS_DOMAIN_ID", domain(9).to_string())
+        .env_remove("OPENAI_API_KEY")
+        .output()
+        .expect("run convoi run");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("base_link → laser"), "{stderr}");
+    assert!(stderr.contains("within 2 s"), "{stderr}");
+}

@@ -181,7 +181,13 @@ fn extrinsics_from_tf(node: &mut RosNode, platform: &mut PlatformConfig) -> Resu
                     .iter()
                     .filter(|t| t.header.frame_id == ros.base_frame)
                 {
-                    let (pose, z, roll, pitch) = convoi_ros::convert::transform_pose(t)?;
+                    let (pose, z, roll, pitch) = match convoi_ros::convert::transform_pose(t) {
+                        Ok(p) => p,
+                        Err(e) => {
+                            tracing::warn!(child = %t.child_frame_id, "/tf_static: transform skipped: {e}");
+                            continue;
+                        }
+                    };
                     if t.child_frame_id == ros.lidar_frame {
                         platform.lidar.x = pose.x;
                         platform.lidar.y = pose.y;
