@@ -306,6 +306,28 @@ fn camera_and_vlm(name: &str, index: u16, transport: &str) {
          name = \"local test\"\nbase_url = \"{url}/v1\"\nmodel = \"gpt-4o\"\napi_key_env = \"{KEY_VAR}\"\n"
     );
     let config = robot_config(&dir, transport, Some(&vlm));
+    // CLIP on ONNX Runtime with the tiny generated models (a stand-in for
+    // ViT-B/32, which cannot be downloaded here): CoNVOI needs the context.
+    let models = std::env::var("CONVOI_CLIP_TEST_MODELS")
+        .expect("CONVOI_CLIP_TEST_MODELS is not set: run scripts/test-all");
+    assert!(
+        std::env::var_os("ORT_DYLIB_PATH").is_some(),
+        "ORT_DYLIB_PATH is not set: run scripts/test-all"
+    );
+    let text = std::fs::read_to_string(&config).unwrap();
+    let text = common::dds::set_key(
+        &text,
+        "clip",
+        "vision_model",
+        &format!("{:?}", format!("{models}/vision.onnx")),
+    );
+    let text = common::dds::set_key(
+        &text,
+        "clip",
+        "text_model",
+        &format!("{:?}", format!("{models}/text.onnx")),
+    );
+    std::fs::write(&config, text).unwrap();
     let d = domain(index);
     let convoi = start_convoi(&dir, &config, d, &[(KEY_VAR, KEY)]);
     let peer = start_peer(
@@ -378,6 +400,20 @@ fn camera_and_vlm(name: &str, index: u16, transport: &str) {
     let context: Value = serde_json::from_str(r["last_context"].as_str().unwrap_or(""))
         .unwrap_or_else(|e| panic!("the context is not JSON: {e}\n{ctx}"));
     assert!(context["context"].is_string(), "{ctx}");
+    // CLIP's probabilities over the catalogue's five contexts.
+    let p = context["probabilities"]
+        .as_object()
+        .unwrap_or_else(|| panic!("no probabilities in the context\n{ctx}"));
+    assert_eq!(p.len(), 5, "{context}");
+    let sum: f64 = p.values().filter_map(Value::as_f64).sum();
+    assert!(
+        (sum - 1.0).abs() < 1e-3,
+        "probabilities sum to {sum}: {context}"
+    );
+    assert!(
+        p.contains_key(context["context"].as_str().unwrap_or("")),
+        "{context}"
+    );
     let status: Value = serde_json::from_str(r["last_status"].as_str().unwrap_or(""))
         .unwrap_or_else(|e| panic!("the status is not JSON: {e}\n{ctx}"));
     assert_eq!(status["mode"], "convoi", "{ctx}");
@@ -448,4 +484,83 @@ fn a_missing_tf_static_transform_is_named_not_guessed() {
     assert_eq!(out.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("base_link → laser"), "{stderr}");
     assert!(stderr.contains("within 2 s"), "{stderr}");
+}
+
+/// Scans in a frame other than `ros.lidar_frame` are dropped, not guessed
+/// at: the robot never moves, the log says why once, and the status counts
+/// every dropped scan.
+#[test]
+fn scans_in_an_unexpected_frame_are_dropped_and_logged_once() {
+    let env = PeerEnv::get();
+    let dir = test_dir("wrong-frame");
+    let config = robot_config(&dir, "none", None);
+    let d = domain(10);
+    let convoi = start_convoi(&dir, &config, d, &[]);
+    let peer = start_peer(
+        &env,
+        &dir,
+        d,
+        8.0,
+        &["--goal", "5,0", "--scan-frame", "base_scan"],
+    );
+    let out = finish(peer, convoi, &dir, Duration::from_secs(40));
+    let r = &out.report;
+    let ctx = out.context();
+    assert!(r["scans_published"].as_u64().unwrap_or(0) > 50, "{ctx}");
+    let moving = r["twists"]
+        .as_array()
+        .map(|t| {
+            t.iter()
+                .filter(|x| x[1].as_f64().unwrap_or(0.0) != 0.0)
+                .count()
+        })
+        .unwrap_or(0);
+    assert_eq!(
+        moving, 0,
+        "the robot moved on scans in the wrong frame\n{ctx}"
+    );
+    let why = "dropped: header.frame_id = \"base_scan\", expected \"laser\"";
+    assert_eq!(
+        out.convoi_log.matches(why).count(),
+        1,
+        "expected one log line {why:?}\n{ctx}"
+    );
+    let status: Value = serde_json::from_str(r["last_status"].as_str().unwrap_or("{}"))
+        .unwrap_or_else(|e| panic!("status is JSON: {e}\n{ctx}"));
+    assert!(
+        status["received"]["dropped"].as_u64().unwrap_or(0) > 20,
+        "dropped scans not counted: {status}"
+    );
+    assert_eq!(status["state"], "stopped: no recent scan", "{status}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A VLM and a camera without CLIP: CoNVOI cannot choose the behaviour
+/// prompt, so the daemon runs plain DWA and says why, at start and on the
+/// status topic.
+#[test]
+fn without_clip_it_runs_plain_dwa_and_says_why() {
+    let env = PeerEnv::get();
+    let dir = test_dir("no-clip");
+    let vlm = format!(
+        "[vlm]\ntimeout_s = 5.0\n\n[[vlm.provider]]\nbase_url = \"http://127.0.0.1:9/v1\"\n\
+         model = \"gpt-4o\"\napi_key_env = \"{KEY_VAR}\"\n"
+    );
+    let config = robot_config(&dir, "raw", Some(&vlm));
+    let d = domain(11);
+    let convoi = start_convoi(&dir, &config, d, &[(KEY_VAR, KEY)]);
+    let peer = start_peer(&env, &dir, d, 6.0, &["--goal", "5,0", "--image", "raw"]);
+    let out = finish(peer, convoi, &dir, Duration::from_secs(40));
+    let ctx = out.context();
+    assert!(out.convoi_log.contains("mode dwa"), "{ctx}");
+    let status: Value = serde_json::from_str(out.report["last_status"].as_str().unwrap_or("{}"))
+        .unwrap_or_else(|e| panic!("status is JSON: {e}\n{ctx}"));
+    assert_eq!(status["mode"], "dwa", "{status}");
+    assert!(
+        status["notes"].as_array().is_some_and(|n| n
+            .iter()
+            .any(|x| x.as_str().is_some_and(|t| t.contains("no [clip] model")))),
+        "{status}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -161,8 +161,8 @@ pub struct RealtimeSection {
     pub cpus: Vec<usize>,
     /// Refuse to start when SCHED_FIFO or the memory lock is not granted.
     pub required: bool,
-    /// `WATCHDOG=1` to systemd every this many control periods at most; the
-    /// watchdog interval itself comes from systemd (`WATCHDOG_USEC`).
+    /// Seconds between status messages (the status topic and systemd's
+    /// `STATUS=`). The watchdog's interval comes from systemd (`WATCHDOG_USEC`).
     pub status_interval_s: f64,
 }
 

@@ -7,10 +7,9 @@
 use crate::config_file;
 use anyhow::{Context, Result, anyhow};
 use convoi_core::config::{Extrinsics, ImageTransport, PlatformConfig, RosSection};
-use convoi_daemon::pipeline::clip_perception::{ClipPerception, NoPerception};
+use convoi_daemon::pipeline::clip_perception::ClipPerception;
 use convoi_daemon::pipeline::control::ControlLoop;
 use convoi_daemon::pipeline::mailbox::mailbox;
-use convoi_daemon::pipeline::perception::Perception;
 use convoi_daemon::pipeline::realtime::{ControlThread, RealtimeOptions, StepOutput};
 use convoi_daemon::pipeline::reference_task::{ReferenceTask, TaskOptions};
 use convoi_daemon::pipeline::rt_sys;
@@ -255,27 +254,25 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
         extrinsics_from_tf(&mut node, &mut platform)?;
     }
 
-    // Perception: CLIP when configured and loadable.
+    // Perception: CLIP when configured and loadable. CoNVOI needs it (the
+    // context picks the behaviour prompt, the paved check guards
+    // extrapolation); without it the daemon runs plain DWA.
     let camera = platform.ros.image_transport != ImageTransport::None;
-    let perception: Box<dyn Perception + Send> = match ClipPerception::load(
-        &platform.clip,
-        &base,
-        &catalogue,
-    ) {
+    let clip = match ClipPerception::load(&platform.clip, &base, &catalogue) {
         Ok(Some(clip)) => {
             notes.push(format!("context detection: CLIP ({})", clip.models()));
-            Box::new(clip)
+            Some(clip)
         }
         Ok(None) => {
-            notes.push("context detection off: no [clip] model (queries use the generic prompt; extrapolation is not trusted)".into());
-            Box::new(NoPerception)
+            notes.push("no [clip] model is configured (CoNVOI needs CLIP for the context)".into());
+            None
         }
         Err(e) => {
-            notes.push(format!("context detection off: [clip] cannot be used: {e}"));
-            Box::new(NoPerception)
+            notes.push(format!("[clip] cannot be used: {e}"));
+            None
         }
     };
-    let mode = if vlm.is_some() && camera {
+    let mode = if vlm.is_some() && camera && clip.is_some() {
         "convoi"
     } else {
         "dwa"
@@ -370,8 +367,8 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
     };
 
     let reference_stats = Arc::new(ReferenceStats::default());
-    let reference = match (vlm, camera) {
-        (Some(client), true) => {
+    let reference = match (vlm, clip) {
+        (Some(client), Some(clip)) if camera => {
             let live = LiveVlm::on_runtime(client, runtime.clone());
             tracing::info!("VLM: {}", live.describe());
             let task = ReferenceTask::new(
@@ -390,7 +387,7 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
                     + 5.0;
             Some(ReferenceLoop::start(
                 task,
-                perception,
+                Box::new(clip),
                 live,
                 catalogue.clone(),
                 ReferenceLoopConfig {

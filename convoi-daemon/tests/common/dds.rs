@@ -55,12 +55,12 @@ impl PeerEnv {
     }
 }
 
-/// The DDS domain of test `index` (0..10) of a test file: 150 and up (below
-/// 150 is `run_sim_serve`'s), a block of 10 chosen by the pid so that two
+/// The DDS domain of test `index` (0..20) of a test file: 150 and up (below
+/// 150 is `run_sim_serve`'s), a block of 20 chosen by the pid so that two
 /// runs of the same file at once rarely meet. Always ≤ 229.
 pub fn domain(index: u16) -> u16 {
-    assert!(index < 10, "domain index {index} is not below 10");
-    150 + (std::process::id() % 8) as u16 * 10 + index
+    assert!(index < 20, "domain index {index} is not below 20");
+    150 + (std::process::id() % 4) as u16 * 20 + index
 }
 
 /// A fresh, empty temp dir for test `name`.
