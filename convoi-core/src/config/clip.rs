@@ -2,9 +2,9 @@
 //! (section IV-A) and checks image patches for pavement (section IV-E).
 //!
 //! No model configured is valid: the simulator then uses its ground truth and
-//! a robot runs with an unknown context (queries use the generic prompt, the
-//! paved check refuses every extrapolation). Relative paths are relative to
-//! the platform file.
+//! `convoi run` drives as plain DWA (without the context there is no
+//! behaviour prompt and no paved check). Relative paths are relative to the
+//! platform file.
 
 use serde::{Deserialize, Serialize};
 
