@@ -291,3 +291,63 @@ fn clip_section_layouts_and_problems() {
         "{err}"
     );
 }
+
+#[test]
+fn ros_and_realtime_defaults_follow_the_ros_conventions() {
+    let c = parse_platform("").unwrap();
+    assert_eq!(c.ros.scan_topic, "scan");
+    assert_eq!(c.ros.goal_topic, "goal_pose");
+    assert_eq!(c.ros.cmd_vel_topic, "cmd_vel");
+    assert_eq!(c.ros.cmd_vel_type, CmdVelType::Twist);
+    assert_eq!(c.ros.image_transport, ImageTransport::Raw);
+    assert_eq!(
+        c.ros.compressed_image_topic(),
+        "camera/image_raw/compressed"
+    );
+    assert_eq!(c.ros.extrinsics, Extrinsics::Config);
+    assert!(c.ros.interfaces.is_empty());
+    assert_eq!(c.realtime.priority, 80);
+    let c = parse_platform(
+        "[ros]\ninterfaces = [\"127.0.0.1\", \"::1\"]\ncmd_vel_type = \"twist_stamped\"\nimage_transport = \"compressed\"\n",
+    )
+    .unwrap();
+    assert_eq!(c.ros.interface_addrs().unwrap().len(), 2);
+    assert_eq!(c.ros.cmd_vel_type, CmdVelType::TwistStamped);
+}
+
+#[test]
+fn ros_and_realtime_problems_name_key_and_value() {
+    let err = parse_platform(
+        "[ros]\ndomain_id = 300\nnamespace = \"robot1\"\nnode_name = \"my-node\"\n\
+         interfaces = [\"eth0\"]\nscan_topic = \"2scan\"\nodom_topic = \"a//b\"\n\
+         base_frame = \"odom\"\nimage_max_age_s = 0.0\n\
+         [realtime]\npriority = 120\n",
+    )
+    .unwrap_err();
+    let text = err.to_string();
+    for want in [
+        "ros.domain_id: 300 is out of range: allowed 0 to 232",
+        "ros.namespace: must start with `/`",
+        "ros.node_name: \"my-node\" is not a ROS node name",
+        "ros.interfaces[0]: \"eth0\" is not an IP address",
+        "ros.scan_topic: \"2scan\" is not a ROS topic name",
+        "ros.odom_topic: \"a//b\" is not a ROS topic name",
+        "ros.base_frame: must differ from ros.odom_frame",
+        "ros.image_max_age_s: 0 is out of range",
+        "realtime.priority: 120 is out of range: allowed 0 to 99",
+    ] {
+        assert!(text.contains(want), "{want:?} missing from:\n{text}");
+    }
+    // A type error in [ros] names its key and line, and does not hide [realtime].
+    let err = parse_platform("[ros]\ncmd_vel_type = \"twist3d\"\n[realtime]\ncpus = [100000]\n")
+        .unwrap_err();
+    let text = err.to_string();
+    assert!(
+        text.contains("ros.cmd_vel_type: unknown variant `twist3d`, expected `twist` or `twist_stamped` (line 2)"),
+        "{text}"
+    );
+    assert!(
+        text.contains("realtime.cpus[0]: 100000 is out of range"),
+        "{text}"
+    );
+}
