@@ -556,6 +556,12 @@ fn without_clip_it_runs_plain_dwa_and_says_why() {
     let status: Value = serde_json::from_str(out.report["last_status"].as_str().unwrap_or("{}"))
         .unwrap_or_else(|e| panic!("status is JSON: {e}\n{ctx}"));
     assert_eq!(status["mode"], "dwa", "{status}");
+    // Plain DWA does not subscribe the camera (nor decode its frames).
+    assert!(
+        out.report["images_published"].as_u64().unwrap_or(0) >= 5,
+        "{ctx}"
+    );
+    assert_eq!(status["received"]["images"], 0, "{status}");
     assert!(
         status["notes"].as_array().is_some_and(|n| n
             .iter()

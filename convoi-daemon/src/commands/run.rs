@@ -281,9 +281,14 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
 
     let slots = Arc::new(InputSlots::default());
     let counters = Arc::new(InputCounters::default());
+    // Plain DWA uses no camera: its images are not subscribed (nor decoded).
+    let mut inputs = platform.ros.clone();
+    if mode != "convoi" {
+        inputs.image_transport = ImageTransport::None;
+    }
     subscribe_inputs(
         &mut node,
-        &platform.ros,
+        &inputs,
         slots.clone(),
         counters.clone(),
         runtime.handle(),
