@@ -42,6 +42,8 @@ pub enum Command {
     Sim(crate::commands::sim::SimArgs),
     /// CLIP by hand: `convoi clip tokenize TEXT`, `convoi clip preprocess IMAGE --npy OUT`.
     Clip(crate::commands::clip::ClipArgs),
+    /// MCAP recordings: `convoi bag info FILE` (topics, types, counts, duration, decisions).
+    Bag(crate::commands::bag::BagArgs),
     /// Model downloads: `convoi models fetch [NAME...]` (resumes, verifies size and sha256), `convoi models list`.
     Models(crate::commands::models::ModelsArgs),
 }
@@ -66,6 +68,7 @@ fn main() -> std::process::ExitCode {
         Command::Sim(args) => report(commands::sim::run(&args)),
         Command::Clip(args) => report(commands::clip::run(&args)),
         Command::Models(args) => report(commands::models::run(&args)),
+        Command::Bag(args) => report(commands::bag::run(&args)),
     }
 }
 

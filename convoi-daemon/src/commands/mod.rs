@@ -1,6 +1,7 @@
 //! The subcommands: one file per command, each owning its arguments;
 //! `main.rs` parses and dispatches.
 
+pub mod bag;
 pub mod check_config;
 pub mod clip;
 pub mod compare_paths;

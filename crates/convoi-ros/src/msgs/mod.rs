@@ -29,6 +29,9 @@ pub trait RosMessage: serde::Serialize + serde::de::DeserializeOwned + 'static {
     const PACKAGE: &'static str;
     /// The type, e.g. `LaserScan`.
     const NAME: &'static str;
+    /// Its `.msg` definition (the fields in the IDL's order; nested types
+    /// of other packages written `package/Type`, of its own package `Type`).
+    const DEFINITION: &'static str;
 
     /// `sensor_msgs/msg/LaserScan`: the name `ros2 bag` and MCAP schemas use.
     fn type_name() -> String {
@@ -42,35 +45,52 @@ pub trait RosMessage: serde::Serialize + serde::de::DeserializeOwned + 'static {
 }
 
 macro_rules! ros_message {
-    ($($ty:ty => $pkg:literal / $name:literal),* $(,)?) => {
+    ($($ty:ty => $pkg:literal / $name:literal : $def:literal),* $(,)?) => {
         $(impl RosMessage for $ty {
             const PACKAGE: &'static str = $pkg;
             const NAME: &'static str = $name;
+            const DEFINITION: &'static str = $def;
         })*
+
+        /// The `.msg` definition of `package/msg/Name` or `package/Name`, for
+        /// every type here.
+        pub fn definition(type_name: &str) -> Option<&'static str> {
+            let (pkg, name) = type_name.split_once('/')?;
+            let name = name.strip_prefix("msg/").unwrap_or(name);
+            match (pkg, name) {
+                $(($pkg, $name) => Some($def),)*
+                _ => None,
+            }
+        }
+
+        /// `package/msg/Name` of every type here.
+        pub fn type_names() -> Vec<String> {
+            vec![$(<$ty as RosMessage>::type_name()),*]
+        }
     };
 }
 
 ros_message!(
-    Time => "builtin_interfaces" / "Time",
-    Header => "std_msgs" / "Header",
-    StringMsg => "std_msgs" / "String",
-    Vector3 => "geometry_msgs" / "Vector3",
-    Point => "geometry_msgs" / "Point",
-    Quaternion => "geometry_msgs" / "Quaternion",
-    Pose => "geometry_msgs" / "Pose",
-    PoseStamped => "geometry_msgs" / "PoseStamped",
-    PoseWithCovariance => "geometry_msgs" / "PoseWithCovariance",
-    Twist => "geometry_msgs" / "Twist",
-    TwistStamped => "geometry_msgs" / "TwistStamped",
-    TwistWithCovariance => "geometry_msgs" / "TwistWithCovariance",
-    Transform => "geometry_msgs" / "Transform",
-    TransformStamped => "geometry_msgs" / "TransformStamped",
-    LaserScan => "sensor_msgs" / "LaserScan",
-    Image => "sensor_msgs" / "Image",
-    CompressedImage => "sensor_msgs" / "CompressedImage",
-    RegionOfInterest => "sensor_msgs" / "RegionOfInterest",
-    CameraInfo => "sensor_msgs" / "CameraInfo",
-    Odometry => "nav_msgs" / "Odometry",
-    Path => "nav_msgs" / "Path",
-    TfMessage => "tf2_msgs" / "TFMessage",
+    Time => "builtin_interfaces" / "Time" : "int32 sec\nuint32 nanosec",
+    Header => "std_msgs" / "Header" : "builtin_interfaces/Time stamp\nstring frame_id",
+    StringMsg => "std_msgs" / "String" : "string data",
+    Vector3 => "geometry_msgs" / "Vector3" : "float64 x\nfloat64 y\nfloat64 z",
+    Point => "geometry_msgs" / "Point" : "float64 x\nfloat64 y\nfloat64 z",
+    Quaternion => "geometry_msgs" / "Quaternion" : "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1",
+    Pose => "geometry_msgs" / "Pose" : "Point position\nQuaternion orientation",
+    PoseStamped => "geometry_msgs" / "PoseStamped" : "std_msgs/Header header\nPose pose",
+    PoseWithCovariance => "geometry_msgs" / "PoseWithCovariance" : "Pose pose\nfloat64[36] covariance",
+    Twist => "geometry_msgs" / "Twist" : "Vector3 linear\nVector3 angular",
+    TwistStamped => "geometry_msgs" / "TwistStamped" : "std_msgs/Header header\nTwist twist",
+    TwistWithCovariance => "geometry_msgs" / "TwistWithCovariance" : "Twist twist\nfloat64[36] covariance",
+    Transform => "geometry_msgs" / "Transform" : "Vector3 translation\nQuaternion rotation",
+    TransformStamped => "geometry_msgs" / "TransformStamped" : "std_msgs/Header header\nstring child_frame_id\nTransform transform",
+    LaserScan => "sensor_msgs" / "LaserScan" : "std_msgs/Header header\nfloat32 angle_min\nfloat32 angle_max\nfloat32 angle_increment\nfloat32 time_increment\nfloat32 scan_time\nfloat32 range_min\nfloat32 range_max\nfloat32[] ranges\nfloat32[] intensities",
+    Image => "sensor_msgs" / "Image" : "std_msgs/Header header\nuint32 height\nuint32 width\nstring encoding\nuint8 is_bigendian\nuint32 step\nuint8[] data",
+    CompressedImage => "sensor_msgs" / "CompressedImage" : "std_msgs/Header header\nstring format\nuint8[] data",
+    RegionOfInterest => "sensor_msgs" / "RegionOfInterest" : "uint32 x_offset\nuint32 y_offset\nuint32 height\nuint32 width\nbool do_rectify",
+    CameraInfo => "sensor_msgs" / "CameraInfo" : "std_msgs/Header header\nuint32 height\nuint32 width\nstring distortion_model\nfloat64[] d\nfloat64[9] k\nfloat64[9] r\nfloat64[12] p\nuint32 binning_x\nuint32 binning_y\nRegionOfInterest roi",
+    Odometry => "nav_msgs" / "Odometry" : "std_msgs/Header header\nstring child_frame_id\ngeometry_msgs/PoseWithCovariance pose\ngeometry_msgs/TwistWithCovariance twist",
+    Path => "nav_msgs" / "Path" : "std_msgs/Header header\ngeometry_msgs/PoseStamped[] poses",
+    TfMessage => "tf2_msgs" / "TFMessage" : "geometry_msgs/TransformStamped[] transforms",
 );

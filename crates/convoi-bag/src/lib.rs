@@ -1,0 +1,19 @@
+//! # convoi-bag
+//!
+//! MCAP for convoi: ROS 2 messages as `cdr` with `ros2msg` schemas (the
+//! `ros2` profile, as rosbag2's MCAP plugin writes it: [`schema`], [`qos`]),
+//! decisions as JSON; a [`writer`] that closes a chunk at least once a
+//! flush interval, and a [`reader`] for convoi's files and other people's
+//! that reads a cut file up to its last complete chunk.
+
+pub mod error;
+pub mod qos;
+pub mod reader;
+pub mod recorder;
+pub mod schema;
+pub mod writer;
+
+pub use error::BagError;
+pub use reader::{Bag, BagMessage, TopicInfo};
+pub use recorder::{Recorder, RecorderHandle, RecorderStats};
+pub use writer::{BagOptions, BagWriter};
