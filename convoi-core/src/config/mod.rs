@@ -10,6 +10,7 @@ mod catalogue;
 mod clip;
 mod platform;
 mod platform_rules;
+mod record;
 mod ros;
 mod validate;
 
@@ -25,6 +26,7 @@ pub use platform::{
     VlmProviderEntry, VlmSection,
 };
 pub use platform_rules::validate_platform;
+pub use record::RecordSection;
 pub use ros::{CmdVelType, Extrinsics, ImageTransport, RealtimeSection, RosSection};
 pub use validate::Problem;
 
@@ -74,7 +76,7 @@ pub fn parse_platform(text: &str) -> Result<PlatformConfig, ConfigError> {
     }
     sections!(
         platform, robot, lidar, grid, planner, marking, reference, contexts, vlm, camera, clip,
-        ros, realtime
+        ros, realtime, record
     );
     platform_rules::explain_secret_keys(&mut problems);
     finish(cfg, problems, validate_platform)

@@ -40,6 +40,8 @@ pub struct PlatformConfig {
     pub ros: super::ros::RosSection,
     /// `[realtime]`: scheduling of the control thread on the robot.
     pub realtime: super::ros::RealtimeSection,
+    /// `[record]`: MCAP recording of `convoi run`.
+    pub record: super::record::RecordSection,
 }
 
 /// Indoors or outdoors: selects the paper's default number of marker rows.

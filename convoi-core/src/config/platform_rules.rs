@@ -187,6 +187,7 @@ pub fn validate_platform(c: &PlatformConfig) -> Vec<Problem> {
     super::clip::check_clip(&c.clip, &mut k);
     super::ros::check_ros(&c.ros, &mut k);
     super::ros::check_realtime(&c.realtime, &mut k);
+    super::record::check_record(&c.record, &mut k);
     k.problems
 }
 

@@ -7,6 +7,7 @@
 use anyhow::{Context, Result};
 use clap::Subcommand;
 use convoi_bag::Bag;
+use convoi_daemon::robot::reference_loop::DECISIONS_TOPIC;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -35,9 +36,6 @@ pub struct BagInfoArgs {
     #[arg(long)]
     pub json: bool,
 }
-
-/// The topic convoi records its decision stream on.
-pub const DECISIONS_TOPIC: &str = "/convoi/decisions";
 
 /// Runs `convoi bag …`.
 pub fn run(args: &BagArgs) -> Result<ExitCode> {

@@ -41,6 +41,10 @@ pub struct RunArgs {
     /// Stop by itself after this many seconds (for measurements and tests).
     #[arg(long)]
     pub exit_after: Option<f64>,
+    /// Record every input, output and decision as MCAP into this directory
+    /// (overrides `[record] directory`).
+    #[arg(long)]
+    pub record: Option<PathBuf>,
     /// At exit, write the timing figures (control period error, step time,
     /// scan → cmd_vel latency, missed periods) as JSON to this file.
     #[arg(long)]
@@ -212,6 +216,25 @@ fn extrinsics_from_tf(node: &mut RosNode, platform: &mut PlatformConfig) -> Resu
     Ok(())
 }
 
+/// Opens `dir/convoi-<unix seconds>.mcap` and starts its recorder thread.
+fn start_recorder(
+    dir: &Path,
+    section: &convoi_core::config::RecordSection,
+) -> Result<convoi_bag::Recorder> {
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("cannot create the recording directory {}", dir.display()))?;
+    let path = dir.join(format!("convoi-{}.mcap", ros_now().0 / 1_000_000_000));
+    let writer = convoi_bag::BagWriter::create(
+        &path,
+        convoi_bag::BagOptions {
+            flush_interval: Duration::from_secs_f64(section.flush_interval_s),
+            ..convoi_bag::BagOptions::default()
+        },
+    )?;
+    tracing::info!("recording to {}", path.display());
+    Ok(convoi_bag::Recorder::start(writer, section.queue)?)
+}
+
 fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
     let Configured {
         mut platform,
@@ -281,6 +304,16 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
 
     let slots = Arc::new(InputSlots::default());
     let counters = Arc::new(InputCounters::default());
+    // Recording: every input as received, every output, every decision.
+    let record_dir = args.record.clone().or_else(|| {
+        (!platform.record.directory.is_empty()).then(|| PathBuf::from(&platform.record.directory))
+    });
+    let recorder = match &record_dir {
+        Some(dir) => Some(start_recorder(dir, &platform.record)?),
+        None => None,
+    };
+    let handle = recorder.as_ref().and_then(|r| r.handle());
+
     // Plain DWA uses no camera: its images are not subscribed (nor decoded).
     let mut inputs = platform.ros.clone();
     if mode != "convoi" {
@@ -292,8 +325,14 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
         slots.clone(),
         counters.clone(),
         runtime.handle(),
+        handle.as_ref(),
+        platform.record.images,
     )?;
-    let outputs = Arc::new(Outputs::advertise(&mut node, &platform.ros)?);
+    let outputs = Arc::new(Outputs::advertise(
+        &mut node,
+        &platform.ros,
+        handle.clone(),
+    )?);
 
     let (mut writer, reader) = mailbox(StepOutput::default());
     let cmd_stats = Arc::new(CmdVelStats::default());
@@ -303,6 +342,7 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
         &platform.ros,
         reader,
         cmd_stats.clone(),
+        handle.clone(),
         move || {
             tracing::info!("first scan planned on: ready");
             if let Err(e) = ready.send("READY=1") {
@@ -404,6 +444,7 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
                 outputs.clone(),
                 reference_stats.clone(),
                 ros_now,
+                handle.clone(),
             )?)
         }
         _ => None,
@@ -441,7 +482,7 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
                         reference: reference.is_some().then_some(reference_stats.as_ref()),
                     }, ros_now());
                     let _ = notifier.send(&format!("STATUS={}", status_line(&json)));
-                    outputs.status(json.to_string());
+                    outputs.status(ros_now(), json.to_string());
                     if exit_after.is_some_and(|d| started.elapsed() >= d) {
                         return Ok("--exit-after");
                     }
@@ -460,6 +501,18 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
     cmd_vel.stop();
     if let Some(w) = watchdog {
         let _ = w.join();
+    }
+    if let Some(r) = recorder {
+        let stats = r.stats();
+        match r.finish() {
+            Ok(path) => tracing::info!(
+                written = stats.written.load(Ordering::Relaxed),
+                dropped = stats.dropped.load(Ordering::Relaxed),
+                "recording finished: {}",
+                path.display()
+            ),
+            Err(e) => tracing::error!("recording: {e}"),
+        }
     }
     if let Some(path) = &args.stats_out {
         let json = serde_json::json!({

@@ -6,6 +6,7 @@
 
 use super::log_once::LogOnce;
 use crate::pipeline::slots::InputSlots;
+use convoi_bag::RecorderHandle;
 use convoi_core::config::{ImageTransport, RosSection};
 use convoi_ros::convert;
 use convoi_ros::msgs::{self, RosMessage};
@@ -30,76 +31,127 @@ pub struct InputCounters {
     pub dropped: AtomicU64,
 }
 
-/// Subscribes the inputs `[ros]` names and feeds `slots` from tasks on `rt`.
+/// Where an input is recorded.
+#[derive(Clone)]
+struct Recording {
+    handle: RecorderHandle,
+    topic: String,
+    qos: Qos,
+}
+
+/// Subscribes the inputs `[ros]` names and feeds `slots` from tasks on `rt`;
+/// with `recorder`, every message is also recorded as received.
 pub fn subscribe_inputs(
     node: &mut RosNode,
     ros: &RosSection,
     slots: Arc<InputSlots>,
     counters: Arc<InputCounters>,
     rt: &Handle,
+    recorder: Option<&RecorderHandle>,
+    record_images: bool,
 ) -> Result<(), NodeError> {
+    let rec = |node: &RosNode, topic: &str| {
+        recorder.map(|h| Recording {
+            handle: h.clone(),
+            topic: node.resolve(topic),
+            qos: Qos::SensorData,
+        })
+    };
     let scan = node.subscribe::<msgs::LaserScan>(&ros.scan_topic, Qos::SensorData)?;
     let frame = ros.lidar_frame.clone();
-    pump(rt, scan, "scan", counters.clone(), {
-        let (slots, counters) = (slots.clone(), counters.clone());
-        move |msg| {
-            let (stamp, scan) = convert::scan_from_msg(msg, &frame).map_err(|e| e.to_string())?;
-            slots.put_scan(stamp, scan);
-            counters.scans.fetch_add(1, Ordering::Relaxed);
-            Ok(())
-        }
-    });
+    pump(
+        rt,
+        scan,
+        "scan",
+        counters.clone(),
+        rec(node, &ros.scan_topic),
+        {
+            let (slots, counters) = (slots.clone(), counters.clone());
+            move |msg| {
+                let (stamp, scan) =
+                    convert::scan_from_msg(msg, &frame).map_err(|e| e.to_string())?;
+                slots.put_scan(stamp, scan);
+                counters.scans.fetch_add(1, Ordering::Relaxed);
+                Ok(())
+            }
+        },
+    );
 
     let odom = node.subscribe::<msgs::Odometry>(&ros.odom_topic, Qos::SensorData)?;
     let (odom_frame, base_frame) = (ros.odom_frame.clone(), ros.base_frame.clone());
-    pump(rt, odom, "odom", counters.clone(), {
-        let (slots, counters) = (slots.clone(), counters.clone());
-        move |msg| {
-            let (stamp, odom) = convert::odometry_from_msg(&msg, &odom_frame, &base_frame)
-                .map_err(|e| e.to_string())?;
-            slots.put_odom(stamp, odom);
-            counters.odoms.fetch_add(1, Ordering::Relaxed);
-            Ok(())
-        }
-    });
+    pump(
+        rt,
+        odom,
+        "odom",
+        counters.clone(),
+        rec(node, &ros.odom_topic),
+        {
+            let (slots, counters) = (slots.clone(), counters.clone());
+            move |msg| {
+                let (stamp, odom) = convert::odometry_from_msg(&msg, &odom_frame, &base_frame)
+                    .map_err(|e| e.to_string())?;
+                slots.put_odom(stamp, odom);
+                counters.odoms.fetch_add(1, Ordering::Relaxed);
+                Ok(())
+            }
+        },
+    );
 
     // Goals: RViz and Foxglove publish reliable (Foxglove also transient-local);
     // a best-effort reader matches both.
     let goal = node.subscribe::<msgs::PoseStamped>(&ros.goal_topic, Qos::SensorData)?;
     let (odom_frame, base_frame) = (ros.odom_frame.clone(), ros.base_frame.clone());
-    pump(rt, goal, "goal", counters.clone(), {
-        let (slots, counters) = (slots.clone(), counters.clone());
-        move |msg| {
-            let robot = slots.odom.load().as_deref().map(|o| o.value.pose);
-            let (stamp, goal) = convert::goal_from_msg(&msg, &odom_frame, &base_frame, robot)
-                .map_err(|e| e.to_string())?;
-            let changed = slots.goal.load().as_deref().map(|g| g.value) != Some(goal);
-            slots.put_goal(stamp, goal);
-            if changed {
-                tracing::info!(x = goal.0, y = goal.1, frame = %odom_frame, "new goal");
+    pump(
+        rt,
+        goal,
+        "goal",
+        counters.clone(),
+        rec(node, &ros.goal_topic),
+        {
+            let (slots, counters) = (slots.clone(), counters.clone());
+            move |msg| {
+                let robot = slots.odom.load().as_deref().map(|o| o.value.pose);
+                let (stamp, goal) = convert::goal_from_msg(&msg, &odom_frame, &base_frame, robot)
+                    .map_err(|e| e.to_string())?;
+                let changed = slots.goal.load().as_deref().map(|g| g.value) != Some(goal);
+                slots.put_goal(stamp, goal);
+                if changed {
+                    tracing::info!(x = goal.0, y = goal.1, frame = %odom_frame, "new goal");
+                }
+                counters.goals.fetch_add(1, Ordering::Relaxed);
+                Ok(())
             }
-            counters.goals.fetch_add(1, Ordering::Relaxed);
-            Ok(())
-        }
-    });
+        },
+    );
 
     let camera_frame = ros.camera_frame.clone();
     match ros.image_transport {
         ImageTransport::None => {}
         ImageTransport::Raw => {
             let sub = node.subscribe::<msgs::Image>(&ros.image_topic, Qos::SensorData)?;
-            pump(rt, sub, "image", counters.clone(), {
-                let (slots, counters) = (slots.clone(), counters.clone());
-                move |msg| {
-                    convert::expect_frame("header.frame_id", &msg.header.frame_id, &camera_frame)
+            pump(
+                rt,
+                sub,
+                "image",
+                counters.clone(),
+                rec(node, &ros.image_topic).filter(|_| record_images),
+                {
+                    let (slots, counters) = (slots.clone(), counters.clone());
+                    move |msg| {
+                        convert::expect_frame(
+                            "header.frame_id",
+                            &msg.header.frame_id,
+                            &camera_frame,
+                        )
                         .map_err(|e| e.to_string())?;
-                    let stamp = convert::stamp(&msg.header).map_err(|e| e.to_string())?;
-                    let image = convert::image_from_msg(&msg).map_err(|e| e.to_string())?;
-                    slots.put_image(stamp, image);
-                    counters.images.fetch_add(1, Ordering::Relaxed);
-                    Ok(())
-                }
-            });
+                        let stamp = convert::stamp(&msg.header).map_err(|e| e.to_string())?;
+                        let image = convert::image_from_msg(&msg).map_err(|e| e.to_string())?;
+                        slots.put_image(stamp, image);
+                        counters.images.fetch_add(1, Ordering::Relaxed);
+                        Ok(())
+                    }
+                },
+            );
         }
         ImageTransport::Compressed => {
             let sub = node.subscribe::<msgs::CompressedImage>(
@@ -108,32 +160,44 @@ pub fn subscribe_inputs(
             )?;
             let busy = Arc::new(AtomicBool::new(false));
             let handle = rt.clone();
-            pump(rt, sub, "image", counters.clone(), {
-                let (slots, counters) = (slots.clone(), counters.clone());
-                move |msg| {
-                    convert::expect_frame("header.frame_id", &msg.header.frame_id, &camera_frame)
+            pump(
+                rt,
+                sub,
+                "image",
+                counters.clone(),
+                rec(node, &ros.compressed_image_topic()).filter(|_| record_images),
+                {
+                    let (slots, counters) = (slots.clone(), counters.clone());
+                    move |msg| {
+                        convert::expect_frame(
+                            "header.frame_id",
+                            &msg.header.frame_id,
+                            &camera_frame,
+                        )
                         .map_err(|e| e.to_string())?;
-                    let stamp = convert::stamp(&msg.header).map_err(|e| e.to_string())?;
-                    if busy.swap(true, Ordering::AcqRel) {
-                        return Err("the previous image is still being decoded".into());
-                    }
-                    let (slots, counters, busy) = (slots.clone(), counters.clone(), busy.clone());
-                    handle.spawn_blocking(move || {
-                        match convert::image_from_compressed(&msg) {
-                            Ok(image) => {
-                                slots.put_image(stamp, image);
-                                counters.images.fetch_add(1, Ordering::Relaxed);
-                            }
-                            Err(e) => {
-                                counters.dropped.fetch_add(1, Ordering::Relaxed);
-                                tracing::warn!(input = "image", "dropped: {e}");
-                            }
+                        let stamp = convert::stamp(&msg.header).map_err(|e| e.to_string())?;
+                        if busy.swap(true, Ordering::AcqRel) {
+                            return Err("the previous image is still being decoded".into());
                         }
-                        busy.store(false, Ordering::Release);
-                    });
-                    Ok(())
-                }
-            });
+                        let (slots, counters, busy) =
+                            (slots.clone(), counters.clone(), busy.clone());
+                        handle.spawn_blocking(move || {
+                            match convert::image_from_compressed(&msg) {
+                                Ok(image) => {
+                                    slots.put_image(stamp, image);
+                                    counters.images.fetch_add(1, Ordering::Relaxed);
+                                }
+                                Err(e) => {
+                                    counters.dropped.fetch_add(1, Ordering::Relaxed);
+                                    tracing::warn!(input = "image", "dropped: {e}");
+                                }
+                            }
+                            busy.store(false, Ordering::Release);
+                        });
+                        Ok(())
+                    }
+                },
+            );
         }
     }
     Ok(())
@@ -141,11 +205,12 @@ pub fn subscribe_inputs(
 
 /// Runs `handle` on every message of `sub` on a task of `rt`; its errors are
 /// logged once per kind and counted.
-fn pump<M: RosMessage + Send + Sync>(
+fn pump<M: RosMessage + Clone + Send + Sync>(
     rt: &Handle,
     sub: Subscription<M>,
     input: &'static str,
     counters: Arc<InputCounters>,
+    record: Option<Recording>,
     mut handle: impl FnMut(M) -> Result<(), String> + Send + 'static,
 ) {
     rt.spawn(async move {
@@ -154,7 +219,17 @@ fn pump<M: RosMessage + Send + Sync>(
         futures::pin_mut!(stream);
         while let Some(item) = stream.next().await {
             let result = match item {
-                Ok((msg, _info)) => handle(msg),
+                Ok((msg, info)) => {
+                    // As received (before any check): what the robot sent.
+                    if let Some(r) = &record {
+                        let log_time = super::ros_now().0.max(0) as u64;
+                        let sent = info
+                            .source_timestamp()
+                            .map_or(log_time, |t| t.to_nanos().max(0) as u64);
+                        r.handle.ros(&r.topic, r.qos, log_time, sent, msg.clone());
+                    }
+                    handle(msg)
+                }
                 Err(e) => Err(format!("{} does not decode: {e:?}", M::type_name())),
             };
             if let Err(e) = result {

@@ -7,6 +7,7 @@ use crate::pipeline::histogram::Histogram;
 use crate::pipeline::mailbox::MailboxReader;
 use crate::pipeline::realtime::StepOutput;
 use arc_swap::ArcSwapOption;
+use convoi_bag::RecorderHandle;
 use convoi_core::config::{CmdVelType, RosSection};
 use convoi_core::planner::Command;
 use convoi_core::time::Stamp;
@@ -37,6 +38,15 @@ enum CmdVel {
 }
 
 impl CmdVel {
+    fn record(&self, r: &RecorderHandle, topic: &str, qos: Qos, t: u64, stamp: Stamp, c: Command) {
+        match self {
+            CmdVel::Twist(_) => r.ros(topic, qos, t, t, convert::twist(c)),
+            CmdVel::Stamped(_, frame) => {
+                r.ros(topic, qos, t, t, convert::twist_stamped(stamp, frame, c))
+            }
+        }
+    }
+
     fn publish(&self, stamp: Stamp, c: Command) -> bool {
         match self {
             CmdVel::Twist(p) => p.publish(convert::twist(c)).is_ok(),
@@ -59,8 +69,10 @@ impl CmdVelThread {
         ros: &RosSection,
         mut mailbox: MailboxReader<StepOutput>,
         stats: Arc<CmdVelStats>,
+        recorder: Option<RecorderHandle>,
         on_first_plan: impl FnOnce() + Send + 'static,
     ) -> Result<(Self, std::thread::Thread), NodeError> {
+        let topic = node.resolve(&ros.cmd_vel_topic);
         let qos = Qos::Reliable {
             depth: 1,
             max_blocking: Duration::from_millis(ros.cmd_vel_max_blocking_ms),
@@ -86,6 +98,10 @@ impl CmdVelThread {
                     };
                     let ok = publisher.publish(out.stamp, out.output.command);
                     last_stamp = out.stamp;
+                    if let Some(r) = &recorder {
+                        let t = super::ros_now().0.max(0) as u64;
+                        publisher.record(r, &topic, qos, t, out.stamp, out.output.command);
+                    }
                     if ok {
                         stats.published.fetch_add(1, Ordering::Relaxed);
                     } else {
@@ -146,8 +162,17 @@ impl Drop for CmdVelThread {
     }
 }
 
+/// The QoS of the outputs: reliable, so that RViz's and Foxglove's default
+/// subscriptions match.
+const OUTPUT_QOS: Qos = Qos::Reliable {
+    depth: 1,
+    max_blocking: Duration::from_millis(5),
+};
+
 /// The publishers of what the pipeline decided, for people to watch.
 pub struct Outputs {
+    recorder: Option<RecorderHandle>,
+    topics: [String; 4],
     path: Publisher<msgs::Path>,
     marked: Publisher<msgs::CompressedImage>,
     context: Publisher<msgs::StringMsg>,
@@ -159,12 +184,20 @@ pub struct Outputs {
 impl Outputs {
     /// Advertises the path, marked image, context and status topics
     /// (reliable, so that RViz's and Foxglove's default subscriptions match).
-    pub fn advertise(node: &mut RosNode, ros: &RosSection) -> Result<Self, NodeError> {
-        let qos = Qos::Reliable {
-            depth: 1,
-            max_blocking: Duration::from_millis(5),
-        };
+    pub fn advertise(
+        node: &mut RosNode,
+        ros: &RosSection,
+        recorder: Option<RecorderHandle>,
+    ) -> Result<Self, NodeError> {
+        let qos = OUTPUT_QOS;
         Ok(Self {
+            recorder,
+            topics: [
+                node.resolve(&ros.path_topic),
+                node.resolve(&ros.marked_image_topic),
+                node.resolve(&ros.context_topic),
+                node.resolve(&ros.status_topic),
+            ],
             path: node.publisher(&ros.path_topic, qos)?,
             marked: node.publisher(&ros.marked_image_topic, qos)?,
             context: node.publisher(&ros.context_topic, qos)?,
@@ -174,27 +207,45 @@ impl Outputs {
         })
     }
 
+    /// Records `msg` on output `i` (as published).
+    fn record<M: msgs::RosMessage + Clone + Send>(&self, i: usize, stamp: Stamp, msg: &M) {
+        if let Some(r) = &self.recorder {
+            let t = super::ros_now().0.max(0) as u64;
+            r.ros(
+                &self.topics[i],
+                OUTPUT_QOS,
+                t,
+                stamp.0.max(0) as u64,
+                msg.clone(),
+            );
+        }
+    }
+
     /// The reference path (odom frame).
     pub fn path(&self, stamp: Stamp, points: &[(f64, f64)]) {
-        let _ = self
-            .path
-            .publish(convert::path_msg(stamp, &self.odom_frame, points));
+        let msg = convert::path_msg(stamp, &self.odom_frame, points);
+        self.record(0, stamp, &msg);
+        let _ = self.path.publish(msg);
     }
 
     /// The marked image of a query (JPEG).
     pub fn marked_image(&self, stamp: Stamp, jpeg: Vec<u8>) {
-        let _ = self
-            .marked
-            .publish(convert::compressed_jpeg(stamp, &self.camera_frame, jpeg));
+        let msg = convert::compressed_jpeg(stamp, &self.camera_frame, jpeg);
+        self.record(1, stamp, &msg);
+        let _ = self.marked.publish(msg);
     }
 
     /// The context as JSON.
-    pub fn context(&self, json: String) {
-        let _ = self.context.publish(convert::string_msg(json));
+    pub fn context(&self, stamp: Stamp, json: String) {
+        let msg = convert::string_msg(json);
+        self.record(2, stamp, &msg);
+        let _ = self.context.publish(msg);
     }
 
     /// The status as JSON.
-    pub fn status(&self, json: String) {
-        let _ = self.status.publish(convert::string_msg(json));
+    pub fn status(&self, stamp: Stamp, json: String) {
+        let msg = convert::string_msg(json);
+        self.record(3, stamp, &msg);
+        let _ = self.status.publish(msg);
     }
 }

@@ -19,6 +19,12 @@ use std::sync::mpsc::{Receiver, TryRecvError};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+/// The topic of the decision stream in recordings.
+pub const DECISIONS_TOPIC: &str = "/convoi/decisions";
+
+/// The JSON Schema of a decision record (see `pipeline::decisions`).
+pub const DECISION_SCHEMA: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"convoi decision","type":"object","required":["kind","t"],"properties":{"kind":{"enum":["context","query","answer","failure","extrapolated","extrapolation_refused"]},"t":{"type":"number","description":"pipeline clock, seconds"}}}"#;
+
 /// Counters of the reference loop (for the status topic).
 #[derive(Debug, Default)]
 pub struct ReferenceStats {
@@ -68,6 +74,7 @@ impl ReferenceLoop {
         outputs: Arc<Outputs>,
         stats: Arc<ReferenceStats>,
         clock: fn() -> Stamp,
+        recorder: Option<convoi_bag::RecorderHandle>,
     ) -> std::io::Result<Self> {
         let stop = Arc::new(AtomicBool::new(false));
         let flag = stop.clone();
@@ -137,8 +144,14 @@ impl ReferenceLoop {
                             }
                         }
                     }
-                    // Publish what the task decided since the last round.
+                    // Publish (and record) what the task decided since the last round.
                     for r in &task.records()[published..] {
+                        if let Some(rec) = &recorder
+                            && let Ok(json) = serde_json::to_string(r)
+                        {
+                            let t = now.0.max(0) as u64;
+                            rec.json(DECISIONS_TOPIC, "convoi.Decision", DECISION_SCHEMA, t, json);
+                        }
                         match r {
                             DecisionRecord::Context {
                                 name,
@@ -154,7 +167,7 @@ impl ReferenceLoop {
                                 })
                                 .to_string();
                                 stats.context.store(Some(Arc::new(json.clone())));
-                                outputs.context(json);
+                                outputs.context(now, json);
                             }
                             DecisionRecord::Failure { error, .. } => {
                                 tracing::warn!("reference path: {error}");

@@ -4,9 +4,9 @@
 
 use convoi_ros::node::Qos;
 
-/// rosbag2's spelling of an infinite duration (RMW_DURATION_INFINITE's
-/// compatibility form).
-const INFINITE: &str = "\n    sec: 2147483647\n    nsec: 4294967295";
+/// rosbag2's spelling of an infinite duration in Jazzy (RMW_DURATION_INFINITE:
+/// `rosbag2_storage/src/rosbag2_storage/qos.cpp`; see tests/bag/FACTS.md).
+const INFINITE: &str = "\n    sec: 9223372036\n    nsec: 854775807";
 
 /// One publisher offering `qos`, as rosbag2 (metadata version 9, Jazzy) writes it.
 pub fn offered_qos_yaml(qos: Qos) -> String {
@@ -30,6 +30,6 @@ mod tests {
     fn yaml_names_the_policies() {
         let y = offered_qos_yaml(Qos::Latched);
         assert!(y.starts_with("- history: keep_last\n  depth: 1\n  reliability: reliable\n  durability: transient_local\n"));
-        assert_eq!(y.matches("sec: 2147483647").count(), 3);
+        assert_eq!(y.matches("sec: 9223372036\n    nsec: 854775807").count(), 3);
     }
 }

@@ -16,7 +16,9 @@ use std::thread::JoinHandle;
 use std::time::Duration;
 
 /// One thing to record.
-pub enum Item {
+enum Item {
+    /// Finish: write what is queued before this, then stop.
+    Finish,
     /// A ROS message, encoded on the recorder thread.
     Ros {
         /// Topic.
@@ -150,11 +152,15 @@ impl Recorder {
         self.stats.clone()
     }
 
-    /// Drains the queue, writes the summary and index, closes the file.
-    /// Handles still held elsewhere must be dropped first, or this waits for
-    /// them (their `put`s keep the queue open).
+    /// Writes what is queued, then the summary and index, and closes the
+    /// file. Handles still held elsewhere may go on putting: what they put
+    /// after this is dropped (and counted).
     pub fn finish(mut self) -> Result<std::path::PathBuf, BagError> {
-        drop(self.tx.take());
+        if let Some(tx) = self.tx.take() {
+            // The recorder is draining the queue: this waits at most for the
+            // messages before it.
+            let _ = tx.send(Item::Finish);
+        }
         let writer = match self.thread.take().map(|t| t.join()) {
             Some(Ok(w)) => w?,
             _ => {
@@ -182,6 +188,7 @@ fn run(
             Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => return Ok(writer),
         };
         let result = match item {
+            Item::Finish => return Ok(writer),
             Item::Ros {
                 topic,
                 type_name,

@@ -1,0 +1,232 @@
+//! `convoi run --record DIR` against the Cyclone DDS peer: every input as
+//! received, every output and every decision goes into one MCAP file that
+//! the Python `mcap` reader reads and whose every ROS message decodes with
+//! `mcap-ros2-support`; `convoi bag info` agrees. A recording whose writer is
+//! killed with SIGKILL is read up to its last complete chunk.
+
+mod common;
+
+use common::dds::{
+    PeerEnv, domain, finish, robot_config, set_key, start_convoi, start_peer, test_dir,
+};
+use common::http::{openai_body, serve_for};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+const KEY: &str = "sk-convoi-record-test-7e57";
+const KEY_VAR: &str = "CONVOI_TEST_RECORD_VLM_KEY";
+
+fn bag_python() -> (String, PathBuf) {
+    let py = std::env::var("CONVOI_BAG_PYTHON")
+        .expect("CONVOI_BAG_PYTHON is not set: run scripts/test-all");
+    let dir = std::env::var("CONVOI_BAG_PEER_DIR")
+        .expect("CONVOI_BAG_PEER_DIR is not set: run scripts/test-all");
+    (py, PathBuf::from(dir))
+}
+
+/// `read_bag.py FILE` → its JSON report (exit 1: some message did not decode).
+fn read_with_python(file: &Path) -> Value {
+    let (py, dir) = bag_python();
+    let out = Command::new(py)
+        .arg(dir.join("read_bag.py"))
+        .arg(file)
+        .output()
+        .expect("run read_bag.py");
+    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
+        panic!(
+            "read_bag.py: {e}\n{}\n{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        )
+    })
+}
+
+fn the_recording(dir: &Path) -> PathBuf {
+    let files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .expect("the recording directory exists")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
+        .collect();
+    assert_eq!(
+        files.len(),
+        1,
+        "one recording in {}: {files:?}",
+        dir.display()
+    );
+    files[0].clone()
+}
+
+#[test]
+fn a_recording_holds_inputs_outputs_and_decisions_and_decodes_elsewhere() {
+    let env = PeerEnv::get();
+    let dir = test_dir("record-full");
+    let (url, _requests) = serve_for(200, openai_body("[1]"), 200, Duration::from_secs(90));
+    let vlm = format!(
+        "[vlm]\ntimeout_s = 5.0\nmin_interval_s = 0.0\nmax_retries = 0\n\n[[vlm.provider]]\n\
+         base_url = \"{url}/v1\"\nmodel = \"gpt-4o\"\napi_key_env = \"{KEY_VAR}\"\n"
+    );
+    let config = robot_config(&dir, "compressed", Some(&vlm));
+    let models = std::env::var("CONVOI_CLIP_TEST_MODELS")
+        .expect("CONVOI_CLIP_TEST_MODELS is not set: run scripts/test-all");
+    let text = std::fs::read_to_string(&config).unwrap();
+    let text = set_key(
+        &text,
+        "clip",
+        "vision_model",
+        &format!("{:?}", format!("{models}/vision.onnx")),
+    );
+    let text = set_key(
+        &text,
+        "clip",
+        "text_model",
+        &format!("{:?}", format!("{models}/text.onnx")),
+    );
+    let recordings = dir.join("recordings");
+    let text = set_key(
+        &text,
+        "record",
+        "directory",
+        &format!("{:?}", recordings.display().to_string()),
+    );
+    std::fs::write(&config, text).unwrap();
+    let d = domain(12);
+    let convoi = start_convoi(&dir, &config, d, &[(KEY_VAR, KEY)]);
+    let peer = start_peer(
+        &env,
+        &dir,
+        d,
+        15.0,
+        &["--goal", "8,0", "--image", "compressed"],
+    );
+    let out = finish(peer, convoi, &dir, Duration::from_secs(60));
+    assert!(out.convoi_log.contains("mode convoi"), "{}", out.logs);
+    assert!(
+        out.convoi_log.contains("recording finished"),
+        "{}",
+        out.logs
+    );
+    let file = the_recording(&recordings);
+
+    let report = read_with_python(&file);
+    assert_eq!(report["profile"], "ros2", "{report}");
+    assert_eq!(report["truncated"], false, "{report}");
+    assert_eq!(report["decode_failures"], 0, "{report}");
+    let channels = report["channels"].as_array().unwrap();
+    let by_topic = |t: &str| {
+        channels
+            .iter()
+            .find(|c| c["topic"] == t)
+            .unwrap_or_else(|| panic!("no channel {t} in {report}"))
+    };
+    for (topic, schema) in [
+        ("/scan", "sensor_msgs/msg/LaserScan"),
+        ("/odom", "nav_msgs/msg/Odometry"),
+        ("/goal_pose", "geometry_msgs/msg/PoseStamped"),
+        (
+            "/camera/image_raw/compressed",
+            "sensor_msgs/msg/CompressedImage",
+        ),
+        ("/cmd_vel", "geometry_msgs/msg/Twist"),
+        ("/convoi/reference_path", "nav_msgs/msg/Path"),
+        (
+            "/convoi/marked_image/compressed",
+            "sensor_msgs/msg/CompressedImage",
+        ),
+        ("/convoi/context", "std_msgs/msg/String"),
+        ("/convoi/status", "std_msgs/msg/String"),
+    ] {
+        let c = by_topic(topic);
+        assert_eq!(c["schema_name"], schema, "{c}");
+        assert_eq!(c["schema_encoding"], "ros2msg", "{c}");
+        assert_eq!(c["message_encoding"], "cdr", "{c}");
+        assert!(c["count"].as_u64().unwrap_or(0) >= 1, "{c}");
+        let qos = c["metadata"]["offered_qos_profiles"].as_str().unwrap_or("");
+        assert!(qos.starts_with("- history: keep_last"), "{c}");
+    }
+    assert!(
+        by_topic("/scan")["count"].as_u64().unwrap() >= 100,
+        "10 Hz for 15 s"
+    );
+    assert!(
+        by_topic("/cmd_vel")["count"].as_u64().unwrap() >= 100,
+        "10 Hz for 15 s"
+    );
+    let decisions = by_topic("/convoi/decisions");
+    assert_eq!(decisions["message_encoding"], "json", "{decisions}");
+    assert_eq!(decisions["schema_encoding"], "jsonschema", "{decisions}");
+    assert!(decisions["count"].as_u64().unwrap() >= 3, "{decisions}");
+    // The key is never recorded.
+    let bytes = std::fs::read(&file).unwrap();
+    assert!(
+        !bytes.windows(KEY.len()).any(|w| w == KEY.as_bytes()),
+        "the API key is in the recording"
+    );
+
+    // convoi bag info reads the same file and counts the same.
+    let info = Command::new(env!("CARGO_BIN_EXE_convoi"))
+        .args(["bag", "info", "--json"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(
+        info.status.success(),
+        "{}",
+        String::from_utf8_lossy(&info.stderr)
+    );
+    let info: Value = serde_json::from_slice(&info.stdout).unwrap();
+    assert_eq!(info["messages"], report["messages_read"], "{info}");
+    assert!(
+        info["decisions"]["query"].as_u64().unwrap_or(0) >= 1,
+        "{info}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_recording_killed_with_sigkill_is_read_up_to_its_last_chunk() {
+    let env = PeerEnv::get();
+    let dir = test_dir("record-kill");
+    let config = robot_config(&dir, "none", None);
+    let recordings = dir.join("recordings");
+    let text = std::fs::read_to_string(&config).unwrap();
+    let text = set_key(
+        &text,
+        "record",
+        "directory",
+        &format!("{:?}", recordings.display().to_string()),
+    );
+    std::fs::write(&config, text).unwrap();
+    let d = domain(13);
+    let mut convoi = start_convoi(&dir, &config, d, &[]);
+    let peer = start_peer(&env, &dir, d, 14.0, &["--goal", "20,0"]);
+    // Let it record for 8 s, then kill it without a chance to finish the file.
+    let started = Instant::now();
+    std::thread::sleep(Duration::from_secs(8));
+    convoi.child.kill().expect("SIGKILL convoi run");
+    let _ = convoi.child.wait();
+    let recorded_for = started.elapsed().as_secs_f64();
+    drop(peer);
+    let file = the_recording(&recordings);
+    let report = read_with_python(&file);
+    assert_eq!(report["truncated"], true, "{report}");
+    assert_eq!(report["decode_failures"], 0, "{report}");
+    let first = report["first_log_time"].as_u64().expect("messages survive");
+    let last = report["last_log_time"].as_u64().unwrap();
+    let kept = (last - first) as f64 * 1e-9;
+    eprintln!(
+        "SIGKILL after {recorded_for:.1} s: {} messages in {kept:.1} s of recording survive",
+        report["messages_read"]
+    );
+    // Chunks are closed at least every second (record.flush_interval_s = 1).
+    assert!(kept >= 4.0, "only {kept:.1} s survived the kill\n{report}");
+    // Our own reader reads what survives too.
+    let bag = convoi_bag::Bag::read(&file).unwrap();
+    assert!(bag.truncated);
+    assert_eq!(
+        bag.messages.len() as u64,
+        report["messages_read"].as_u64().unwrap()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
