@@ -7,8 +7,11 @@
 # CLIP (the tiny generated test models: a stand-in for ViT-B/32, which cannot
 # be downloaded here) classifying every frame, queries marked and sent to a
 # VLM stand-in on 127.0.0.1, and one more core kept busy (a shell loop), as
-# an on-robot driver or perception stack would. Runs twice: with SCHED_FIFO
-# (realtime.priority = 80, as root) and without (priority = 0).
+# an on-robot driver or perception stack would. Runs three times: with
+# SCHED_FIFO (realtime.priority = 80, as root), with SCHED_FIFO while
+# recording everything to MCAP (`--record`: its overhead on the period
+# error, and the bytes per minute of the recording), and without SCHED_FIFO
+# (priority = 0).
 #
 #   scripts/measure-realtime.sh [SECONDS]
 set -euo pipefail
@@ -43,8 +46,9 @@ pids+=($!)
 for _ in $(seq 50); do [ -s "$port_file" ] && break; sleep 0.1; done
 port="$(cat "$port_file")"
 
-for mode in fifo normal; do
+for mode in fifo record normal; do
     prio=80; [ "$mode" = normal ] && prio=0
+    record=(); [ "$mode" = record ] && record=(--record "$dir/recording")
     sed -e "s|catalogue = \"contexts/default.toml\"|catalogue = \"$PWD/config/contexts/default.toml\"|" \
         -e "s|^base_url = \"https://api.openai.com/v1\"|base_url = \"http://127.0.0.1:$port/v1\"|" \
         -e "s|^api_key_env = \"OPENAI_API_KEY\"|api_key_env = \"CONVOI_MEASURE_KEY\"|" \
@@ -59,7 +63,7 @@ for mode in fifo normal; do
     pids+=($!)
     timeout "$((secs + 5))" sh -c 'while :; do :; done' &
     pids+=($!)
-    CONVOI_MEASURE_KEY=stand-in "$convoi" run --config "$dir/$mode.toml" --exit-after "$secs" \
+    CONVOI_MEASURE_KEY=stand-in "$convoi" run --config "$dir/$mode.toml" --exit-after "$secs" "${record[@]}" \
         --stats-out "$dir/$mode.json" > "$dir/$mode-run.log" 2>&1
     grep -m1 'real time:' "$dir/$mode-run.log" | sed 's/^.*real time:/  real time:/' || true
     cleanup; pids=("${pids[0]}")
@@ -69,10 +73,16 @@ import json, sys
 d = sys.argv[1]
 print("| scheduler | periods | missed | period error p50 / p99 / max (µs) | step p50 / p99 (µs) | scan → cmd_vel p50 / p99 / max (ms) | queries |")
 print("|---|---|---|---|---|---|---|")
-for mode, name in (("fifo", "SCHED_FIFO 80, memory locked"), ("normal", "SCHED_OTHER")):
+for mode, name in (("fifo", "SCHED_FIFO 80, memory locked"), ("record", "SCHED_FIFO 80, recording to MCAP"), ("normal", "SCHED_OTHER")):
     s = json.load(open(f"{d}/{mode}.json"))
     e, st, l = s["period_error_us"], s["step_us"], s["scan_to_cmd_vel_us"]
     print(f"| {name} | {s['cycles']} | {s['missed_periods']} | {e['p50_us']:.0f} / {e['p99_us']:.0f} / {e['max_us']:.0f} "
           f"| {st['p50_us']:.0f} / {st['p99_us']:.0f} | {l['p50_us']/1000:.1f} / {l['p99_us']/1000:.1f} / {l['max_us']/1000:.1f} | {s['queries']} |")
+import glob, os
+files = glob.glob(f"{d}/recording/*.mcap")
+if files:
+    size = os.path.getsize(files[0])
+    secs = json.load(open(f"{d}/record.json"))["seconds"]
+    print(f"\nrecording: {size / 1e6:.1f} MB in {secs:.0f} s = {size / secs * 60 / 1e6:.1f} MB per minute ({files[0]})")
 PY
 echo "(logs and stats in $dir)"
