@@ -12,6 +12,7 @@ mod common;
 
 use common::dds::{
     Outcome, PeerEnv, domain, finish, robot_config, start_convoi, start_peer, test_dir,
+    use_clip_test_models, vlm_section,
 };
 use common::http::{openai_body, serve_for};
 use serde_json::Value;
@@ -301,33 +302,9 @@ fn camera_and_vlm(name: &str, index: u16, transport: &str) {
     let env = PeerEnv::get();
     let dir = test_dir(name);
     let (url, requests) = serve_for(200, openai_body("[1]"), 200, Duration::from_secs(90));
-    let vlm = format!(
-        "[vlm]\ntimeout_s = 5.0\nmin_interval_s = 0.0\nmax_retries = 0\n\n[[vlm.provider]]\n\
-         name = \"local test\"\nbase_url = \"{url}/v1\"\nmodel = \"gpt-4o\"\napi_key_env = \"{KEY_VAR}\"\n"
-    );
-    let config = robot_config(&dir, transport, Some(&vlm));
-    // CLIP on ONNX Runtime with the tiny generated models (a stand-in for
-    // ViT-B/32, which cannot be downloaded here): CoNVOI needs the context.
-    let models = std::env::var("CONVOI_CLIP_TEST_MODELS")
-        .expect("CONVOI_CLIP_TEST_MODELS is not set: run scripts/test-all");
-    assert!(
-        std::env::var_os("ORT_DYLIB_PATH").is_some(),
-        "ORT_DYLIB_PATH is not set: run scripts/test-all"
-    );
-    let text = std::fs::read_to_string(&config).unwrap();
-    let text = common::dds::set_key(
-        &text,
-        "clip",
-        "vision_model",
-        &format!("{:?}", format!("{models}/vision.onnx")),
-    );
-    let text = common::dds::set_key(
-        &text,
-        "clip",
-        "text_model",
-        &format!("{:?}", format!("{models}/text.onnx")),
-    );
-    std::fs::write(&config, text).unwrap();
+    let config = robot_config(&dir, transport, Some(&vlm_section(&url, KEY_VAR)));
+    // CoNVOI needs the context: CLIP on the tiny generated models.
+    use_clip_test_models(&config);
     let d = domain(index);
     let convoi = start_convoi(&dir, &config, d, &[(KEY_VAR, KEY)]);
     let peer = start_peer(
@@ -542,11 +519,11 @@ fn scans_in_an_unexpected_frame_are_dropped_and_logged_once() {
 fn without_clip_it_runs_plain_dwa_and_says_why() {
     let env = PeerEnv::get();
     let dir = test_dir("no-clip");
-    let vlm = format!(
-        "[vlm]\ntimeout_s = 5.0\n\n[[vlm.provider]]\nbase_url = \"http://127.0.0.1:9/v1\"\n\
-         model = \"gpt-4o\"\napi_key_env = \"{KEY_VAR}\"\n"
+    let config = robot_config(
+        &dir,
+        "raw",
+        Some(&vlm_section("http://127.0.0.1:9", KEY_VAR)),
     );
-    let config = robot_config(&dir, "raw", Some(&vlm));
     let d = domain(11);
     let convoi = start_convoi(&dir, &config, d, &[(KEY_VAR, KEY)]);
     let peer = start_peer(&env, &dir, d, 6.0, &["--goal", "5,0", "--image", "raw"]);

@@ -8,6 +8,7 @@ mod common;
 
 use common::dds::{
     PeerEnv, domain, finish, robot_config, set_key, start_convoi, start_peer, test_dir,
+    use_clip_test_models, vlm_section,
 };
 use common::http::{openai_body, serve_for};
 use serde_json::Value;
@@ -63,26 +64,9 @@ fn a_recording_holds_inputs_outputs_and_decisions_and_decodes_elsewhere() {
     let env = PeerEnv::get();
     let dir = test_dir("record-full");
     let (url, _requests) = serve_for(200, openai_body("[1]"), 200, Duration::from_secs(90));
-    let vlm = format!(
-        "[vlm]\ntimeout_s = 5.0\nmin_interval_s = 0.0\nmax_retries = 0\n\n[[vlm.provider]]\n\
-         base_url = \"{url}/v1\"\nmodel = \"gpt-4o\"\napi_key_env = \"{KEY_VAR}\"\n"
-    );
-    let config = robot_config(&dir, "compressed", Some(&vlm));
-    let models = std::env::var("CONVOI_CLIP_TEST_MODELS")
-        .expect("CONVOI_CLIP_TEST_MODELS is not set: run scripts/test-all");
+    let config = robot_config(&dir, "compressed", Some(&vlm_section(&url, KEY_VAR)));
+    use_clip_test_models(&config);
     let text = std::fs::read_to_string(&config).unwrap();
-    let text = set_key(
-        &text,
-        "clip",
-        "vision_model",
-        &format!("{:?}", format!("{models}/vision.onnx")),
-    );
-    let text = set_key(
-        &text,
-        "clip",
-        "text_model",
-        &format!("{:?}", format!("{models}/text.onnx")),
-    );
     let recordings = dir.join("recordings");
     let text = set_key(
         &text,

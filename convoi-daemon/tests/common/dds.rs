@@ -356,3 +356,38 @@ pub fn finish(mut peer: Reaped, mut convoi: Reaped, dir: &Path, limit: Duration)
         convoi_log: convoi.log_text(),
     }
 }
+
+/// A `[vlm]` section with one OpenAI-compatible provider at `url` (a test
+/// server on 127.0.0.1) whose key is in `$key_var`; no retries, no pacing.
+pub fn vlm_section(url: &str, key_var: &str) -> String {
+    format!(
+        "[vlm]\ntimeout_s = 5.0\nmin_interval_s = 0.0\nmax_retries = 0\n\n[[vlm.provider]]\n\
+         name = \"local test\"\nbase_url = \"{url}/v1\"\nmodel = \"gpt-4o\"\napi_key_env = \"{key_var}\"\n"
+    )
+}
+
+/// Points `config`'s `[clip]` at the tiny generated CLIP models on ONNX
+/// Runtime (a stand-in for ViT-B/32, which cannot be downloaded here); fails
+/// without scripts/test-all's set-up.
+pub fn use_clip_test_models(config: &Path) {
+    let models = std::env::var("CONVOI_CLIP_TEST_MODELS")
+        .expect("CONVOI_CLIP_TEST_MODELS is not set: run scripts/test-all");
+    assert!(
+        std::env::var_os("ORT_DYLIB_PATH").is_some(),
+        "ORT_DYLIB_PATH is not set: run scripts/test-all"
+    );
+    let text = std::fs::read_to_string(config).expect("read the config");
+    let text = set_key(
+        &text,
+        "clip",
+        "vision_model",
+        &format!("{:?}", format!("{models}/vision.onnx")),
+    );
+    let text = set_key(
+        &text,
+        "clip",
+        "text_model",
+        &format!("{:?}", format!("{models}/text.onnx")),
+    );
+    std::fs::write(config, text).expect("write the config");
+}
