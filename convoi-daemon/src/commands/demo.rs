@@ -7,7 +7,7 @@ use anyhow::{Context, Result, anyhow};
 use convoi_daemon::pipeline::clip_perception::ClipPerception;
 use convoi_daemon::report::plot::{Series, plot_trajectories};
 use convoi_daemon::simulation::{
-    self, LiveVlm, Method, Oracle, RunMetrics, RunOptions, RunResult, summarize,
+    self, LiveVlm, Method, Oracle, RunMetrics, RunOptions, RunResult, SimRecorder, summarize,
 };
 use convoi_sim::{Annotator, Scenario};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -180,9 +180,21 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let mut results: Vec<RunResult> = Vec::new();
+    // CoNVOI's run is recorded as MCAP (the form `convoi run --record` writes).
+    let mcap = out.join("run.mcap");
+    let recorder = convoi_bag::Recorder::start(
+        convoi_bag::BagWriter::create(&mcap, convoi_bag::BagOptions::default())?,
+        1 << 16,
+    )?;
     for (k, method) in [Method::Convoi, Method::Dwa].into_iter().enumerate() {
         bar.set_message(format!("{method}"));
         let base = k as f64 * options.timeout;
+        let options = RunOptions {
+            record: (method == Method::Convoi)
+                .then(|| recorder.handle().map(SimRecorder::new))
+                .flatten(),
+            ..options.clone()
+        };
         let r = simulation::run(
             &scenario,
             &platform,
@@ -196,6 +208,18 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
         results.push(r);
     }
     bar.finish_and_clear();
+    let dropped = recorder
+        .stats()
+        .dropped
+        .load(std::sync::atomic::Ordering::Relaxed);
+    recorder
+        .finish()
+        .with_context(|| format!("cannot finish {}", mcap.display()))?;
+    if dropped > 0 {
+        tracing::warn!(
+            "{dropped} messages did not fit the recording queue and are not in run.mcap"
+        );
+    }
 
     let metrics: Vec<RunMetrics> = results
         .iter()
@@ -266,7 +290,7 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
         out.join("queries").display()
     );
     println!(
-        "metrics: {} and metrics.json; paths as CSV: convoi.csv, dwa.csv, reference_route.csv; CoNVOI's decisions (context, queries, answers, extrapolations): decisions.jsonl",
+        "metrics: {} and metrics.json; paths as CSV: convoi.csv, dwa.csv, reference_route.csv; CoNVOI's decisions (context, queries, answers, extrapolations): decisions.jsonl; CoNVOI's run as MCAP (open it in Foxglove): run.mcap",
         out.join("metrics.md").display()
     );
     Ok(ExitCode::SUCCESS)

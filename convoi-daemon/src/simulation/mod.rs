@@ -11,6 +11,7 @@ mod live_vlm;
 mod method;
 mod oracle;
 mod perception;
+mod record;
 mod run;
 mod summary;
 
@@ -19,5 +20,6 @@ pub use live_vlm::LiveVlm;
 pub use method::Method;
 pub use oracle::Oracle;
 pub use perception::SimPerception;
+pub use record::SimRecorder;
 pub use run::{QueryLog, RunOptions, RunResult, run, scale_camera};
 pub use summary::{RunMetrics, quantile, summarize};

@@ -41,6 +41,8 @@ pub struct RunOptions {
     /// CLIP for the context and the paved check; `None`: the scenario's
     /// ground truth (a stand-in for CLIP).
     pub clip: Option<Arc<Mutex<ClipPerception>>>,
+    /// Record the run (sensors, outputs, `/tf`, ground truth, decisions) as MCAP.
+    pub record: Option<super::SimRecorder>,
 }
 
 impl RunOptions {
@@ -55,6 +57,7 @@ impl RunOptions {
             render_scale: 0.5,
             oracle,
             clip: None,
+            record: None,
         }
     }
 }
@@ -156,6 +159,7 @@ pub fn run(
     slots.put_goal(Stamp::ZERO, goal);
     let (mut next_scan, mut next_tick) = (0.0, 0.0);
     let mut pending: Vec<Pending> = Vec::new();
+    let mut recorded_path: Option<Vec<(f64, f64)>> = None;
     let mut queries: Vec<QueryLog> = Vec::new();
     let mut result = RunResult {
         scenario: scenario.name().to_string(),
@@ -182,22 +186,33 @@ pub fn run(
         let stamp = Stamp::from_secs_f64(t);
         if t + 1e-9 >= next_scan {
             let scan = world.scan();
+            if let Some(r) = &options.record {
+                r.scan(stamp, &scan);
+            }
             slots.put_scan(stamp, scan);
             next_scan += options.scan_period;
         }
         let odom = world.odometry();
-        slots.put_odom(
-            stamp,
-            Odometry {
-                pose: odom.pose,
-                v: odom.v,
-                w: odom.w,
-            },
-        );
+        let odom = Odometry {
+            pose: odom.pose,
+            v: odom.v,
+            w: odom.w,
+        };
+        if let Some(r) = &options.record {
+            r.odometry(stamp, &odom, world.robot_pose());
+        }
+        slots.put_odom(stamp, odom);
 
         if method.uses_vlm() && t + 1e-9 >= next_tick {
             next_tick += options.tick_period;
-            slots.put_image(stamp, world.render());
+            let frame = world.render();
+            if let Some(r) = &options.record {
+                r.image(stamp, &frame);
+                if let Some(c) = world.context() {
+                    r.true_context(stamp, c);
+                }
+            }
+            slots.put_image(stamp, frame);
             let mut truth = SimPerception { world: &world };
             let mut clip = options
                 .clip
@@ -210,6 +225,9 @@ pub fn run(
             let request = task.tick(t, &slots, perception);
             drop(clip);
             if let Some(req) = request {
+                if let Some(r) = &options.record {
+                    r.marked(stamp, &req.jpeg);
+                }
                 let capture_world = world.robot_pose();
                 let answer = options.oracle.ask(&Asked {
                     method,
@@ -276,7 +294,20 @@ pub fn run(
         }
 
         let started = Instant::now();
+        if let Some(r) = &options.record {
+            // A new path (an answer, or an extrapolated point): record it.
+            let points = task.path().map(|p| &p.points);
+            if points != recorded_path.as_ref() {
+                if let Some(p) = points {
+                    r.path(stamp, p);
+                }
+                recorded_path = points.cloned();
+            }
+        }
         let out = control.step(stamp, &slots);
+        if let Some(r) = &options.record {
+            r.twist(stamp, out.command);
+        }
         result
             .step_times_us
             .push(started.elapsed().as_secs_f64() * 1e6);
@@ -302,6 +333,11 @@ pub fn run(
     result.duration = world.time();
     result.collisions = world.collisions();
     result.records = task.records().to_vec();
+    if let Some(r) = &options.record {
+        for d in &result.records {
+            r.decision(d);
+        }
+    }
     result.queries = queries;
     Ok(result)
 }

@@ -75,6 +75,14 @@ pub struct RecorderHandle {
     stats: Arc<RecorderStats>,
 }
 
+impl std::fmt::Debug for RecorderHandle {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RecorderHandle")
+            .field("dropped", &self.stats.dropped.load(Ordering::Relaxed))
+            .finish_non_exhaustive()
+    }
+}
+
 impl RecorderHandle {
     /// Queues `msg` for `topic`; never waits (a full queue drops it).
     pub fn ros<M: RosMessage + Send>(

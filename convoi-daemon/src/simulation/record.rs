@@ -1,0 +1,169 @@
+//! A simulated run recorded in the same MCAP form as the robot's
+//! (`convoi run --record`): the sensors and outputs on their ROS topics,
+//! stamped with sim time, the robot's pose on `/tf` (odom → base_link) so
+//! Foxglove's 3D panel can place the scan and the paths, and the
+//! simulator's ground truth on topics of its own (`/sim/ground_truth/…`).
+
+use crate::pipeline::decisions::DecisionRecord;
+use crate::robot::reference_loop::{DECISION_SCHEMA, DECISIONS_TOPIC};
+use convoi_bag::RecorderHandle;
+use convoi_core::frames::Pose2;
+use convoi_core::odometry::Odometry;
+use convoi_core::planner::Command;
+use convoi_core::scan::LaserScan;
+use convoi_core::time::Stamp;
+use convoi_ros::convert;
+use convoi_ros::msgs;
+use convoi_ros::node::Qos;
+use image::RgbImage;
+
+/// The frames a simulated recording uses (REP 105, as `convoi sim serve`).
+const ODOM: &str = "odom";
+const BASE: &str = "base_link";
+const LASER: &str = "laser";
+const CAMERA: &str = "camera";
+/// The world frame of the ground truth.
+const WORLD: &str = "world";
+
+/// Records one simulated run.
+#[derive(Debug, Clone)]
+pub struct SimRecorder {
+    handle: RecorderHandle,
+}
+
+fn ns(stamp: Stamp) -> u64 {
+    stamp.0.max(0) as u64
+}
+
+impl SimRecorder {
+    /// Records through `handle`.
+    pub fn new(handle: RecorderHandle) -> Self {
+        Self { handle }
+    }
+
+    /// A scan, as the lidar sends it.
+    pub fn scan(&self, t: Stamp, scan: &LaserScan) {
+        self.handle.ros(
+            "/scan",
+            Qos::SensorData,
+            ns(t),
+            ns(t),
+            convert::scan_to_msg(t, LASER, scan),
+        );
+    }
+
+    /// Odometry, `/tf` odom → base_link, and the true pose in the world.
+    pub fn odometry(&self, t: Stamp, odom: &Odometry, truth: Pose2) {
+        self.handle.ros(
+            "/odom",
+            Qos::SensorData,
+            ns(t),
+            ns(t),
+            convert::odometry_to_msg(t, ODOM, BASE, odom),
+        );
+        let p = convert::pose3(odom.pose);
+        self.handle.ros(
+            "/tf",
+            Qos::SensorData,
+            ns(t),
+            ns(t),
+            msgs::TfMessage {
+                transforms: vec![msgs::TransformStamped {
+                    header: convert::header(t, ODOM),
+                    child_frame_id: BASE.into(),
+                    transform: msgs::Transform {
+                        translation: msgs::Vector3 {
+                            x: p.position.x,
+                            y: p.position.y,
+                            z: 0.0,
+                        },
+                        rotation: p.orientation,
+                    },
+                }],
+            },
+        );
+        self.handle.ros(
+            "/sim/ground_truth/pose",
+            Qos::SensorData,
+            ns(t),
+            ns(t),
+            msgs::PoseStamped {
+                header: convert::header(t, WORLD),
+                pose: convert::pose3(truth),
+            },
+        );
+    }
+
+    /// A camera frame (JPEG, as image_transport's compressed topic).
+    pub fn image(&self, t: Stamp, image: &RgbImage) {
+        if let Ok(jpeg) = convoi_core::marking::encode_jpeg(image, 85) {
+            self.handle.ros(
+                "/camera/image_raw/compressed",
+                Qos::SensorData,
+                ns(t),
+                ns(t),
+                convert::compressed_jpeg(t, CAMERA, jpeg),
+            );
+        }
+    }
+
+    /// The twist the control step commanded.
+    pub fn twist(&self, t: Stamp, c: Command) {
+        self.handle
+            .ros("/cmd_vel", Qos::SensorData, ns(t), ns(t), convert::twist(c));
+    }
+
+    /// The marked image of a query.
+    pub fn marked(&self, t: Stamp, jpeg: &[u8]) {
+        self.handle.ros(
+            "/convoi/marked_image/compressed",
+            Qos::SensorData,
+            ns(t),
+            ns(t),
+            convert::compressed_jpeg(t, CAMERA, jpeg.to_vec()),
+        );
+    }
+
+    /// The reference path (odom frame).
+    pub fn path(&self, t: Stamp, points: &[(f64, f64)]) {
+        self.handle.ros(
+            "/convoi/reference_path",
+            Qos::SensorData,
+            ns(t),
+            ns(t),
+            convert::path_msg(t, ODOM, points),
+        );
+    }
+
+    /// The context the scenario's ground truth names here.
+    pub fn true_context(&self, t: Stamp, context: &str) {
+        self.handle.ros(
+            "/sim/ground_truth/context",
+            Qos::SensorData,
+            ns(t),
+            ns(t),
+            convert::string_msg(context),
+        );
+    }
+
+    /// One decision of the reference task.
+    pub fn decision(&self, record: &DecisionRecord) {
+        let t = match record {
+            DecisionRecord::Context { t, .. }
+            | DecisionRecord::Query { t, .. }
+            | DecisionRecord::Answer { t, .. }
+            | DecisionRecord::Failure { t, .. }
+            | DecisionRecord::Extrapolated { t, .. }
+            | DecisionRecord::ExtrapolationRefused { t, .. } => *t,
+        };
+        if let Ok(json) = serde_json::to_string(record) {
+            self.handle.json(
+                DECISIONS_TOPIC,
+                "convoi.Decision",
+                DECISION_SCHEMA,
+                ns(Stamp::from_secs_f64(t)),
+                json,
+            );
+        }
+    }
+}
