@@ -2,6 +2,7 @@
 //! shared by the `convoi` binary and the closed-loop tests.
 
 pub mod pipeline;
+pub mod replay;
 pub mod report;
 pub mod robot;
 pub mod simulation;

@@ -42,6 +42,8 @@ pub enum Command {
     Sim(crate::commands::sim::SimArgs),
     /// CLIP by hand: `convoi clip tokenize TEXT`, `convoi clip preprocess IMAGE --npy OUT`.
     Clip(crate::commands::clip::ClipArgs),
+    /// Play a recording back through the pipeline's control step (recorded paths, lockstep) and compare the twists.
+    Replay(crate::commands::replay::ReplayArgs),
     /// MCAP recordings: `convoi bag info FILE` (topics, types, counts, duration, decisions).
     Bag(crate::commands::bag::BagArgs),
     /// Model downloads: `convoi models fetch [NAME...]` (resumes, verifies size and sha256), `convoi models list`.
@@ -69,6 +71,7 @@ fn main() -> std::process::ExitCode {
         Command::Clip(args) => report(commands::clip::run(&args)),
         Command::Models(args) => report(commands::models::run(&args)),
         Command::Bag(args) => report(commands::bag::run(&args)),
+        Command::Replay(args) => report(commands::replay::run(&args)),
     }
 }
 

@@ -9,6 +9,7 @@ pub mod demo;
 pub mod eval;
 pub mod mark;
 pub mod models;
+pub mod replay;
 pub mod run;
 pub mod sim;
 pub mod sim_serve;

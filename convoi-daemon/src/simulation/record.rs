@@ -8,7 +8,6 @@ use crate::pipeline::decisions::DecisionRecord;
 use crate::robot::reference_loop::{DECISION_SCHEMA, DECISIONS_TOPIC};
 use convoi_bag::RecorderHandle;
 use convoi_core::frames::Pose2;
-use convoi_core::odometry::Odometry;
 use convoi_core::planner::Command;
 use convoi_core::scan::LaserScan;
 use convoi_core::time::Stamp;
@@ -52,16 +51,12 @@ impl SimRecorder {
         );
     }
 
-    /// Odometry, `/tf` odom → base_link, and the true pose in the world.
-    pub fn odometry(&self, t: Stamp, odom: &Odometry, truth: Pose2) {
-        self.handle.ros(
-            "/odom",
-            Qos::SensorData,
-            ns(t),
-            ns(t),
-            convert::odometry_to_msg(t, ODOM, BASE, odom),
-        );
-        let p = convert::pose3(odom.pose);
+    /// Odometry (the message the pipeline read), `/tf` odom → base_link,
+    /// and the true pose in the world.
+    pub fn odometry(&self, t: Stamp, odom: msgs::Odometry, truth: Pose2) {
+        let p = odom.pose.pose;
+        self.handle
+            .ros("/odom", Qos::SensorData, ns(t), ns(t), odom);
         self.handle.ros(
             "/tf",
             Qos::SensorData,
@@ -90,6 +85,20 @@ impl SimRecorder {
             msgs::PoseStamped {
                 header: convert::header(t, WORLD),
                 pose: convert::pose3(truth),
+            },
+        );
+    }
+
+    /// The goal (odom frame), as RViz's goal tool sends it.
+    pub fn goal(&self, t: Stamp, goal: (f64, f64)) {
+        self.handle.ros(
+            "/goal_pose",
+            Qos::Latched,
+            ns(t),
+            ns(t),
+            msgs::PoseStamped {
+                header: convert::header(t, ODOM),
+                pose: convert::pose3(Pose2::new(goal.0, goal.1, 0.0)),
             },
         );
     }

@@ -157,6 +157,9 @@ pub fn run(
     let dt = 1.0 / platform.planner.rate_hz;
     let goal = scenario.goal();
     slots.put_goal(Stamp::ZERO, goal);
+    if let Some(r) = &options.record {
+        r.goal(Stamp::ZERO, goal);
+    }
     let (mut next_scan, mut next_tick) = (0.0, 0.0);
     let mut pending: Vec<Pending> = Vec::new();
     let mut recorded_path: Option<Vec<(f64, f64)>> = None;
@@ -193,13 +196,25 @@ pub fn run(
             next_scan += options.scan_period;
         }
         let odom = world.odometry();
-        let odom = Odometry {
-            pose: odom.pose,
-            v: odom.v,
-            w: odom.w,
+        // Odometry as a ROS driver sends it (the heading a quaternion), and
+        // as the pipeline reads it back: a recording of this run replays
+        // exactly what the pipeline saw.
+        let msg = convoi_ros::convert::odometry_to_msg(
+            stamp,
+            "odom",
+            "base_link",
+            &Odometry {
+                pose: odom.pose,
+                v: odom.v,
+                w: odom.w,
+            },
+        );
+        let odom = match convoi_ros::convert::odometry_from_msg(&msg, "odom", "base_link") {
+            Ok((_, o)) => o,
+            Err(e) => return Err(format!("the simulator's odometry: {e}")),
         };
         if let Some(r) = &options.record {
-            r.odometry(stamp, &odom, world.robot_pose());
+            r.odometry(stamp, msg, world.robot_pose());
         }
         slots.put_odom(stamp, odom);
 
