@@ -10,6 +10,7 @@
 
 use crate::pipeline::control::ControlLoop;
 use crate::pipeline::slots::InputSlots;
+use crate::robot::ros_inputs;
 use convoi_bag::{Bag, BagMessage};
 use convoi_core::config::PlatformConfig;
 use convoi_core::frames::Pose2;
@@ -152,29 +153,12 @@ pub fn replay(
         }
         let t = &m.topic;
         let result: Result<(), String> = if *t == topics.scan {
-            decode::<msgs::LaserScan>(m).and_then(|s| {
-                let (stamp, scan) =
-                    convert::scan_from_msg(s, &ros.lidar_frame).map_err(|e| e.to_string())?;
-                slots.put_scan(stamp, scan);
-                Ok(())
-            })
+            decode::<msgs::LaserScan>(m).and_then(|s| ros_inputs::put_scan(&slots, ros, s))
         } else if *t == topics.odom {
-            decode::<msgs::Odometry>(m).and_then(|o| {
-                let (stamp, odom) =
-                    convert::odometry_from_msg(&o, &ros.odom_frame, &ros.base_frame)
-                        .map_err(|e| e.to_string())?;
-                slots.put_odom(stamp, odom);
-                Ok(())
-            })
+            decode::<msgs::Odometry>(m).and_then(|o| ros_inputs::put_odom(&slots, ros, &o))
         } else if *t == topics.goal {
-            decode::<msgs::PoseStamped>(m).and_then(|g| {
-                let robot = slots.odom.load().as_deref().map(|o| o.value.pose);
-                let (stamp, goal) =
-                    convert::goal_from_msg(&g, &ros.odom_frame, &ros.base_frame, robot)
-                        .map_err(|e| e.to_string())?;
-                slots.put_goal(stamp, goal);
-                Ok(())
-            })
+            decode::<msgs::PoseStamped>(m)
+                .and_then(|g| ros_inputs::put_goal(&slots, ros, &g).map(|_| ()))
         } else if *t == topics.path {
             decode::<msgs::Path>(m).map(|p| {
                 let points = p

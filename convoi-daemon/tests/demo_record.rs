@@ -4,7 +4,8 @@
 //! as JSON — and the Python `mcap` reader decodes every ROS message in it
 //! with `mcap-ros2-support`.
 
-use std::path::PathBuf;
+mod common;
+
 use std::process::Command;
 
 #[test]
@@ -55,22 +56,7 @@ fn demo_writes_a_recording_other_readers_decode() {
         .count();
     assert_eq!(topics["/convoi/decisions"].count as usize, lines);
 
-    let py = std::env::var("CONVOI_BAG_PYTHON")
-        .expect("CONVOI_BAG_PYTHON is not set: run scripts/test-all");
-    let peers = PathBuf::from(
-        std::env::var("CONVOI_BAG_PEER_DIR").expect("CONVOI_BAG_PEER_DIR is not set"),
-    );
-    let read = Command::new(py)
-        .arg(peers.join("read_bag.py"))
-        .arg(&file)
-        .output()
-        .unwrap();
-    let report: serde_json::Value = serde_json::from_slice(&read.stdout).unwrap_or_else(|e| {
-        panic!(
-            "read_bag.py: {e}: {}",
-            String::from_utf8_lossy(&read.stderr)
-        )
-    });
+    let report = common::bag::read_with_python(&file);
     assert_eq!(report["decode_failures"], 0, "{report}");
     assert_eq!(
         report["messages_read"].as_u64().unwrap() as usize,

@@ -6,6 +6,7 @@
 
 mod common;
 
+use common::bag::read_with_python;
 use common::dds::{
     PeerEnv, domain, finish, robot_config, set_key, start_convoi, start_peer, test_dir,
     use_clip_test_models, vlm_section,
@@ -18,31 +19,6 @@ use std::time::{Duration, Instant};
 
 const KEY: &str = "sk-convoi-record-test-7e57";
 const KEY_VAR: &str = "CONVOI_TEST_RECORD_VLM_KEY";
-
-fn bag_python() -> (String, PathBuf) {
-    let py = std::env::var("CONVOI_BAG_PYTHON")
-        .expect("CONVOI_BAG_PYTHON is not set: run scripts/test-all");
-    let dir = std::env::var("CONVOI_BAG_PEER_DIR")
-        .expect("CONVOI_BAG_PEER_DIR is not set: run scripts/test-all");
-    (py, PathBuf::from(dir))
-}
-
-/// `read_bag.py FILE` → its JSON report (exit 1: some message did not decode).
-fn read_with_python(file: &Path) -> Value {
-    let (py, dir) = bag_python();
-    let out = Command::new(py)
-        .arg(dir.join("read_bag.py"))
-        .arg(file)
-        .output()
-        .expect("run read_bag.py");
-    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
-        panic!(
-            "read_bag.py: {e}\n{}\n{}",
-            String::from_utf8_lossy(&out.stdout),
-            String::from_utf8_lossy(&out.stderr)
-        )
-    })
-}
 
 fn the_recording(dir: &Path) -> PathBuf {
     let files: Vec<PathBuf> = std::fs::read_dir(dir)

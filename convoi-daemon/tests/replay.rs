@@ -54,26 +54,10 @@ fn a_recorded_simulator_run_replays_bit_for_bit() {
 
 #[test]
 fn other_peoples_bags_replay_as_dwa_and_one_without_odometry_is_refused() {
-    let py = std::env::var("CONVOI_BAG_PYTHON")
-        .expect("CONVOI_BAG_PYTHON is not set: run scripts/test-all");
-    let peers = PathBuf::from(
-        std::env::var("CONVOI_BAG_PEER_DIR").expect("CONVOI_BAG_PEER_DIR is not set"),
-    );
     let dir = std::env::temp_dir().join(format!("convoi-replay-bags-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    for (sub, flags) in [("full", vec![]), ("no-odom", vec!["--no-odom"])] {
-        let ok = Command::new(&py)
-            .arg(peers.join("make_bags.py"))
-            .arg(dir.join(sub))
-            .args(flags)
-            .output()
-            .unwrap();
-        assert!(
-            ok.status.success(),
-            "{}",
-            String::from_utf8_lossy(&ok.stderr)
-        );
-    }
+    common::bag::make_bags(&dir.join("full"), &[]);
+    common::bag::make_bags(&dir.join("no-odom"), &["--no-odom"]);
     // A rosbag2 directory bag, no cmd_vel in it: steps at 10 Hz, driving to its goal.
     let r = convoi(
         &["replay", "--json", "--config"],

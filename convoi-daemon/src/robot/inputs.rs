@@ -58,7 +58,7 @@ pub fn subscribe_inputs(
         })
     };
     let scan = node.subscribe::<msgs::LaserScan>(&ros.scan_topic, Qos::SensorData)?;
-    let frame = ros.lidar_frame.clone();
+    let section = ros.clone();
     pump(
         rt,
         scan,
@@ -68,9 +68,7 @@ pub fn subscribe_inputs(
         {
             let (slots, counters) = (slots.clone(), counters.clone());
             move |msg| {
-                let (stamp, scan) =
-                    convert::scan_from_msg(msg, &frame).map_err(|e| e.to_string())?;
-                slots.put_scan(stamp, scan);
+                super::ros_inputs::put_scan(&slots, &section, msg)?;
                 counters.scans.fetch_add(1, Ordering::Relaxed);
                 Ok(())
             }
@@ -78,7 +76,7 @@ pub fn subscribe_inputs(
     );
 
     let odom = node.subscribe::<msgs::Odometry>(&ros.odom_topic, Qos::SensorData)?;
-    let (odom_frame, base_frame) = (ros.odom_frame.clone(), ros.base_frame.clone());
+    let section = ros.clone();
     pump(
         rt,
         odom,
@@ -88,9 +86,7 @@ pub fn subscribe_inputs(
         {
             let (slots, counters) = (slots.clone(), counters.clone());
             move |msg| {
-                let (stamp, odom) = convert::odometry_from_msg(&msg, &odom_frame, &base_frame)
-                    .map_err(|e| e.to_string())?;
-                slots.put_odom(stamp, odom);
+                super::ros_inputs::put_odom(&slots, &section, &msg)?;
                 counters.odoms.fetch_add(1, Ordering::Relaxed);
                 Ok(())
             }
@@ -100,7 +96,7 @@ pub fn subscribe_inputs(
     // Goals: RViz and Foxglove publish reliable (Foxglove also transient-local);
     // a best-effort reader matches both.
     let goal = node.subscribe::<msgs::PoseStamped>(&ros.goal_topic, Qos::SensorData)?;
-    let (odom_frame, base_frame) = (ros.odom_frame.clone(), ros.base_frame.clone());
+    let section = ros.clone();
     pump(
         rt,
         goal,
@@ -110,13 +106,8 @@ pub fn subscribe_inputs(
         {
             let (slots, counters) = (slots.clone(), counters.clone());
             move |msg| {
-                let robot = slots.odom.load().as_deref().map(|o| o.value.pose);
-                let (stamp, goal) = convert::goal_from_msg(&msg, &odom_frame, &base_frame, robot)
-                    .map_err(|e| e.to_string())?;
-                let changed = slots.goal.load().as_deref().map(|g| g.value) != Some(goal);
-                slots.put_goal(stamp, goal);
-                if changed {
-                    tracing::info!(x = goal.0, y = goal.1, frame = %odom_frame, "new goal");
+                if let Some(goal) = super::ros_inputs::put_goal(&slots, &section, &msg)? {
+                    tracing::info!(x = goal.0, y = goal.1, frame = %section.odom_frame, "new goal");
                 }
                 counters.goals.fetch_add(1, Ordering::Relaxed);
                 Ok(())

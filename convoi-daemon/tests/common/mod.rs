@@ -1,6 +1,7 @@
 //! Shared test set-up. Each test file uses a part of it.
 #![allow(dead_code)]
 
+pub mod bag;
 pub mod dds;
 pub mod http;
 
