@@ -424,9 +424,7 @@ fn the_lidar_pose_comes_from_tf_static() {
     let env = PeerEnv::get();
     let dir = test_dir("tf-static");
     let config = robot_config(&dir, "none", None);
-    let text = std::fs::read_to_string(&config).unwrap();
-    let text = common::dds::set_key(&text, "ros", "extrinsics", "\"tf_static\"");
-    std::fs::write(&config, text).unwrap();
+    common::dds::set_config_key(&config, "ros", "extrinsics", "\"tf_static\"");
     let d = domain(8);
     let peer = start_peer(&env, &dir, d, 60.0, &["--goal", "5,0", "--tf"]);
     let convoi = start_convoi(&dir, &config, d, &[]);
@@ -446,10 +444,8 @@ fn a_missing_tf_static_transform_is_named_not_guessed() {
     let _env = PeerEnv::get();
     let dir = test_dir("tf-static-missing");
     let config = robot_config(&dir, "none", None);
-    let text = std::fs::read_to_string(&config).unwrap();
-    let text = common::dds::set_key(&text, "ros", "extrinsics", "\"tf_static\"");
-    let text = common::dds::set_key(&text, "ros", "tf_static_timeout_s", "2.0");
-    std::fs::write(&config, text).unwrap();
+    common::dds::set_config_key(&config, "ros", "extrinsics", "\"tf_static\"");
+    common::dds::set_config_key(&config, "ros", "tf_static_timeout_s", "2.0");
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_convoi"))
         .args(["run", "--config"])
         .arg(&config)

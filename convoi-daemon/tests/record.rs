@@ -8,7 +8,7 @@ mod common;
 
 use common::bag::read_with_python;
 use common::dds::{
-    PeerEnv, domain, finish, robot_config, set_key, start_convoi, start_peer, test_dir,
+    PeerEnv, domain, finish, robot_config, set_config_key, start_convoi, start_peer, test_dir,
     use_clip_test_models, vlm_section,
 };
 use common::http::{openai_body, serve_for};
@@ -19,6 +19,18 @@ use std::time::{Duration, Instant};
 
 const KEY: &str = "sk-convoi-record-test-7e57";
 const KEY_VAR: &str = "CONVOI_TEST_RECORD_VLM_KEY";
+
+/// Turns recording on in `config`, into `dir/recordings`, and returns that directory.
+fn record_into(config: &Path, dir: &Path) -> PathBuf {
+    let recordings = dir.join("recordings");
+    set_config_key(
+        config,
+        "record",
+        "directory",
+        &format!("{:?}", recordings.display().to_string()),
+    );
+    recordings
+}
 
 fn the_recording(dir: &Path) -> PathBuf {
     let files: Vec<PathBuf> = std::fs::read_dir(dir)
@@ -42,15 +54,7 @@ fn a_recording_holds_inputs_outputs_and_decisions_and_decodes_elsewhere() {
     let (url, _requests) = serve_for(200, openai_body("[1]"), 200, Duration::from_secs(90));
     let config = robot_config(&dir, "compressed", Some(&vlm_section(&url, KEY_VAR)));
     use_clip_test_models(&config);
-    let text = std::fs::read_to_string(&config).unwrap();
-    let recordings = dir.join("recordings");
-    let text = set_key(
-        &text,
-        "record",
-        "directory",
-        &format!("{:?}", recordings.display().to_string()),
-    );
-    std::fs::write(&config, text).unwrap();
+    let recordings = record_into(&config, &dir);
     let d = domain(12);
     let convoi = start_convoi(&dir, &config, d, &[(KEY_VAR, KEY)]);
     let peer = start_peer(
@@ -149,15 +153,7 @@ fn a_recording_killed_with_sigkill_is_read_up_to_its_last_chunk() {
     let env = PeerEnv::get();
     let dir = test_dir("record-kill");
     let config = robot_config(&dir, "none", None);
-    let recordings = dir.join("recordings");
-    let text = std::fs::read_to_string(&config).unwrap();
-    let text = set_key(
-        &text,
-        "record",
-        "directory",
-        &format!("{:?}", recordings.display().to_string()),
-    );
-    std::fs::write(&config, text).unwrap();
+    let recordings = record_into(&config, &dir);
     let d = domain(13);
     let mut convoi = start_convoi(&dir, &config, d, &[]);
     let peer = start_peer(&env, &dir, d, 14.0, &["--goal", "20,0"]);

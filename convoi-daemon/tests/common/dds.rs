@@ -191,6 +191,13 @@ pub fn set_key(text: &str, section: &str, key: &str, value: &str) -> String {
     lines.join("\n") + "\n"
 }
 
+/// Sets `key = value` in `[section]` of the config file at `path`
+/// (see [`set_key`]).
+pub fn set_config_key(path: &Path, section: &str, key: &str, value: &str) {
+    let text = std::fs::read_to_string(path).expect("read the config");
+    std::fs::write(path, set_key(&text, section, key, value)).expect("write the config");
+}
+
 /// `text` with its `[vlm]` section (and its `[[vlm.provider]]` tables)
 /// replaced by `section`.
 fn replace_vlm(text: &str, section: &str) -> String {
@@ -376,18 +383,12 @@ pub fn use_clip_test_models(config: &Path) {
         std::env::var_os("ORT_DYLIB_PATH").is_some(),
         "ORT_DYLIB_PATH is not set: run scripts/test-all"
     );
-    let text = std::fs::read_to_string(config).expect("read the config");
-    let text = set_key(
-        &text,
-        "clip",
-        "vision_model",
-        &format!("{:?}", format!("{models}/vision.onnx")),
-    );
-    let text = set_key(
-        &text,
-        "clip",
-        "text_model",
-        &format!("{:?}", format!("{models}/text.onnx")),
-    );
-    std::fs::write(config, text).expect("write the config");
+    for (key, file) in [("vision_model", "vision.onnx"), ("text_model", "text.onnx")] {
+        set_config_key(
+            config,
+            "clip",
+            key,
+            &format!("{:?}", format!("{models}/{file}")),
+        );
+    }
 }
