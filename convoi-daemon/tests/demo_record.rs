@@ -55,6 +55,28 @@ fn demo_writes_a_recording_other_readers_decode() {
         .lines()
         .count();
     assert_eq!(topics["/convoi/decisions"].count as usize, lines);
+    // Each query carries its prompt and marker table, each answer who gave it.
+    let decisions: Vec<serde_json::Value> = bag
+        .on("/convoi/decisions")
+        .map(|m| serde_json::from_slice(&m.data).expect("decision JSON"))
+        .collect();
+    let queries: Vec<_> = decisions.iter().filter(|d| d["kind"] == "query").collect();
+    assert!(!queries.is_empty(), "no query decision");
+    for q in &queries {
+        let prompt = q["prompt"].as_str().expect("query has its prompt");
+        let markers = q["markers"].as_u64().unwrap();
+        assert!(prompt.contains(&markers.to_string()), "{prompt}");
+        assert_eq!(
+            q["table"]["markers"].as_array().map(Vec::len),
+            Some(markers as usize),
+            "{q}"
+        );
+    }
+    let answers: Vec<_> = decisions.iter().filter(|d| d["kind"] == "answer").collect();
+    assert!(!answers.is_empty(), "no answer decision");
+    for a in &answers {
+        assert_eq!(a["provider"], "annotator (stand-in)", "{a}");
+    }
 
     let report = common::bag::read_with_python(&file);
     assert_eq!(report["decode_failures"], 0, "{report}");

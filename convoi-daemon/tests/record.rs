@@ -121,6 +121,24 @@ fn a_recording_holds_inputs_outputs_and_decisions_and_decodes_elsewhere() {
     assert_eq!(decisions["message_encoding"], "json", "{decisions}");
     assert_eq!(decisions["schema_encoding"], "jsonschema", "{decisions}");
     assert!(decisions["count"].as_u64().unwrap() >= 3, "{decisions}");
+    // The decision stream says what was asked, who answered and how.
+    let bag = convoi_bag::Bag::read(&file).expect("convoi reads it");
+    let stream: Vec<serde_json::Value> = bag
+        .on("/convoi/decisions")
+        .map(|m| serde_json::from_slice(&m.data).expect("decision JSON"))
+        .collect();
+    let kind = |k: &'static str| stream.iter().filter(move |d| d["kind"] == k);
+    assert!(
+        kind("mode").any(|d| d["mode"] == "convoi"),
+        "no mode record: {stream:?}"
+    );
+    let query = kind("query").next().expect("a query decision");
+    assert!(!query["prompt"].as_str().unwrap_or("").is_empty(), "{query}");
+    assert!(query["table"]["markers"].as_array().is_some_and(|m| !m.is_empty()), "{query}");
+    let answer = kind("answer").next().expect("an answer decision");
+    assert_eq!(answer["provider"], "local test", "{answer}");
+    assert_eq!(answer["raw"], "[1]", "{answer}");
+    assert_eq!(answer["numbers"], serde_json::json!([1]), "{answer}");
     // The key is never recorded.
     let bytes = std::fs::read(&file).unwrap();
     assert!(

@@ -11,12 +11,14 @@ use convoi_daemon::pipeline::clip_perception::ClipPerception;
 use convoi_daemon::pipeline::control::ControlLoop;
 use convoi_daemon::pipeline::mailbox::mailbox;
 use convoi_daemon::pipeline::realtime::{ControlThread, RealtimeOptions, StepOutput};
-use convoi_daemon::pipeline::reference_task::{ReferenceTask, TaskOptions};
+use convoi_daemon::pipeline::reference_task::{DecisionRecord, ReferenceTask, TaskOptions};
 use convoi_daemon::pipeline::rt_sys;
 use convoi_daemon::pipeline::slots::InputSlots;
 use convoi_daemon::robot::inputs::{InputCounters, subscribe_inputs};
 use convoi_daemon::robot::outputs::{CmdVelStats, CmdVelThread, Outputs};
-use convoi_daemon::robot::reference_loop::{ReferenceLoop, ReferenceLoopConfig, ReferenceStats};
+use convoi_daemon::robot::reference_loop::{
+    ReferenceLoop, ReferenceLoopConfig, ReferenceStats, record_decision,
+};
 use convoi_daemon::robot::ros_now;
 use convoi_daemon::robot::status::{StatusSources, status_json, status_line};
 use convoi_daemon::robot::systemd::{Notifier, spawn_watchdog, watchdog_interval};
@@ -313,6 +315,16 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
         None => None,
     };
     let handle = recorder.as_ref().and_then(|r| r.handle());
+    if let Some(h) = &handle {
+        record_decision(
+            h,
+            &DecisionRecord::Mode {
+                t: ros_now().as_secs_f64(),
+                mode: mode.to_string(),
+                notes: notes.clone(),
+            },
+        );
+    }
 
     // Plain DWA uses no camera: its images are not subscribed (nor decoded).
     let mut inputs = platform.ros.clone();
@@ -421,6 +433,7 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
                 &catalogue,
                 TaskOptions {
                     image_max_age: platform.ros.image_max_age_s,
+                    no_cbp: platform.vlm.no_cbp,
                     ..TaskOptions::default()
                 },
             )
@@ -434,11 +447,9 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
                 task,
                 Box::new(clip),
                 live,
-                catalogue.clone(),
                 ReferenceLoopConfig {
                     tick_period: 0.5,
                     query_deadline: Duration::from_secs_f64(deadline),
-                    no_cbp: v.no_cbp,
                 },
                 slots.clone(),
                 outputs.clone(),
@@ -467,6 +478,7 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
         let mut term = signal(SignalKind::terminate()).context("SIGTERM handler")?;
         let mut int = signal(SignalKind::interrupt()).context("SIGINT handler")?;
         let mut tick = tokio::time::interval(status_every);
+        let mut missed_before = 0;
         loop {
             tokio::select! {
                 _ = term.recv() => return Ok::<_, anyhow::Error>("SIGTERM"),
@@ -483,6 +495,17 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
                     }, ros_now());
                     let _ = notifier.send(&format!("STATUS={}", status_line(&json)));
                     outputs.status(ros_now(), json.to_string());
+                    // Overruns go into the decision stream as they happen.
+                    let missed = stats.missed.load(Ordering::Relaxed);
+                    if missed > missed_before && let Some(h) = &handle {
+                        record_decision(h, &DecisionRecord::Overrun {
+                            t: ros_now().as_secs_f64(),
+                            missed: missed - missed_before,
+                            total_missed: missed,
+                            worst_period_error_us: stats.period_error.summary().max_us as u64,
+                        });
+                    }
+                    missed_before = missed;
                     if exit_after.is_some_and(|d| started.elapsed() >= d) {
                         return Ok("--exit-after");
                     }

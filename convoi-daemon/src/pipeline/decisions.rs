@@ -1,7 +1,85 @@
 //! The decision stream: every context change, query, answer, failure and
 //! extrapolation of the reference task, for people to watch and for recording.
 
+use convoi_core::marking::MarkerTable;
 use convoi_core::policy::QueryReason;
+
+/// Where an answer came from and what it cost: the provider, its text as
+/// received, the tokens, and the providers that failed before it.
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct AnswerSource {
+    /// The provider's label, or the stand-in that answered (`annotator
+    /// (stand-in)`, `recorded`).
+    pub provider: String,
+    /// The model's text as received (none from a stand-in).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub raw: Option<String>,
+    /// Input tokens, when the server reported them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub prompt_tokens: Option<u64>,
+    /// Output tokens.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub completion_tokens: Option<u64>,
+    /// All tokens.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub total_tokens: Option<u64>,
+    /// HTTP requests sent to the provider that answered (1 + retries; 0 for a stand-in).
+    #[serde(default)]
+    pub attempts: u32,
+    /// The providers tried before it and why each failed (failover).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub failovers: Vec<String>,
+    /// Numbers the model named that are not on the image (dropped).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub dropped: Vec<i64>,
+    /// Markers it named more than once.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub repeated: Vec<u32>,
+}
+
+impl AnswerSource {
+    /// An answer from a stand-in named `provider`.
+    pub fn stand_in(provider: &str) -> Self {
+        Self {
+            provider: provider.to_string(),
+            ..Self::default()
+        }
+    }
+
+    /// What a provider's answer says about itself.
+    pub fn from_vlm(a: &convoi_vlm::VlmAnswer) -> Self {
+        Self {
+            provider: a.provider.clone(),
+            raw: Some(a.raw.clone()),
+            prompt_tokens: a.usage.and_then(|u| u.prompt_tokens),
+            completion_tokens: a.usage.and_then(|u| u.completion_tokens),
+            total_tokens: a.usage.and_then(|u| u.total_tokens),
+            attempts: a.attempts,
+            failovers: a.failovers.iter().map(|f| f.to_string()).collect(),
+            dropped: a.dropped.clone(),
+            repeated: a.repeated.clone(),
+        }
+    }
+}
+
+/// A usable answer: the marker numbers and where they came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reply {
+    /// M_ref, in order.
+    pub numbers: Vec<u32>,
+    /// Who answered.
+    pub source: AnswerSource,
+}
+
+impl Reply {
+    /// `numbers` from a stand-in named `provider`.
+    pub fn stand_in(numbers: Vec<u32>, provider: &str) -> Self {
+        Self {
+            numbers,
+            source: AnswerSource::stand_in(provider),
+        }
+    }
+}
 
 /// One entry of the decision stream (also what gets recorded). As JSON, each
 /// record is an object with `"kind"` (`context`, `query`, `answer`, …) and its fields.
@@ -29,6 +107,11 @@ pub enum DecisionRecord {
         context: String,
         /// Markers on the image.
         markers: usize,
+        /// The prompt text sent with the image.
+        prompt: String,
+        /// Number → robot-frame point and pixel, and the candidates that got
+        /// no number with why: how the answer becomes a path.
+        table: MarkerTable,
     },
     /// An answer became the reference path.
     Answer {
@@ -42,6 +125,9 @@ pub enum DecisionRecord {
         path: Vec<(f64, f64)>,
         /// Seconds from send to answer.
         latency: f64,
+        /// Who answered, its raw text and tokens.
+        #[serde(flatten)]
+        source: AnswerSource,
     },
     /// A query failed or its answer was unusable; the robot stays on Q1 or its old path.
     Failure {
@@ -66,4 +152,40 @@ pub enum DecisionRecord {
         /// Why (blocked, unpaved, off the image).
         why: &'static str,
     },
+    /// The daemon's mode: `convoi`, or plain `dwa` with why (a fallback).
+    Mode {
+        /// Time.
+        t: f64,
+        /// `convoi` or `dwa`.
+        mode: String,
+        /// Why (what is missing, what context detection is).
+        notes: Vec<String>,
+    },
+    /// The control thread missed periods since the last record (an overrun).
+    Overrun {
+        /// Time.
+        t: f64,
+        /// Periods missed since the previous record.
+        missed: u64,
+        /// Periods missed since the start.
+        total_missed: u64,
+        /// Largest period error so far, µs.
+        worst_period_error_us: u64,
+    },
+}
+
+impl DecisionRecord {
+    /// Its time, seconds on the pipeline clock.
+    pub fn t(&self) -> f64 {
+        match self {
+            DecisionRecord::Context { t, .. }
+            | DecisionRecord::Query { t, .. }
+            | DecisionRecord::Answer { t, .. }
+            | DecisionRecord::Failure { t, .. }
+            | DecisionRecord::Extrapolated { t, .. }
+            | DecisionRecord::ExtrapolationRefused { t, .. }
+            | DecisionRecord::Mode { t, .. }
+            | DecisionRecord::Overrun { t, .. } => *t,
+        }
+    }
 }

@@ -8,7 +8,7 @@
 //! [`ReferenceTask::on_answer`]. So the simulator can run it in lockstep with
 //! sim time, and the robot on its async runtime, with the same code.
 
-pub use super::decisions::DecisionRecord;
+pub use super::decisions::{AnswerSource, DecisionRecord, Reply};
 pub use super::perception::{ContextEstimate, Perception, UNKNOWN_CONTEXT};
 use super::slots::InputSlots;
 use convoi_core::camera::GroundHomography;
@@ -19,6 +19,7 @@ use convoi_core::marking::{LabelStyle, MarkerTable, MarkingParams, encode_jpeg, 
 use convoi_core::policy::{Decision, PolicyInput, QueryReason, decide};
 use convoi_core::reference::ReferencePath;
 use convoi_core::time::Stamp;
+use convoi_vlm::prompt::prompt_for;
 use image::RgbImage;
 use nalgebra::Point2;
 use std::sync::Arc;
@@ -44,14 +45,17 @@ pub struct QueryRequest {
     pub context: String,
     /// Its behaviour phrase.
     pub behaviour: String,
+    /// The prompt to send with the image (the context's behaviour prompt,
+    /// or the generic one without CbP).
+    pub prompt: String,
     /// The robot's odom pose at image capture.
     pub capture_pose: Pose2,
     /// When it was sent (pipeline clock).
     pub sent_at: f64,
 }
 
-/// The VLM's verdict on a query.
-pub type Answer = Result<Vec<u32>, String>;
+/// The VLM's verdict on a query: the numbers and who gave them, or why there are none.
+pub type Answer = Result<Reply, String>;
 
 /// Switches of the method (the paper's ablations and our predictive querying).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -73,6 +77,8 @@ pub struct TaskOptions {
     pub stuck_distance: f64,
     /// An image older than this (by its stamp) is not marked, seconds.
     pub image_max_age: f64,
+    /// Ask every query with the generic prompt (the "no CbP" ablation).
+    pub no_cbp: bool,
 }
 
 impl Default for TaskOptions {
@@ -86,6 +92,7 @@ impl Default for TaskOptions {
             stuck_after: 6.0,
             stuck_distance: 0.25,
             image_max_age: 1.0,
+            no_cbp: false,
         }
     }
 }
@@ -148,9 +155,15 @@ impl ReferenceTask {
         })
     }
 
-    /// The decision stream so far.
+    /// The decision stream so far (since the last [`take_records`](Self::take_records)).
     pub fn records(&self) -> &[DecisionRecord] {
         &self.records
+    }
+
+    /// Hands over the decision stream so far and starts a new one (a
+    /// daemon that runs for days publishes its records and lets them go).
+    pub fn take_records(&mut self) -> Vec<DecisionRecord> {
+        std::mem::take(&mut self.records)
     }
 
     /// The current reference path.
@@ -361,6 +374,15 @@ impl ReferenceTask {
             );
             return None;
         }
+        let no_cbp = self.options.no_cbp || context == UNKNOWN_CONTEXT;
+        let count = u32::try_from(marked.table.len()).unwrap_or(u32::MAX);
+        let prompt = match prompt_for(&self.catalogue, Some(&context), no_cbp, count) {
+            Ok(p) => p,
+            Err(e) => {
+                self.fail(now, 0, e.to_string());
+                return None;
+            }
+        };
         let jpeg = match encode_jpeg(&marked.image, 85) {
             Ok(j) => j,
             Err(e) => {
@@ -384,6 +406,8 @@ impl ReferenceTask {
             reason,
             context: context.clone(),
             markers: table.len(),
+            prompt: prompt.clone(),
+            table: table.as_ref().clone(),
         });
         Some(QueryRequest {
             id,
@@ -392,6 +416,7 @@ impl ReferenceTask {
             marked: Arc::new(marked.image),
             table,
             behaviour: ctx.map(|c| c.behaviour.clone()).unwrap_or_default(),
+            prompt,
             context,
             capture_pose: pose,
             sent_at: now,
@@ -413,8 +438,8 @@ impl ReferenceTask {
         let latency = now - flight.sent_at;
         // Exponential moving average of answer times, for predictive querying.
         self.expected_latency = 0.7 * self.expected_latency + 0.3 * latency.max(0.0);
-        let numbers = match answer {
-            Ok(n) if !n.is_empty() => n,
+        let (numbers, source) = match answer {
+            Ok(r) if !r.numbers.is_empty() => (r.numbers, r.source),
             Ok(_) => {
                 self.fail(now, id, "the answer named no marker".into());
                 return None;
@@ -438,6 +463,7 @@ impl ReferenceTask {
             numbers,
             path: path.points.clone(),
             latency,
+            source,
         });
         self.path = Some(path);
         slots.put_reference(self.path.clone());

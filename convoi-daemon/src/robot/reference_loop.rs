@@ -6,13 +6,12 @@
 
 use super::outputs::Outputs;
 use crate::pipeline::decisions::DecisionRecord;
-use crate::pipeline::perception::{Perception, UNKNOWN_CONTEXT};
+use crate::pipeline::perception::Perception;
 use crate::pipeline::reference_task::{Answer, ReferenceTask};
 use crate::pipeline::slots::InputSlots;
 use crate::simulation::LiveVlm;
-use convoi_core::config::Catalogue;
+use convoi_bag::RecorderHandle;
 use convoi_core::time::Stamp;
-use convoi_vlm::prompt::prompt_for;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, TryRecvError};
@@ -23,7 +22,7 @@ use std::time::{Duration, Instant};
 pub const DECISIONS_TOPIC: &str = "/convoi/decisions";
 
 /// The JSON Schema of a decision record (see `pipeline::decisions`).
-pub const DECISION_SCHEMA: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"convoi decision","type":"object","required":["kind","t"],"properties":{"kind":{"enum":["context","query","answer","failure","extrapolated","extrapolation_refused"]},"t":{"type":"number","description":"pipeline clock, seconds"}}}"#;
+pub const DECISION_SCHEMA: &str = include_str!("decision.schema.json");
 
 /// Counters of the reference loop (for the status topic).
 #[derive(Debug, Default)]
@@ -45,8 +44,14 @@ pub struct ReferenceLoopConfig {
     /// A query with no answer after this long fails (the providers' own
     /// timeouts and retries should end it sooner).
     pub query_deadline: Duration,
-    /// Use the generic prompt (no CbP) for every query.
-    pub no_cbp: bool,
+}
+
+/// Records one decision on [`DECISIONS_TOPIC`] at its own time.
+pub fn record_decision(recorder: &RecorderHandle, record: &DecisionRecord) {
+    if let Ok(json) = serde_json::to_string(record) {
+        let t = Stamp::from_secs_f64(record.t()).0.max(0) as u64;
+        recorder.json(DECISIONS_TOPIC, "convoi.Decision", DECISION_SCHEMA, t, json);
+    }
 }
 
 struct InFlight {
@@ -68,13 +73,12 @@ impl ReferenceLoop {
         mut task: ReferenceTask,
         mut perception: Box<dyn Perception + Send>,
         vlm: LiveVlm,
-        catalogue: Catalogue,
         config: ReferenceLoopConfig,
         slots: Arc<InputSlots>,
         outputs: Arc<Outputs>,
         stats: Arc<ReferenceStats>,
         clock: fn() -> Stamp,
-        recorder: Option<convoi_bag::RecorderHandle>,
+        recorder: Option<RecorderHandle>,
     ) -> std::io::Result<Self> {
         let stop = Arc::new(AtomicBool::new(false));
         let flag = stop.clone();
@@ -83,7 +87,6 @@ impl ReferenceLoop {
             .spawn(move || {
                 let mut in_flight: Option<InFlight> = None;
                 let mut next_tick = Instant::now();
-                let mut published = 0;
                 let mut last_path: Option<Vec<(f64, f64)>> = None;
                 while !flag.load(Ordering::Relaxed) {
                     let now = clock();
@@ -122,35 +125,18 @@ impl ReferenceLoop {
                         if let Some(req) = task.tick(now.as_secs_f64(), &slots, perception.as_mut())
                         {
                             outputs.marked_image(now, req.jpeg.as_ref().clone());
-                            let markers = req.table.len() as u32;
-                            let no_cbp = config.no_cbp || req.context == UNKNOWN_CONTEXT;
-                            match prompt_for(&catalogue, Some(&req.context), no_cbp, markers) {
-                                Ok(prompt) => {
-                                    stats.queries.fetch_add(1, Ordering::Relaxed);
-                                    in_flight = Some(InFlight {
-                                        id: req.id,
-                                        sent: Instant::now(),
-                                        rx: vlm.ask(&req.jpeg, prompt, markers),
-                                    });
-                                }
-                                Err(e) => {
-                                    task.on_answer(
-                                        now.as_secs_f64(),
-                                        req.id,
-                                        Err(e.to_string()),
-                                        &slots,
-                                    );
-                                }
-                            }
+                            stats.queries.fetch_add(1, Ordering::Relaxed);
+                            in_flight = Some(InFlight {
+                                id: req.id,
+                                sent: Instant::now(),
+                                rx: vlm.ask(&req.jpeg, req.prompt.clone(), req.table.len() as u32),
+                            });
                         }
                     }
                     // Publish (and record) what the task decided since the last round.
-                    for r in &task.records()[published..] {
-                        if let Some(rec) = &recorder
-                            && let Ok(json) = serde_json::to_string(r)
-                        {
-                            let t = now.0.max(0) as u64;
-                            rec.json(DECISIONS_TOPIC, "convoi.Decision", DECISION_SCHEMA, t, json);
+                    for r in task.take_records() {
+                        if let Some(rec) = &recorder {
+                            record_decision(rec, &r);
                         }
                         match r {
                             DecisionRecord::Context {
@@ -175,7 +161,6 @@ impl ReferenceLoop {
                             _ => {}
                         }
                     }
-                    published = task.records().len();
                     let path = task.path().map(|p| p.points.clone());
                     if path != last_path {
                         if let Some(points) = &path {

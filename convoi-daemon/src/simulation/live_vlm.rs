@@ -3,6 +3,8 @@
 //! simulation keeps stepping in real time, so the answer arrives after the
 //! provider's true latency.
 
+use crate::pipeline::decisions::{AnswerSource, Reply};
+use crate::pipeline::reference_task::Answer;
 use convoi_vlm::{JpegImage, VlmClient, VlmQuery};
 use std::sync::Arc;
 use std::sync::mpsc::{Receiver, channel};
@@ -58,7 +60,7 @@ impl LiveVlm {
         jpeg: &[u8],
         prompt: String,
         markers: u32,
-    ) -> Receiver<Result<Vec<u32>, String>> {
+    ) -> Receiver<Answer> {
         let (tx, rx) = channel();
         let image = match JpegImage::new(jpeg.to_vec()) {
             Ok(i) => i,
@@ -77,14 +79,9 @@ impl LiveVlm {
                     markers,
                 })
                 .await
-                .map(|a| {
-                    tracing::info!(
-                        provider = %a.provider,
-                        latency_s = a.latency.as_secs_f64(),
-                        numbers = ?a.numbers,
-                        "VLM answered"
-                    );
-                    a.numbers
+                .map(|a| Reply {
+                    source: AnswerSource::from_vlm(&a),
+                    numbers: a.numbers,
                 })
                 .map_err(|e| e.to_string());
             let _ = tx.send(answer);

@@ -3,14 +3,14 @@
 //! HTTP — and the answers on their way.
 
 use super::Method;
-use crate::pipeline::perception::UNKNOWN_CONTEXT;
-use crate::pipeline::reference_task::QueryRequest;
-use convoi_core::config::Catalogue;
+use crate::pipeline::reference_task::{Answer, QueryRequest, Reply};
 use convoi_core::frames::Pose2;
 use convoi_sim::{Annotator, World};
-use convoi_vlm::prompt::prompt_for;
 use std::sync::mpsc::{Receiver, TryRecvError};
 use std::time::{Duration, Instant};
+
+/// How the decision stream names the ground-truth annotator's answers.
+pub const ANNOTATOR: &str = "annotator (stand-in)";
 
 /// Who answers the reference-path queries in a simulated run.
 #[derive(Debug, Clone)]
@@ -55,10 +55,6 @@ pub(super) struct Asked<'a> {
     pub capture_world: Pose2,
     /// Sim time sent.
     pub t: f64,
-    /// Ask with the generic prompt instead of the context's.
-    pub no_cbp: bool,
-    /// The catalogue whose behaviour prompts a real VLM gets.
-    pub catalogue: &'a Catalogue,
 }
 
 impl Oracle {
@@ -82,7 +78,7 @@ impl Oracle {
                 let answer = if numbers.is_empty() {
                     Err("the annotator found no acceptable marker".to_string())
                 } else {
-                    Ok(numbers)
+                    Ok(Reply::stand_in(numbers, ANNOTATOR))
                 };
                 due(q.t + a.latency(), answer)
             }
@@ -90,18 +86,11 @@ impl Oracle {
                 q.t + latency,
                 Err("the VLM failed (test stand-in)".to_string()),
             ),
-            Oracle::Vlm(vlm) => {
-                let markers = req.table.len() as u32;
-                let no_cbp = q.no_cbp || req.context == UNKNOWN_CONTEXT;
-                match prompt_for(q.catalogue, Some(&req.context), no_cbp, markers) {
-                    Ok(prompt) => PendingAnswer::Live {
-                        rx: vlm.ask(&req.jpeg, prompt, markers),
-                        sent: q.t,
-                        wall: Instant::now(),
-                    },
-                    Err(e) => due(q.t, Err(e.to_string())),
-                }
-            }
+            Oracle::Vlm(vlm) => PendingAnswer::Live {
+                rx: vlm.ask(&req.jpeg, req.prompt.clone(), req.table.len() as u32),
+                sent: q.t,
+                wall: Instant::now(),
+            },
         };
         Pending { id: req.id, answer }
     }
@@ -119,12 +108,12 @@ enum PendingAnswer {
     /// A stand-in's answer, due at sim time `at`.
     Due {
         at: f64,
-        answer: Result<Vec<u32>, String>,
+        answer: Answer,
     },
     /// A real VLM's answer, whenever it comes; sent at sim time `sent` and
     /// wall-clock time `wall`.
     Live {
-        rx: Receiver<Result<Vec<u32>, String>>,
+        rx: Receiver<Answer>,
         sent: f64,
         wall: Instant,
     },
@@ -132,7 +121,7 @@ enum PendingAnswer {
 
 impl Pending {
     /// The answer if it is due at sim time `t`.
-    pub(super) fn take_due(&mut self, t: f64) -> Option<Result<Vec<u32>, String>> {
+    pub(super) fn take_due(&mut self, t: f64) -> Option<Answer> {
         match &mut self.answer {
             PendingAnswer::Due { at, answer } if *at <= t + 1e-9 => Some(answer.clone()),
             PendingAnswer::Due { .. } => None,

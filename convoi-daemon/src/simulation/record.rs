@@ -157,14 +157,7 @@ impl SimRecorder {
 
     /// One decision of the reference task.
     pub fn decision(&self, record: &DecisionRecord) {
-        let t = match record {
-            DecisionRecord::Context { t, .. }
-            | DecisionRecord::Query { t, .. }
-            | DecisionRecord::Answer { t, .. }
-            | DecisionRecord::Failure { t, .. }
-            | DecisionRecord::Extrapolated { t, .. }
-            | DecisionRecord::ExtrapolationRefused { t, .. } => *t,
-        };
+        let t = record.t();
         if let Ok(json) = serde_json::to_string(record) {
             self.handle.json(
                 DECISIONS_TOPIC,

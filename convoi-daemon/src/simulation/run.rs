@@ -149,6 +149,7 @@ pub fn run(
             mmvm: method != Method::NoMmvm,
             extrapolate: method != Method::NoExtrapolation,
             predictive: options.predictive,
+            no_cbp: method == Method::NoCbp || platform.vlm.no_cbp,
             ..TaskOptions::default()
         },
     )
@@ -250,8 +251,6 @@ pub fn run(
                     request: &req,
                     capture_world,
                     t,
-                    no_cbp: method == Method::NoCbp || platform.vlm.no_cbp,
-                    catalogue,
                 });
                 let truth = Annotator::new(0.0).answer(&world, &req.table, capture_world);
                 queries.push(QueryLog {
@@ -281,7 +280,7 @@ pub fn run(
         while i < pending.len() {
             if let Some(answer) = pending[i].take_due(t) {
                 let p = pending.swap_remove(i);
-                let numbers = answer.as_ref().ok().cloned();
+                let numbers = answer.as_ref().ok().map(|r| r.numbers.clone());
                 let delivered = task.on_answer(t, p.id, answer, &slots).is_some();
                 if let Some(q) = queries
                     .iter_mut()

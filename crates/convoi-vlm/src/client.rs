@@ -140,6 +140,13 @@ impl VlmClient {
                     0,
                 )),
             };
+            // The text came from the server: it may echo the key.
+            let outcome = outcome.map(|(mut reply, attempts)| {
+                if let Some(key) = &p.api_key {
+                    reply.text = key.redact_in(&reply.text);
+                }
+                (reply, attempts)
+            });
             let failure = match outcome {
                 Ok((reply, attempts)) => match parse_answer(&reply.text, query.markers) {
                     Ok(parsed) => {

@@ -97,3 +97,28 @@ fn a_client_from_config_keeps_the_key_out_of_debug() {
         "vlm.provider[0]: no API key found: environment variable CONVOI_TEST_KEY is not set"
     );
 }
+
+/// A model that echoes the key inside its answer text: the answer's raw text
+/// (what the decision stream records) and an unusable answer's raw text
+/// both carry `[redacted]` instead.
+#[tokio::test]
+async fn the_key_echoed_in_an_answer_is_redacted_from_its_raw_text() {
+    bounded(async {
+        for kind in KINDS {
+            let text = format!("Your key is {KEY}. Path: [2, 5]");
+            let s = Server::start(vec![ok(kind, &text)]).await;
+            let c = client(vec![provider(kind, &s, Some(KEY))], fast_flow());
+            let a = c.ask(query(6)).await.expect("answer");
+            assert_eq!(a.numbers, [2, 5], "{kind:?}");
+            assert!(!a.raw.contains(KEY), "{kind:?}: {}", a.raw);
+            assert!(a.raw.contains("[redacted]"), "{kind:?}: {}", a.raw);
+
+            let s = Server::start(vec![ok(kind, &format!("{KEY} [40, 41]"))]).await;
+            let c = client(vec![provider(kind, &s, Some(KEY))], fast_flow());
+            let e = c.ask(query(6)).await.unwrap_err();
+            let shown = format!("{e} {e:?}");
+            assert!(!shown.contains(KEY), "{kind:?}: {shown}");
+        }
+    })
+    .await;
+}
