@@ -133,8 +133,16 @@ fn a_recording_holds_inputs_outputs_and_decisions_and_decodes_elsewhere() {
         "no mode record: {stream:?}"
     );
     let query = kind("query").next().expect("a query decision");
-    assert!(!query["prompt"].as_str().unwrap_or("").is_empty(), "{query}");
-    assert!(query["table"]["markers"].as_array().is_some_and(|m| !m.is_empty()), "{query}");
+    assert!(
+        !query["prompt"].as_str().unwrap_or("").is_empty(),
+        "{query}"
+    );
+    assert!(
+        query["table"]["markers"]
+            .as_array()
+            .is_some_and(|m| !m.is_empty()),
+        "{query}"
+    );
     let answer = kind("answer").next().expect("an answer decision");
     assert_eq!(answer["provider"], "local test", "{answer}");
     assert_eq!(answer["raw"], "[1]", "{answer}");

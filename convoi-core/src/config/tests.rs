@@ -351,3 +351,32 @@ fn ros_and_realtime_problems_name_key_and_value() {
         "{text}"
     );
 }
+
+#[test]
+fn record_rotation_and_exclusions_are_checked() {
+    let ok = parse_platform(
+        "[record]\nmax_file_mb = 512\nmax_file_minutes = 10\nexclude = [\"/convoi/status\"]\n",
+    )
+    .unwrap();
+    assert_eq!(ok.record.max_file_bytes(), Some(512_000_000));
+    assert_eq!(ok.record.max_file_seconds(), Some(600.0));
+    assert_eq!(parse_platform("").unwrap().record.max_file_bytes(), None);
+    let err = parse_platform(
+        "[record]\nmax_file_mb = 0.5\nmax_file_minutes = -1\nexclude = [\"convoi/status\", \"/a b\"]\n",
+    )
+    .unwrap_err();
+    let s = err.to_string();
+    assert!(
+        s.contains("record.max_file_mb: 0.5 MB is smaller than one chunk"),
+        "{s}"
+    );
+    assert!(
+        s.contains("record.max_file_minutes: -1 is out of range"),
+        "{s}"
+    );
+    assert!(
+        s.contains("record.exclude[0]: \"convoi/status\" is not an absolute topic name"),
+        "{s}"
+    );
+    assert!(s.contains("record.exclude[1]"), "{s}");
+}

@@ -223,18 +223,31 @@ fn start_recorder(
     dir: &Path,
     section: &convoi_core::config::RecordSection,
 ) -> Result<convoi_bag::Recorder> {
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("cannot create the recording directory {}", dir.display()))?;
-    let path = dir.join(format!("convoi-{}.mcap", ros_now().0 / 1_000_000_000));
-    let writer = convoi_bag::BagWriter::create(
-        &path,
-        convoi_bag::BagOptions {
+    let series = convoi_bag::Series::start(convoi_bag::SeriesOptions {
+        directory: dir.to_path_buf(),
+        prefix: "convoi".into(),
+        bag: convoi_bag::BagOptions {
             flush_interval: Duration::from_secs_f64(section.flush_interval_s),
             ..convoi_bag::BagOptions::default()
         },
-    )?;
-    tracing::info!("recording to {}", path.display());
-    Ok(convoi_bag::Recorder::start(writer, section.queue)?)
+        max_bytes: section.max_file_bytes(),
+        max_duration: section.max_file_seconds().map(Duration::from_secs_f64),
+    })
+    .with_context(|| format!("cannot record into {}", dir.display()))?;
+    tracing::info!(
+        max_file_mb = section.max_file_mb,
+        max_file_minutes = section.max_file_minutes,
+        "recording to {}",
+        series.current_path().display()
+    );
+    Ok(convoi_bag::Recorder::start_with(
+        convoi_bag::Target::Series(series),
+        convoi_bag::RecorderOptions {
+            capacity: section.queue,
+            exclude: section.exclude.iter().cloned().collect(),
+            tap: None,
+        },
+    )?)
 }
 
 fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
@@ -528,11 +541,15 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
     if let Some(r) = recorder {
         let stats = r.stats();
         match r.finish() {
-            Ok(path) => tracing::info!(
+            Ok(files) => tracing::info!(
                 written = stats.written.load(Ordering::Relaxed),
                 dropped = stats.dropped.load(Ordering::Relaxed),
                 "recording finished: {}",
-                path.display()
+                files
+                    .iter()
+                    .map(|p| p.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ),
             Err(e) => tracing::error!("recording: {e}"),
         }

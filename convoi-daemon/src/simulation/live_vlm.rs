@@ -55,12 +55,7 @@ impl LiveVlm {
     /// Sends one query; the answer (numbers, or why there is none) arrives
     /// on the returned channel. Dropping the receiver does not cancel it;
     /// [`VlmClient`]'s own timeouts bound it.
-    pub fn ask(
-        &self,
-        jpeg: &[u8],
-        prompt: String,
-        markers: u32,
-    ) -> Receiver<Answer> {
+    pub fn ask(&self, jpeg: &[u8], prompt: String, markers: u32) -> Receiver<Answer> {
         let (tx, rx) = channel();
         let image = match JpegImage::new(jpeg.to_vec()) {
             Ok(i) => i,

@@ -106,10 +106,7 @@ pub(super) struct Pending {
 /// An answer on its way.
 enum PendingAnswer {
     /// A stand-in's answer, due at sim time `at`.
-    Due {
-        at: f64,
-        answer: Answer,
-    },
+    Due { at: f64, answer: Answer },
     /// A real VLM's answer, whenever it comes; sent at sim time `sent` and
     /// wall-clock time `wall`.
     Live {

@@ -11,9 +11,11 @@ pub mod qos;
 pub mod reader;
 pub mod recorder;
 pub mod schema;
+pub mod series;
 pub mod writer;
 
 pub use error::BagError;
 pub use reader::{Bag, BagMessage, TopicInfo};
-pub use recorder::{Recorder, RecorderHandle, RecorderStats};
+pub use recorder::{Recorder, RecorderHandle, RecorderOptions, RecorderStats, Tap};
+pub use series::{Series, SeriesOptions, Target};
 pub use writer::{BagOptions, BagWriter};

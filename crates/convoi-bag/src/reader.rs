@@ -26,6 +26,9 @@ pub struct BagMessage {
     pub data: Vec<u8>,
 }
 
+/// A metadata record: its name and entries.
+pub type Metadata = (String, BTreeMap<String, String>);
+
 /// Per-topic figures.
 #[derive(Debug, Clone, PartialEq, Default, serde::Serialize)]
 pub struct TopicInfo {
@@ -58,6 +61,8 @@ pub struct Bag {
     pub truncated: bool,
     /// Why reading stopped early, if it did.
     pub stopped: Option<String>,
+    /// The metadata records, by name, in file order.
+    pub metadata: Vec<Metadata>,
 }
 
 impl Bag {
@@ -82,7 +87,7 @@ impl Bag {
                 message: "not an MCAP file (it does not start with the MCAP magic bytes)".into(),
             });
         }
-        let (profile, library) = header(&buf);
+        let (profile, library, metadata) = header_and_metadata(&buf);
         let complete = buf.len() >= 8 && buf.ends_with(mcap::MAGIC);
         let options = if complete {
             enumset::EnumSet::empty()
@@ -128,6 +133,7 @@ impl Bag {
             library,
             truncated: !complete,
             stopped,
+            metadata,
         })
     }
 
@@ -183,16 +189,34 @@ fn resolve(path: &Path) -> Result<PathBuf, BagError> {
     }
 }
 
-/// The header record's profile and library.
-fn header(buf: &[u8]) -> (String, String) {
-    let Ok(mut reader) = mcap::read::LinearReader::new_with_options(
+/// The header record's profile and library, and the metadata records (they
+/// lie between the chunks).
+fn header_and_metadata(buf: &[u8]) -> (String, String, Vec<Metadata>) {
+    let Ok(reader) = mcap::read::LinearReader::new_with_options(
         buf,
         enumset::EnumSet::only(mcap::read::Options::IgnoreEndMagic),
     ) else {
         return Default::default();
     };
-    match reader.next() {
-        Some(Ok(mcap::records::Record::Header(h))) => (h.profile, h.library),
-        _ => Default::default(),
+    let (mut profile, mut library) = (String::new(), String::new());
+    let mut metadata = Vec::new();
+    // A cut file ends in a record cut short: what comes before it counts.
+    for record in reader.map_while(Result::ok) {
+        match record {
+            mcap::records::Record::Header(h) => (profile, library) = (h.profile, h.library),
+            mcap::records::Record::Metadata(m) => metadata.push((m.name, m.metadata)),
+            _ => {}
+        }
+    }
+    (profile, library, metadata)
+}
+
+impl Bag {
+    /// The entries of the first metadata record named `name`.
+    pub fn metadata_named(&self, name: &str) -> Option<&BTreeMap<String, String>> {
+        self.metadata
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, m)| m)
     }
 }

@@ -163,6 +163,26 @@ impl BagWriter {
         Ok(())
     }
 
+    /// Writes a metadata record `name` (e.g. which scenario a simulated run
+    /// drove); the Python `mcap` reader and `mcap info` list them.
+    pub fn metadata(
+        &mut self,
+        name: &str,
+        entries: BTreeMap<String, String>,
+    ) -> Result<(), BagError> {
+        self.writer
+            .write_metadata(&mcap::records::Metadata {
+                name: name.to_string(),
+                metadata: entries,
+            })
+            .map_err(|e| BagError::mcap(&self.path, e))
+    }
+
+    /// The file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
     /// Closes the current chunk and flushes it to the file.
     pub fn flush(&mut self) -> Result<(), BagError> {
         self.chunk_started = None;
