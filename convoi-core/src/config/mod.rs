@@ -8,6 +8,7 @@
 mod camera;
 mod catalogue;
 mod clip;
+mod live;
 mod platform;
 mod platform_rules;
 mod record;
@@ -20,6 +21,7 @@ pub use catalogue::{
     validate_catalogue,
 };
 pub use clip::{ClipExecutionProvider, ClipModels, ClipNames, ClipPrecision, ClipSection};
+pub use live::LiveSection;
 pub use platform::{
     ContextsSection, Environment, GridSection, LidarSection, MarkingSection, MaxTokensKey,
     PlannerSection, PlatformConfig, PlatformSection, ProviderKind, ReferenceSection, RobotSection,
@@ -76,7 +78,7 @@ pub fn parse_platform(text: &str) -> Result<PlatformConfig, ConfigError> {
     }
     sections!(
         platform, robot, lidar, grid, planner, marking, reference, contexts, vlm, camera, clip,
-        ros, realtime, record
+        ros, realtime, record, live
     );
     platform_rules::explain_secret_keys(&mut problems);
     finish(cfg, problems, validate_platform)

@@ -42,6 +42,8 @@ pub struct PlatformConfig {
     pub realtime: super::ros::RealtimeSection,
     /// `[record]`: MCAP recording of `convoi run`.
     pub record: super::record::RecordSection,
+    /// `[live]`: the Foxglove live view.
+    pub live: super::live::LiveSection,
 }
 
 /// Indoors or outdoors: selects the paper's default number of marker rows.

@@ -188,6 +188,7 @@ pub fn validate_platform(c: &PlatformConfig) -> Vec<Problem> {
     super::ros::check_ros(&c.ros, &mut k);
     super::ros::check_realtime(&c.realtime, &mut k);
     super::record::check_record(&c.record, &mut k);
+    super::live::check_live(&c.live, &mut k);
     k.problems
 }
 

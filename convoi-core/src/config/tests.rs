@@ -380,3 +380,16 @@ fn record_rotation_and_exclusions_are_checked() {
     );
     assert!(s.contains("record.exclude[1]"), "{s}");
 }
+
+#[test]
+fn the_live_view_is_off_unless_an_address_is_given() {
+    assert_eq!(parse_platform("").unwrap().live.address(), None);
+    let on = parse_platform("[live]\nlisten = \"127.0.0.1:8765\"\n").unwrap();
+    assert_eq!(on.live.address(), Some("127.0.0.1:8765".parse().unwrap()));
+    let err = parse_platform("[live]\nlisten = \"localhost\"\n").unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("live.listen: \"localhost\" is not an address with a port"),
+        "{err}"
+    );
+}

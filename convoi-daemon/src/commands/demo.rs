@@ -44,6 +44,11 @@ pub struct DemoArgs {
     /// Give up a run after this many sim seconds.
     #[arg(long, default_value_t = 120.0)]
     pub timeout: f64,
+    /// Serve CoNVOI's run live over the Foxglove WebSocket protocol at this
+    /// address (default 127.0.0.1:8765) and run it in real time, to watch it
+    /// in Foxglove ("Open connection", ws://ADDR).
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:8765")]
+    pub live: Option<std::net::SocketAddr>,
 }
 
 /// The scenario `convoi demo` drives without `--scenario`.
@@ -182,10 +187,34 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
     let mut results: Vec<RunResult> = Vec::new();
     // CoNVOI's run is recorded as MCAP (the form `convoi run --record` writes).
     let mcap = out.join("run.mcap");
-    let recorder = convoi_bag::Recorder::start(
-        convoi_bag::BagWriter::create(&mcap, convoi_bag::BagOptions::default())?,
-        1 << 16,
+    let live = match args.live {
+        Some(addr) => Some(
+            convoi_daemon::live_view::start(addr, "convoi demo")
+                .with_context(|| format!("--live {addr}"))?,
+        ),
+        None => None,
+    };
+    let recorder = convoi_bag::Recorder::start_with(
+        convoi_bag::Target::File(convoi_bag::BagWriter::create(
+            &mcap,
+            convoi_bag::BagOptions::default(),
+        )?),
+        convoi_bag::RecorderOptions {
+            capacity: 1 << 16,
+            exclude: Default::default(),
+            tap: live.clone().map(|l| {
+                Box::new(convoi_daemon::live_view::LiveTap(l)) as Box<dyn convoi_bag::Tap>
+            }),
+        },
     )?;
+    if let Some(l) = &live {
+        bar.suspend(|| {
+            println!(
+                "live view: ws://{} — open it in Foxglove (\"Open connection\"); CoNVOI's run goes in real time",
+                l.local_addr()
+            )
+        });
+    }
     for (k, method) in [Method::Convoi, Method::Dwa].into_iter().enumerate() {
         bar.set_message(format!("{method}"));
         let base = k as f64 * options.timeout;
@@ -193,6 +222,7 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
             record: (method == Method::Convoi)
                 .then(|| recorder.handle().map(SimRecorder::new))
                 .flatten(),
+            real_time: live.is_some() && method == Method::Convoi,
             ..options.clone()
         };
         let r = simulation::run(

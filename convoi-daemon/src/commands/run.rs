@@ -7,6 +7,7 @@
 use crate::config_file;
 use anyhow::{Context, Result, anyhow};
 use convoi_core::config::{Extrinsics, ImageTransport, PlatformConfig, RosSection};
+use convoi_daemon::live_view::{self, LiveTap};
 use convoi_daemon::pipeline::clip_perception::ClipPerception;
 use convoi_daemon::pipeline::control::ControlLoop;
 use convoi_daemon::pipeline::mailbox::mailbox;
@@ -15,6 +16,7 @@ use convoi_daemon::pipeline::reference_task::{DecisionRecord, ReferenceTask, Tas
 use convoi_daemon::pipeline::rt_sys;
 use convoi_daemon::pipeline::slots::InputSlots;
 use convoi_daemon::robot::inputs::{InputCounters, subscribe_inputs};
+use convoi_daemon::robot::mounts::mount_transforms;
 use convoi_daemon::robot::outputs::{CmdVelStats, CmdVelThread, Outputs};
 use convoi_daemon::robot::reference_loop::{
     ReferenceLoop, ReferenceLoopConfig, ReferenceStats, record_decision,
@@ -218,11 +220,33 @@ fn extrinsics_from_tf(node: &mut RosNode, platform: &mut PlatformConfig) -> Resu
     Ok(())
 }
 
-/// Opens `dir/convoi-<unix seconds>.mcap` and starts its recorder thread.
+/// Starts the recorder thread: into `dir` (`convoi-<unix seconds>-<index>.mcap`,
+/// a new file at the size or age limit), into the live view, or both.
 fn start_recorder(
-    dir: &Path,
+    dir: Option<&Path>,
     section: &convoi_core::config::RecordSection,
-) -> Result<convoi_bag::Recorder> {
+    camera_topics: [String; 2],
+    live: Option<Arc<convoi_live::LiveServer>>,
+) -> Result<Option<convoi_bag::Recorder>> {
+    let mut exclude: std::collections::HashSet<String> = section.exclude.iter().cloned().collect();
+    // Without `images`, the camera is not recorded (the live view still shows it).
+    if !section.images {
+        exclude.extend(camera_topics);
+    }
+    let options = convoi_bag::RecorderOptions {
+        capacity: section.queue,
+        exclude,
+        tap: live.map(|l| Box::new(LiveTap(l)) as Box<dyn convoi_bag::Tap>),
+    };
+    let Some(dir) = dir else {
+        if options.tap.is_none() {
+            return Ok(None);
+        }
+        return Ok(Some(convoi_bag::Recorder::start_with(
+            convoi_bag::Target::None,
+            options,
+        )?));
+    };
     let series = convoi_bag::Series::start(convoi_bag::SeriesOptions {
         directory: dir.to_path_buf(),
         prefix: "convoi".into(),
@@ -240,14 +264,10 @@ fn start_recorder(
         "recording to {}",
         series.current_path().display()
     );
-    Ok(convoi_bag::Recorder::start_with(
+    Ok(Some(convoi_bag::Recorder::start_with(
         convoi_bag::Target::Series(series),
-        convoi_bag::RecorderOptions {
-            capacity: section.queue,
-            exclude: section.exclude.iter().cloned().collect(),
-            tap: None,
-        },
-    )?)
+        options,
+    )?))
 }
 
 fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
@@ -323,12 +343,35 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
     let record_dir = args.record.clone().or_else(|| {
         (!platform.record.directory.is_empty()).then(|| PathBuf::from(&platform.record.directory))
     });
-    let recorder = match &record_dir {
-        Some(dir) => Some(start_recorder(dir, &platform.record)?),
+    let live = match platform.live.address() {
+        Some(addr) => Some(
+            live_view::start(addr, &platform.ros.node_name)
+                .with_context(|| format!("[live] listen = {addr}"))?,
+        ),
         None => None,
     };
+    let camera_topics = [
+        node.resolve(&platform.ros.image_topic),
+        node.resolve(&platform.ros.compressed_image_topic()),
+    ];
+    let recorder = start_recorder(
+        record_dir.as_deref(),
+        &platform.record,
+        camera_topics,
+        live.clone(),
+    )?;
     let handle = recorder.as_ref().and_then(|r| r.handle());
     if let Some(h) = &handle {
+        // The mounts as the platform file states them (or /tf_static gave them).
+        let now = ros_now();
+        let t = now.0.max(0) as u64;
+        h.ros(
+            "/tf_static",
+            Qos::Latched,
+            t,
+            t,
+            mount_transforms(&platform, now),
+        );
         record_decision(
             h,
             &DecisionRecord::Mode {
@@ -351,7 +394,7 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
         counters.clone(),
         runtime.handle(),
         handle.as_ref(),
-        platform.record.images,
+        platform.record.images || live.is_some(),
     )?;
     let outputs = Arc::new(Outputs::advertise(
         &mut node,

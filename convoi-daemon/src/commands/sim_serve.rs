@@ -8,11 +8,11 @@ use anyhow::{Context, Result, anyhow};
 use convoi_core::config::{ImageTransport, PlatformConfig};
 use convoi_core::frames::Pose2;
 use convoi_core::planner::Command;
-use convoi_core::time::Stamp;
+use convoi_daemon::robot::mounts::mount_transforms;
 use convoi_daemon::robot::ros_now;
 use convoi_daemon::simulation;
 use convoi_ros::convert;
-use convoi_ros::msgs::{self, TfMessage, TransformStamped};
+use convoi_ros::msgs::{self, TfMessage};
 use convoi_ros::node::{NodeConfig, Qos, RosNode, domain_from_env};
 use convoi_sim::{SimOptions, World};
 use std::path::PathBuf;
@@ -44,22 +44,6 @@ pub struct SimServeArgs {
     /// Render the camera at this fraction of the configured resolution.
     #[arg(long, default_value_t = 0.5)]
     pub render_scale: f64,
-}
-
-fn transform(stamp: Stamp, parent: &str, child: &str, pose: Pose2, z: f64) -> TransformStamped {
-    let p = convert::pose3(pose);
-    TransformStamped {
-        header: convert::header(stamp, parent),
-        child_frame_id: child.to_string(),
-        transform: msgs::Transform {
-            translation: msgs::Vector3 {
-                x: pose.x,
-                y: pose.y,
-                z,
-            },
-            rotation: p.orientation,
-        },
-    }
 }
 
 /// Runs the simulator as a ROS 2 robot.
@@ -135,29 +119,7 @@ pub fn run(args: &SimServeArgs) -> Result<ExitCode> {
     let cmd_sub = node.subscribe::<msgs::Twist>(&ros.cmd_vel_topic, Qos::SensorData)?;
 
     let stamp = ros_now();
-    let cam = &platform.camera;
-    let _ = tf_static.publish(TfMessage {
-        transforms: vec![
-            transform(
-                stamp,
-                &ros.base_frame,
-                &ros.lidar_frame,
-                Pose2::new(
-                    platform.lidar.x,
-                    platform.lidar.y,
-                    platform.lidar.yaw_deg.to_radians(),
-                ),
-                0.3,
-            ),
-            transform(
-                stamp,
-                &ros.base_frame,
-                &ros.camera_frame,
-                Pose2::new(cam.x, cam.y, cam.yaw_deg.to_radians()),
-                cam.z,
-            ),
-        ],
-    });
+    let _ = tf_static.publish(mount_transforms(&platform, stamp));
     println!(
         "convoi sim serve: scenario {} on ROS domain {domain}: publishing {}, {}, {}{}; driving from {}",
         scenario.name(),
@@ -204,21 +166,9 @@ pub fn run(args: &SimServeArgs) -> Result<ExitCode> {
             v: odom.v,
             w: odom.w,
         };
-        let _ = odom_pub.publish(convert::odometry_to_msg(
-            stamp,
-            &ros.odom_frame,
-            &ros.base_frame,
-            &odom,
-        ));
-        let _ = tf_pub.publish(TfMessage {
-            transforms: vec![transform(
-                stamp,
-                &ros.odom_frame,
-                &ros.base_frame,
-                odom.pose,
-                0.0,
-            )],
-        });
+        let msg = convert::odometry_to_msg(stamp, &ros.odom_frame, &ros.base_frame, &odom);
+        let _ = tf_pub.publish(convert::tf_from_odometry(&msg));
+        let _ = odom_pub.publish(msg);
         if t + 1e-9 >= next_goal {
             next_goal += 1.0;
             let _ = goal_pub.publish(msgs::PoseStamped {

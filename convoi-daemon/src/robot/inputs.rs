@@ -85,8 +85,23 @@ pub fn subscribe_inputs(
         rec(node, &ros.odom_topic),
         {
             let (slots, counters) = (slots.clone(), counters.clone());
+            // The odometry's transform on /tf, so a viewer of the recording
+            // (or the live view) can place the scan and the paths.
+            let tf = recorder.cloned();
             move |msg| {
                 super::ros_inputs::put_odom(&slots, &section, &msg)?;
+                if let Some(h) = &tf {
+                    let t = crate::robot::ros_now().0.max(0) as u64;
+                    let stamp =
+                        convoi_ros::convert::stamp(&msg.header).map_or(t, |s| s.0.max(0) as u64);
+                    h.ros(
+                        "/tf",
+                        Qos::SensorData,
+                        t,
+                        stamp,
+                        convoi_ros::convert::tf_from_odometry(&msg),
+                    );
+                }
                 counters.odoms.fetch_add(1, Ordering::Relaxed);
                 Ok(())
             }

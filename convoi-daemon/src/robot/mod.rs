@@ -7,6 +7,7 @@
 
 pub mod inputs;
 pub mod log_once;
+pub mod mounts;
 pub mod outputs;
 pub mod reference_loop;
 pub mod ros_inputs;

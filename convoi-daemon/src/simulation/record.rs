@@ -24,6 +24,9 @@ const CAMERA: &str = "camera";
 /// The world frame of the ground truth.
 const WORLD: &str = "world";
 
+/// The name of the metadata record of a simulated run (scenario, seed, method).
+pub const SIMULATION_METADATA: &str = "convoi.simulation";
+
 /// Records one simulated run.
 #[derive(Debug, Clone)]
 pub struct SimRecorder {
@@ -54,29 +57,10 @@ impl SimRecorder {
     /// Odometry (the message the pipeline read), `/tf` odom → base_link,
     /// and the true pose in the world.
     pub fn odometry(&self, t: Stamp, odom: msgs::Odometry, truth: Pose2) {
-        let p = odom.pose.pose;
+        let tf = convert::tf_from_odometry(&odom);
         self.handle
             .ros("/odom", Qos::SensorData, ns(t), ns(t), odom);
-        self.handle.ros(
-            "/tf",
-            Qos::SensorData,
-            ns(t),
-            ns(t),
-            msgs::TfMessage {
-                transforms: vec![msgs::TransformStamped {
-                    header: convert::header(t, ODOM),
-                    child_frame_id: BASE.into(),
-                    transform: msgs::Transform {
-                        translation: msgs::Vector3 {
-                            x: p.position.x,
-                            y: p.position.y,
-                            z: 0.0,
-                        },
-                        rotation: p.orientation,
-                    },
-                }],
-            },
-        );
+        self.handle.ros("/tf", Qos::SensorData, ns(t), ns(t), tf);
         self.handle.ros(
             "/sim/ground_truth/pose",
             Qos::SensorData,
@@ -86,6 +70,34 @@ impl SimRecorder {
                 header: convert::header(t, WORLD),
                 pose: convert::pose3(truth),
             },
+        );
+    }
+
+    /// Which simulated run this is ([`SIMULATION_METADATA`]): what a replay
+    /// with the annotator needs to rebuild the world.
+    pub fn simulation(&self, scenario: &str, seed: u64, method: super::Method) {
+        self.handle.metadata(
+            SIMULATION_METADATA,
+            std::collections::BTreeMap::from([
+                ("scenario".to_string(), scenario.to_string()),
+                ("seed".to_string(), seed.to_string()),
+                ("method".to_string(), method.to_string()),
+            ]),
+        );
+    }
+
+    /// Where the lidar and the camera sit (`/tf_static`, latched).
+    pub fn mounts(&self, platform: &convoi_core::config::PlatformConfig) {
+        let mut p = platform.clone();
+        p.ros.base_frame = BASE.into();
+        p.ros.lidar_frame = LASER.into();
+        p.ros.camera_frame = CAMERA.into();
+        self.handle.ros(
+            "/tf_static",
+            Qos::Latched,
+            0,
+            0,
+            crate::robot::mounts::mount_transforms(&p, Stamp::ZERO),
         );
     }
 

@@ -18,7 +18,7 @@ use convoi_sim::{Annotator, Scenario, SimOptions, World};
 use image::RgbImage;
 use nalgebra::Point2;
 use std::sync::{Arc, Mutex};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// How a run is set up.
 #[derive(Debug, Clone)]
@@ -43,6 +43,9 @@ pub struct RunOptions {
     pub clip: Option<Arc<Mutex<ClipPerception>>>,
     /// Record the run (sensors, outputs, `/tf`, ground truth, decisions) as MCAP.
     pub record: Option<super::SimRecorder>,
+    /// Keep sim time from running ahead of the wall clock (to watch the run
+    /// live); otherwise the run goes as fast as the machine allows.
+    pub real_time: bool,
 }
 
 impl RunOptions {
@@ -58,6 +61,7 @@ impl RunOptions {
             oracle,
             clip: None,
             record: None,
+            real_time: false,
         }
     }
 }
@@ -160,6 +164,8 @@ pub fn run(
     slots.put_goal(Stamp::ZERO, goal);
     if let Some(r) = &options.record {
         r.goal(Stamp::ZERO, goal);
+        r.mounts(&platform);
+        r.simulation(scenario.name(), options.seed, method);
     }
     let (mut next_scan, mut next_tick) = (0.0, 0.0);
     let mut pending: Vec<Pending> = Vec::new();
@@ -185,9 +191,17 @@ pub fn run(
         no_admissible_steps: 0,
         last_status: None,
     };
+    let wall_start = Instant::now();
+    let mut recorded_decisions = 0;
     while world.time() < options.timeout {
         let t = world.time();
         let stamp = Stamp::from_secs_f64(t);
+        if options.real_time {
+            let ahead = Duration::from_secs_f64(t).saturating_sub(wall_start.elapsed());
+            if !ahead.is_zero() {
+                std::thread::sleep(ahead);
+            }
+        }
         if t + 1e-9 >= next_scan {
             let scan = world.scan();
             if let Some(r) = &options.record {
@@ -338,6 +352,13 @@ pub fn run(
             result.reached_goal = true;
             break;
         }
+        // Decisions are recorded as they are made (a live viewer sees them then).
+        if let Some(r) = &options.record {
+            for d in &task.records()[recorded_decisions..] {
+                r.decision(d);
+            }
+            recorded_decisions = task.records().len();
+        }
         world.step(out.command.v, out.command.w, dt);
         let pose = world.robot_pose();
         result.trajectory.push((pose.x, pose.y));
@@ -348,7 +369,7 @@ pub fn run(
     result.collisions = world.collisions();
     result.records = task.records().to_vec();
     if let Some(r) = &options.record {
-        for d in &result.records {
+        for d in &result.records[recorded_decisions..] {
             r.decision(d);
         }
     }

@@ -5,7 +5,8 @@
 
 use crate::msgs::{
     CompressedImage, Header, Image, LaserScan, Odometry, Path, Point, Pose, PoseStamped,
-    Quaternion, StringMsg, Time, TransformStamped, Twist, TwistStamped, Vector3,
+    Quaternion, StringMsg, TfMessage, Time, Transform, TransformStamped, Twist, TwistStamped,
+    Vector3,
 };
 use convoi_core::frames::{Pose2, quaternion_from_yaw, yaw_from_quaternion};
 use convoi_core::odometry;
@@ -217,6 +218,27 @@ pub fn odometry_to_msg(
         w: odom.w,
     });
     msg
+}
+
+/// The transform an odometry message states (its frame → its child frame,
+/// REP 105's odom → base_link) as a `/tf` message, so a viewer can place
+/// what is in the robot's frames.
+pub fn tf_from_odometry(odom: &Odometry) -> TfMessage {
+    let p = &odom.pose.pose;
+    TfMessage {
+        transforms: vec![TransformStamped {
+            header: odom.header.clone(),
+            child_frame_id: odom.child_frame_id.clone(),
+            transform: Transform {
+                translation: Vector3 {
+                    x: p.position.x,
+                    y: p.position.y,
+                    z: p.position.z,
+                },
+                rotation: p.orientation,
+            },
+        }],
+    }
 }
 
 /// A goal: a `geometry_msgs/PoseStamped` in `odom_frame`, or in `base_frame`

@@ -1,0 +1,164 @@
+//! `convoi demo --live`: the run's channels over the Foxglove WebSocket
+//! protocol, as Foxglove sees them — a client connects, is advertised the
+//! scan, the camera and the decisions with their schemas, subscribes, and
+//! decodes what it receives (CDR with convoi's ROS types, JSON). A viewer
+//! that goes away mid-run does not stop the run.
+
+// The client of convoi-live's protocol tests; not every helper is used here.
+#[allow(dead_code)]
+#[path = "../../crates/convoi-live/tests/foxglove_client/mod.rs"]
+mod foxglove_client;
+
+use convoi_ros::{cdr, msgs};
+use foxglove_client::{Client, SDK_V1, channel_id};
+use std::net::SocketAddr;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn free_port() -> SocketAddr {
+    let l = std::net::TcpListener::bind("127.0.0.1:0").expect("bind 127.0.0.1:0");
+    l.local_addr().expect("local addr")
+}
+
+/// Connects once the demo's server is up (it starts after the models load).
+fn connect(addr: SocketAddr, child: &mut std::process::Child) -> (Client, serde_json::Value) {
+    let deadline = Instant::now() + Duration::from_secs(60);
+    loop {
+        if let Ok(mut c) = Client::connect(addr, &[SDK_V1]) {
+            assert_eq!(c.subprotocol.as_deref(), Some(SDK_V1));
+            let info = c.expect_op("serverInfo", Duration::from_secs(10));
+            return (c, info);
+        }
+        if let Ok(Some(status)) = child.try_wait() {
+            panic!("convoi demo ended ({status}) before its live view accepted a connection");
+        }
+        assert!(
+            Instant::now() < deadline,
+            "no live view on {addr} within 60 s"
+        );
+        std::thread::sleep(Duration::from_millis(200));
+    }
+}
+
+#[test]
+fn demo_live_serves_the_run_to_a_foxglove_client() {
+    let out = std::env::temp_dir().join(format!("convoi-live-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let addr = free_port();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_convoi"))
+        .args(["demo", "--annotator", "--timeout", "20", "--live"])
+        .arg(addr.to_string())
+        .arg("--out")
+        .arg(&out)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start convoi demo");
+    let (mut client, info) = connect(addr, &mut child);
+    assert_eq!(info["name"], "convoi demo", "{info}");
+
+    // Every channel is advertised (some once their first message is out).
+    let wanted = [
+        "/scan",
+        "/odom",
+        "/tf",
+        "/camera/image_raw/compressed",
+        "/convoi/decisions",
+    ];
+    let mut channels: Vec<serde_json::Value> = Vec::new();
+    let deadline = Instant::now() + Duration::from_secs(40);
+    while !wanted
+        .iter()
+        .all(|t| channels.iter().any(|c| c["topic"] == *t))
+    {
+        assert!(
+            Instant::now() < deadline,
+            "not all of {wanted:?} advertised within 40 s: {channels:?}"
+        );
+        let advertise = client.expect_op("advertise", Duration::from_secs(40));
+        channels.extend(
+            advertise["channels"]
+                .as_array()
+                .cloned()
+                .unwrap_or_default(),
+        );
+    }
+    let channel = |t: &str| {
+        channels
+            .iter()
+            .find(|c| c["topic"] == t)
+            .cloned()
+            .unwrap_or_default()
+    };
+    // The scan: CDR with the ros2msg schema rosbag2 writes.
+    let scan = channel("/scan");
+    assert_eq!(scan["encoding"], "cdr", "{scan}");
+    assert_eq!(scan["schemaName"], "sensor_msgs/msg/LaserScan", "{scan}");
+    assert_eq!(scan["schemaEncoding"], "ros2msg", "{scan}");
+    assert!(
+        scan["schema"]
+            .as_str()
+            .unwrap_or("")
+            .contains("float32[] ranges"),
+        "{scan}"
+    );
+    // The decisions: JSON with a JSON Schema.
+    let decisions = channel("/convoi/decisions");
+    assert_eq!(decisions["encoding"], "json", "{decisions}");
+    assert_eq!(decisions["schemaEncoding"], "jsonschema", "{decisions}");
+    assert_eq!(
+        channel("/camera/image_raw/compressed")["schemaName"],
+        "sensor_msgs/msg/CompressedImage"
+    );
+
+    client.subscribe(1, channel_id(&scan));
+    client.subscribe(2, channel_id(&decisions));
+    let (mut got_scan, mut got_decision) = (None, None);
+    let deadline = Instant::now() + Duration::from_secs(40);
+    while got_scan.is_none() || got_decision.is_none() {
+        assert!(
+            Instant::now() < deadline,
+            "no scan and decision within 40 s"
+        );
+        let Some(m) = client.next_message_data(Duration::from_secs(40)) else {
+            break;
+        };
+        match m.subscription_id {
+            1 => got_scan = Some(m.payload),
+            2 => got_decision = Some(m.payload),
+            other => panic!("message for subscription {other}, which was never made"),
+        }
+    }
+    let decoded: msgs::LaserScan =
+        cdr::decode(&got_scan.expect("a scan"), "sensor_msgs/msg/LaserScan")
+            .expect("the scan decodes");
+    assert!(!decoded.ranges.is_empty());
+    assert_eq!(decoded.header.frame_id, "laser");
+    let decision: serde_json::Value =
+        serde_json::from_slice(&got_decision.expect("a decision")).expect("decision JSON");
+    assert!(decision["kind"].is_string(), "{decision}");
+
+    // The viewer goes away; the run goes on to its end.
+    drop(client);
+    let deadline = Instant::now() + Duration::from_secs(120);
+    let status = loop {
+        if let Some(s) = child.try_wait().expect("wait") {
+            break s;
+        }
+        assert!(Instant::now() < deadline, "convoi demo did not end");
+        std::thread::sleep(Duration::from_millis(200));
+    };
+    let output = child.wait_with_output().expect("output");
+    assert!(
+        status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert!(
+        String::from_utf8_lossy(&output.stdout).contains("live view: ws://"),
+        "{}",
+        String::from_utf8_lossy(&output.stdout)
+    );
+    assert!(out.join("run.mcap").exists());
+    let _ = std::fs::remove_dir_all(&out);
+}
