@@ -1,8 +1,11 @@
 //! `convoi replay`: a simulated run recorded by `convoi demo` (run.mcap)
 //! replays through the control step with the recorded reference paths and
-//! gives the recorded twists bit for bit; a bag from the Python `rosbags`
-//! writer replays as plain DWA at the platform rate; a bag without odometry
-//! is refused, naming the topic.
+//! gives the recorded twists bit for bit; so does the whole pipeline with
+//! the annotator on the recorded images (same queries, same answers), and
+//! the recording the replay writes replays again; `--speed` paces it;
+//! `--vlm live` asks a provider (an HTTP server on 127.0.0.1) on the recorded
+//! images; a bag from the Python `rosbags` writer replays as plain DWA at
+//! the platform rate; a bag without odometry is refused, naming the topic.
 
 mod common;
 
@@ -21,22 +24,28 @@ fn turtlebot() -> PathBuf {
     common::repo().join("config/turtlebot2.toml")
 }
 
-#[test]
-fn a_recorded_simulator_run_replays_bit_for_bit() {
-    let out = std::env::temp_dir().join(format!("convoi-replay-demo-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&out);
-    let demo = convoi(&["demo", "--annotator", "--out"], &[&out]);
-    assert!(
-        demo.status.success(),
-        "{}",
-        String::from_utf8_lossy(&demo.stderr)
-    );
-    let r = convoi(
-        &["replay", "--json", "--config"],
-        &[&turtlebot(), &out.join("run.mcap")],
-    );
+/// One `convoi demo` recording shared by the tests of this file.
+fn demo_recording() -> &'static Path {
+    static DEMO: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    DEMO.get_or_init(|| {
+        let out = std::env::temp_dir().join(format!("convoi-replay-demo-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        let demo = convoi(&["demo", "--annotator", "--out"], &[&out]);
+        assert!(
+            demo.status.success(),
+            "{}",
+            String::from_utf8_lossy(&demo.stderr)
+        );
+        out.join("run.mcap")
+    })
+}
+
+fn summary(r: &std::process::Output) -> serde_json::Value {
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-    let s: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    serde_json::from_slice(&r.stdout).expect("summary JSON")
+}
+
+fn assert_bit_for_bit(s: &serde_json::Value) {
     let steps = s["steps"].as_u64().unwrap();
     assert!(steps > 100, "{s}");
     assert_eq!(s["compared"], steps, "{s}");
@@ -44,12 +53,185 @@ fn a_recorded_simulator_run_replays_bit_for_bit() {
         s["identical"], steps,
         "replayed twists differ from the recorded ones: {s}"
     );
+    assert_eq!(s["skipped"], 0, "{s}");
+}
+
+#[test]
+fn a_recorded_simulator_run_replays_bit_for_bit() {
+    // The recorded answers (paths): the control step gives the same twists.
+    let s = summary(&convoi(
+        &["replay", "--json", "--config"],
+        &[&turtlebot(), demo_recording()],
+    ));
+    assert_bit_for_bit(&s);
+    assert_eq!(s["vlm"], "recorded");
     assert!(
         s["paths"].as_u64().unwrap() >= 1,
         "no reference path replayed: {s}"
     );
-    assert_eq!(s["skipped"], 0, "{s}");
-    let _ = std::fs::remove_dir_all(&out);
+    assert!(
+        s["queries"]["recorded_queries"].as_u64().unwrap() >= 1,
+        "{s}"
+    );
+}
+
+#[test]
+fn the_whole_pipeline_replays_with_the_annotator_and_writes_a_recording_that_replays() {
+    // The reference task runs on the recorded (JPEG) images, the annotator
+    // answers on the world the recording names: same queries, same answers,
+    // same twists as the simulated run.
+    let dir = std::env::temp_dir().join(format!("convoi-replay-out-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("replayed.mcap");
+    let s = summary(&convoi(
+        &["replay", "--json", "--vlm", "annotator", "--out"],
+        &[&out, Path::new("--config"), &turtlebot(), demo_recording()],
+    ));
+    assert_bit_for_bit(&s);
+    assert_eq!(s["vlm"], "annotator");
+    assert!(s["images"].as_u64().unwrap() > 10, "{s}");
+    let q = &s["queries"];
+    assert!(q["replayed_queries"].as_u64().unwrap() >= 1, "{s}");
+    assert_eq!(q["replayed_queries"], q["recorded_queries"], "{s}");
+    assert_eq!(q["replayed_answers"], q["recorded_answers"], "{s}");
+    for k in [
+        "other_time",
+        "other_reason",
+        "other_markers",
+        "other_numbers",
+    ] {
+        assert_eq!(q[k], 0, "{k}: {s}");
+    }
+    // What the replay wrote: other readers decode it, and it replays itself.
+    let report = common::bag::read_with_python(&out);
+    assert_eq!(report["decode_failures"], 0, "{report}");
+    let bag = convoi_bag::Bag::read(&out).unwrap();
+    assert_eq!(
+        bag.metadata_named("convoi.replay")
+            .map(|m| m["vlm"].as_str()),
+        Some("annotator")
+    );
+    assert!(bag.metadata_named("convoi.simulation").is_some());
+    let topics = bag.topics();
+    for t in [
+        "/scan",
+        "/odom",
+        "/cmd_vel",
+        "/convoi/reference_path",
+        "/convoi/decisions",
+        "/convoi/marked_image/compressed",
+    ] {
+        assert!(topics.contains_key(t), "{t} not in {topics:?}");
+    }
+    let again = summary(&convoi(
+        &["replay", "--json", "--config"],
+        &[&turtlebot(), &out],
+    ));
+    assert_bit_for_bit(&again);
+    // --out never overwrites the recording it replays.
+    let r = convoi(
+        &["replay", "--out"],
+        &[
+            demo_recording(),
+            Path::new("--config"),
+            &turtlebot(),
+            demo_recording(),
+        ],
+    );
+    assert!(!r.status.success());
+    assert!(String::from_utf8_lossy(&r.stderr).contains("would overwrite"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn speed_paces_the_replay_at_a_multiple_of_the_recorded_rate() {
+    let bag = convoi_bag::Bag::read(demo_recording()).unwrap();
+    let span = (bag.messages.last().unwrap().log_time - bag.messages[0].log_time) as f64 * 1e-9;
+    let started = std::time::Instant::now();
+    let s = summary(&convoi(
+        &["replay", "--json", "--speed", "20", "--config"],
+        &[&turtlebot(), demo_recording()],
+    ));
+    // Pacing sleeps until each message's time: it cannot be faster.
+    assert!(
+        started.elapsed().as_secs_f64() >= span / 20.0 * 0.95,
+        "{span} s at 20× took {:?}",
+        started.elapsed()
+    );
+    assert_bit_for_bit(&s);
+    let r = convoi(
+        &["replay", "--speed", "0", "--config"],
+        &[&turtlebot(), demo_recording()],
+    );
+    assert!(String::from_utf8_lossy(&r.stderr).contains("--speed 0: allowed 0.01 to 1000"));
+}
+
+#[test]
+fn live_replay_asks_the_configured_provider_on_the_recorded_images() {
+    let dir = std::env::temp_dir().join(format!("convoi-replay-live-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let (url, requests) = common::http::serve_for(
+        200,
+        common::http::openai_body("[1, 2]"),
+        50,
+        std::time::Duration::from_secs(120),
+    );
+    let config = common::shipped_turtlebot(&dir, |text| {
+        let head = &text[..text.find("\n[vlm]").expect("shipped file has [vlm]")];
+        format!(
+            "{head}\n[vlm]\ntimeout_s = 5.0\nmin_interval_s = 0.0\nmax_retries = 0\n\n[[vlm.provider]]\nname = \"local test\"\nbase_url = \"{url}/v1\"\nmodel = \"gpt-4o\"\napi_key_env = \"CONVOI_TEST_REPLAY_KEY\"\n"
+        )
+    });
+    let out = dir.join("live.mcap");
+    let r = Command::new(env!("CARGO_BIN_EXE_convoi"))
+        .args(["replay", "--json", "--vlm", "live", "--out"])
+        .arg(&out)
+        .arg("--config")
+        .arg(&config)
+        .arg(demo_recording())
+        .env("CONVOI_TEST_REPLAY_KEY", "sk-replay-test-key-77")
+        .output()
+        .expect("run convoi replay");
+    let s = summary(&r);
+    assert_eq!(s["vlm"], "live");
+    let asked = requests.try_iter().count() as u64;
+    assert!(asked >= 1, "no request reached the provider: {s}");
+    assert_eq!(s["queries"]["replayed_queries"], asked, "{s}");
+    // The answers became paths the control step followed: twists differ from the annotator's run.
+    assert!(s["paths"].as_u64().unwrap() >= 1, "{s}");
+    assert!(s["compared"].as_u64().unwrap() > 100, "{s}");
+    let bag = convoi_bag::Bag::read(&out).unwrap();
+    let answers: Vec<serde_json::Value> = bag
+        .on("/convoi/decisions")
+        .map(|m| serde_json::from_slice(&m.data).unwrap())
+        .filter(|d: &serde_json::Value| d["kind"] == "answer")
+        .collect();
+    assert!(!answers.is_empty());
+    assert_eq!(answers[0]["provider"], "local test");
+    assert_eq!(answers[0]["raw"], "[1, 2]");
+    assert_eq!(answers[0]["prompt_tokens"], 812);
+    let bytes = std::fs::read(&out).unwrap();
+    assert!(
+        !bytes.windows(8).any(|w| w == b"sk-repla"),
+        "the API key is in the replay's recording"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_annotator_needs_a_simulator_recording() {
+    let dir = std::env::temp_dir().join(format!("convoi-replay-ann-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    common::bag::make_bags(&dir, &[]);
+    let r = convoi(
+        &["replay", "--vlm", "annotator", "--config"],
+        &[&turtlebot(), &dir.join("rosbags")],
+    );
+    assert!(!r.status.success());
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(err.contains("is not a recording of the simulator"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -88,7 +270,7 @@ fn other_peoples_bags_replay_as_dwa_and_one_without_odometry_is_refused() {
     );
     assert!(
         String::from_utf8_lossy(&r.stderr)
-            .contains("the inputs are scan, odom, goal, path and cmd_vel")
+            .contains("the inputs are scan, odom, goal, image, compressed_image, path and cmd_vel")
     );
     let _ = std::fs::remove_dir_all(&dir);
 }

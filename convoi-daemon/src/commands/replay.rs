@@ -1,15 +1,37 @@
 //! `convoi replay BAG --config CFG`: a recording played back through the
-//! pipeline's control step in lockstep with its clock, the reference paths
-//! as recorded (deterministic), and a summary of how the replayed twists
-//! differ from the recorded ones.
+//! pipeline — in lockstep with its clock or at `--speed X` — answering the
+//! VLM from the recording (deterministic), from the live providers, or with
+//! the annotator on a simulated run's world; `--out` writes what the
+//! pipeline did as a new recording; the summary says how the twists, the
+//! queries and the answers differ from the recorded ones.
 
 use crate::config_file;
 use anyhow::{Context, Result, anyhow};
 use convoi_bag::Bag;
-use convoi_daemon::replay::{ReplayTopics, replay};
+use convoi_daemon::pipeline::clip_perception::ClipPerception;
+use convoi_daemon::pipeline::perception::Perception;
+use convoi_daemon::replay::{
+    AnnotatorWorld, Pace, ReplayOptions, ReplayOutput, ReplaySummary, ReplayTopics, ReplayVlm,
+    replay,
+};
+use convoi_daemon::simulation::{LiveVlm, SimRecorder};
 use indicatif::{ProgressBar, ProgressStyle};
-use std::path::PathBuf;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::time::Duration;
+
+/// Who answers the replay's queries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum VlmSource {
+    /// The recorded reference paths (the answers as they were): deterministic.
+    Recorded,
+    /// The `[vlm]` providers of --config, asked on the recorded images.
+    Live,
+    /// The ground-truth annotator (a stand-in) on the simulated world of a
+    /// `convoi demo` / `convoi eval` recording.
+    Annotator,
+}
 
 /// Arguments of `convoi replay`.
 #[derive(Debug, clap::Args)]
@@ -20,18 +42,35 @@ pub struct ReplayArgs {
     #[arg(long)]
     pub config: PathBuf,
     /// Read an input from another topic: `scan=/front/scan`, `odom=…`,
-    /// `goal=…`, `path=…`, `cmd_vel=…` (repeatable).
+    /// `goal=…`, `image=…`, `compressed_image=…`, `path=…`, `cmd_vel=…` (repeatable).
     #[arg(long = "topic", value_name = "NAME=TOPIC")]
     pub topics: Vec<String>,
+    /// Who answers the VLM queries.
+    #[arg(long, value_enum, default_value_t = VlmSource::Recorded)]
+    pub vlm: VlmSource,
+    /// Play at this multiple of the recorded rate (1 = as recorded).
+    #[arg(long, conflicts_with = "lockstep")]
+    pub speed: Option<f64>,
+    /// Play as fast as the machine goes, the pipeline on the recording's clock (the default).
+    #[arg(long)]
+    pub lockstep: bool,
+    /// Write what the pipeline did (inputs as read, twists, paths, marked
+    /// images, decisions) as a new MCAP recording.
+    #[arg(long, value_name = "OUT.mcap")]
+    pub out: Option<PathBuf>,
+    /// With --vlm annotator: the scenario (default: the one the recording names).
+    #[arg(long)]
+    pub scenario: Option<String>,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
 }
 
-/// Runs the replay.
-pub fn run(args: &ReplayArgs) -> Result<ExitCode> {
-    let loaded = config_file::load(&args.config)?;
-    let mut topics = ReplayTopics::from_platform(&loaded.platform);
+fn topics(
+    args: &ReplayArgs,
+    platform: &convoi_core::config::PlatformConfig,
+) -> Result<ReplayTopics> {
+    let mut topics = ReplayTopics::from_platform(platform);
     for t in &args.topics {
         let (name, topic) = t
             .split_once('=')
@@ -40,15 +79,123 @@ pub fn run(args: &ReplayArgs) -> Result<ExitCode> {
             "scan" => &mut topics.scan,
             "odom" => &mut topics.odom,
             "goal" => &mut topics.goal,
+            "image" => &mut topics.image,
+            "compressed_image" => &mut topics.compressed_image,
             "path" => &mut topics.path,
             "cmd_vel" => &mut topics.cmd_vel,
             other => {
                 return Err(anyhow!(
-                    "--topic {other}=…: the inputs are scan, odom, goal, path and cmd_vel"
+                    "--topic {other}=…: the inputs are scan, odom, goal, image, compressed_image, path and cmd_vel"
                 ));
             }
         };
         *slot = topic.to_string();
+    }
+    Ok(topics)
+}
+
+fn answers(args: &ReplayArgs, bag: &Bag, loaded: &config_file::Loaded) -> Result<ReplayVlm> {
+    let platform = &loaded.platform;
+    Ok(match args.vlm {
+        VlmSource::Recorded => ReplayVlm::Recorded,
+        VlmSource::Live => {
+            let client = convoi_vlm::VlmClient::from_config(&platform.vlm)
+                .context("--vlm live needs the [vlm] providers of --config")?;
+            if client.providers().next().is_none() {
+                return Err(anyhow!(
+                    "--vlm live: {} has no [[vlm.provider]]",
+                    args.config.display()
+                ));
+            }
+            let v = &platform.vlm;
+            let deadline =
+                v.timeout_s * f64::from(v.max_retries + 1) * v.provider.len().max(1) as f64
+                    + v.retry_max_wait_s
+                    + 5.0;
+            ReplayVlm::Live {
+                vlm: LiveVlm::new(client).context("cannot start the VLM's runtime")?,
+                deadline: Duration::from_secs_f64(deadline),
+            }
+        }
+        VlmSource::Annotator => {
+            let meta = bag.metadata_named(SimRecorder::METADATA);
+            let name = match (&args.scenario, meta.and_then(|m| m.get("scenario"))) {
+                (Some(s), _) => s.clone(),
+                (None, Some(s)) => s.clone(),
+                (None, None) => {
+                    return Err(anyhow!(
+                        "--vlm annotator: {} is not a recording of the simulator (no {} metadata); give --scenario if it is one",
+                        bag.path.display(),
+                        SimRecorder::METADATA
+                    ));
+                }
+            };
+            let seed = meta
+                .and_then(|m| m.get("seed"))
+                .and_then(|s| s.parse().ok())
+                .unwrap_or(1);
+            let render_scale = meta
+                .and_then(|m| m.get("render_scale"))
+                .and_then(|s| s.parse().ok())
+                .unwrap_or(1.0);
+            let scenario = crate::commands::demo::find_scenario(&name)?;
+            ReplayVlm::Annotator(Box::new(AnnotatorWorld::new(
+                scenario,
+                seed,
+                platform,
+                render_scale,
+                platform.reference.t_query,
+            )))
+        }
+    })
+}
+
+fn perception(args: &ReplayArgs, loaded: &config_file::Loaded) -> Option<Box<dyn Perception>> {
+    if args.vlm == VlmSource::Recorded {
+        return None;
+    }
+    let base = args.config.parent().unwrap_or_else(|| Path::new("."));
+    match ClipPerception::load(&loaded.platform.clip, base, &loaded.catalogue) {
+        Ok(Some(c)) => {
+            eprintln!("context detection: CLIP ({})", c.models());
+            Some(Box::new(c))
+        }
+        Ok(None) if args.vlm == VlmSource::Annotator => {
+            eprintln!(
+                "context detection: the simulated world's ground truth (a stand-in for CLIP)"
+            );
+            None
+        }
+        Ok(None) => {
+            eprintln!(
+                "context detection: none ([clip] names no model): every query uses the generic prompt"
+            );
+            None
+        }
+        Err(e) => {
+            eprintln!("context detection: none ([clip] cannot be used: {e})");
+            None
+        }
+    }
+}
+
+/// Runs the replay.
+pub fn run(args: &ReplayArgs) -> Result<ExitCode> {
+    let loaded = config_file::load(&args.config)?;
+    let topics = topics(args, &loaded.platform)?;
+    let pace = match args.speed {
+        Some(x) if x.is_finite() && (0.01..=1000.0).contains(&x) => Pace::Speed(x),
+        Some(x) => return Err(anyhow!("--speed {x}: allowed 0.01 to 1000")),
+        None => Pace::Lockstep,
+    };
+    if let Some(out) = &args.out
+        && (out == &args.bag
+            || std::fs::canonicalize(out).ok() == std::fs::canonicalize(&args.bag).ok())
+    {
+        return Err(anyhow!(
+            "--out {} would overwrite the recording being replayed",
+            out.display()
+        ));
     }
     let bag =
         Bag::read(&args.bag).with_context(|| format!("cannot read {}", args.bag.display()))?;
@@ -58,6 +205,31 @@ pub fn run(args: &ReplayArgs) -> Result<ExitCode> {
             bag.path.display()
         );
     }
+    let vlm = answers(args, &bag, &loaded)?;
+    let output = match &args.out {
+        Some(path) => {
+            let mut o = ReplayOutput::create(path, &loaded.platform, topics.outputs())
+                .with_context(|| format!("cannot create {}", path.display()))?;
+            o.metadata(
+                "convoi.replay",
+                BTreeMap::from([
+                    ("source".to_string(), bag.path.display().to_string()),
+                    ("vlm".to_string(), vlm.name().to_string()),
+                ]),
+            );
+            for (name, entries) in &bag.metadata {
+                o.metadata(name, entries.clone());
+            }
+            Some(o)
+        }
+        None => None,
+    };
+    let options = ReplayOptions {
+        perception: perception(args, &loaded),
+        vlm,
+        pace,
+        output,
+    };
     let bar = ProgressBar::new(bag.messages.len() as u64);
     bar.set_style(
         ProgressStyle::with_template(
@@ -65,39 +237,94 @@ pub fn run(args: &ReplayArgs) -> Result<ExitCode> {
         )
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let summary = replay(&bag, &loaded.platform, &topics, &mut |i, _| {
-        if i % 256 == 0 {
-            bar.set_position(i as u64);
-        }
-    })?;
+    let (summary, output) = replay(
+        &bag,
+        &loaded.platform,
+        &loaded.catalogue,
+        &topics,
+        options,
+        &mut |i, _| {
+            if i % 64 == 0 {
+                bar.set_position(i as u64);
+            }
+        },
+    )?;
     bar.finish_and_clear();
+    let written = match (output, &args.out) {
+        (Some(o), Some(path)) => {
+            o.finish()
+                .with_context(|| format!("cannot write {}", path.display()))?;
+            Some(path.clone())
+        }
+        _ => None,
+    };
     if args.json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
-        return Ok(ExitCode::SUCCESS);
+    } else {
+        print_summary(&summary, &bag, &topics, args.vlm);
+        if let Some(p) = written {
+            println!("what the pipeline did: {}", p.display());
+        }
     }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn print_summary(s: &ReplaySummary, bag: &Bag, topics: &ReplayTopics, vlm: VlmSource) {
     println!(
-        "replayed {} control steps from {} ({} reference paths from the recording)",
-        summary.steps,
+        "replayed {} control steps from {} (VLM: {}; {} reference paths)",
+        s.steps,
         bag.path.display(),
-        summary.paths
+        match vlm {
+            VlmSource::Recorded => "the recorded answers",
+            VlmSource::Live => "the live providers",
+            VlmSource::Annotator => "the ground-truth annotator (a stand-in)",
+        },
+        s.paths
     );
-    if summary.compared > 0 {
+    if !s.camera {
         println!(
-            "against the recorded cmd_vel: {} of {} twists identical bit for bit; RMS difference v {:.3e} m/s, ω {:.3e} rad/s; largest {:.3e}",
-            summary.identical, summary.compared, summary.rms_v, summary.rms_w, summary.max_diff
+            "the bag has no camera ({} or {}): DWA only",
+            topics.image, topics.compressed_image
+        );
+    }
+    if s.compared > 0 {
+        println!(
+            "twists against the recorded cmd_vel: {} of {} identical bit for bit; RMS difference v {:.3e} m/s, ω {:.3e} rad/s; largest {:.3e}",
+            s.identical, s.compared, s.rms_v, s.rms_w, s.max_diff
         );
     } else {
         println!(
-            "the bag has no cmd_vel on {}: nothing to compare with",
+            "the bag has no cmd_vel on {}: no twist to compare with",
             topics.cmd_vel
         );
     }
-    if summary.skipped > 0 {
+    let q = &s.queries;
+    if vlm == VlmSource::Recorded {
         println!(
-            "{} messages skipped; the first: {}",
-            summary.skipped,
-            summary.first_skip.as_deref().unwrap_or("")
+            "queries: {} recorded ({} answered); the replay took the recorded paths",
+            q.recorded_queries, q.recorded_answers
+        );
+    } else {
+        println!(
+            "queries: {} recorded, {} replayed; of those compared, {} sent at another time, {} for another reason, {} with other markers",
+            q.recorded_queries, q.replayed_queries, q.other_time, q.other_reason, q.other_markers
+        );
+        println!(
+            "answers: {} recorded, {} replayed; {} name other markers{}",
+            q.recorded_answers,
+            q.replayed_answers,
+            q.other_numbers,
+            q.first_difference
+                .as_deref()
+                .map(|d| format!(" (first: {d})"))
+                .unwrap_or_default()
         );
     }
-    Ok(ExitCode::SUCCESS)
+    if s.skipped > 0 {
+        println!(
+            "{} messages skipped; the first: {}",
+            s.skipped,
+            s.first_skip.as_deref().unwrap_or("")
+        );
+    }
 }

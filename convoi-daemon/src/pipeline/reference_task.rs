@@ -24,6 +24,11 @@ use image::RgbImage;
 use nalgebra::Point2;
 use std::sync::Arc;
 
+/// Times closer than this are the same time, seconds: a clock that is a sum
+/// of f64 steps (the simulator's) and the same clock in integer nanoseconds
+/// (a recording's) then decide alike.
+const SAME_TIME: f64 = 1e-6;
+
 /// Seconds an image may be newer than the newest odometry and still take its
 /// pose (odometry at 20 Hz or faster arrives within this).
 const CAPTURE_POSE_TOLERANCE: f64 = 0.1;
@@ -212,7 +217,7 @@ impl ReferenceTask {
             });
             self.last_context = Some(context.clone());
         }
-        if self.stuck(now, pose) && self.in_flight.is_none() && now >= self.retry_at {
+        if self.stuck(now, pose) && self.in_flight.is_none() && now + SAME_TIME >= self.retry_at {
             self.path = None;
             slots.put_reference(None);
             self.records.push(DecisionRecord::ExtrapolationRefused {
@@ -249,7 +254,7 @@ impl ReferenceTask {
             d_thresh: self.platform.reference.d_thresh,
             lead,
             query_in_flight: self.in_flight.is_some(),
-            retry_due: now >= self.retry_at,
+            retry_due: now + SAME_TIME >= self.retry_at,
         });
         let reason = match decision {
             Decision::Wait | Decision::Keep => return None,
@@ -308,8 +313,14 @@ impl ReferenceTask {
         {
             return Err("blocked on O_t");
         }
+        // The image may not be the size the platform file gives (a camera
+        // at another resolution, the simulator's reduced render): the
+        // homography is scaled to it, as for marking.
+        let cam = &self.platform.camera;
         let pixel = self
             .homography
+            .for_image_size((cam.width, cam.height), image.dimensions())
+            .map_err(|_| "the camera image has no usable size")?
             .to_pixel(p.x, p.y)
             .ok_or("behind the camera")?;
         let (w, h) = image.dimensions();
@@ -483,7 +494,7 @@ impl ReferenceTask {
                 self.progress_mark = Some((now, pose));
                 false
             }
-            Some((t0, _)) if now - t0 >= o.stuck_after => {
+            Some((t0, _)) if now - t0 + SAME_TIME >= o.stuck_after => {
                 self.progress_mark = Some((now, pose));
                 true
             }

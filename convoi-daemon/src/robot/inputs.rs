@@ -130,7 +130,6 @@ pub fn subscribe_inputs(
         },
     );
 
-    let camera_frame = ros.camera_frame.clone();
     match ros.image_transport {
         ImageTransport::None => {}
         ImageTransport::Raw => {
@@ -142,17 +141,9 @@ pub fn subscribe_inputs(
                 counters.clone(),
                 rec(node, &ros.image_topic).filter(|_| record_images),
                 {
-                    let (slots, counters) = (slots.clone(), counters.clone());
+                    let (slots, counters, section) = (slots.clone(), counters.clone(), ros.clone());
                     move |msg| {
-                        convert::expect_frame(
-                            "header.frame_id",
-                            &msg.header.frame_id,
-                            &camera_frame,
-                        )
-                        .map_err(|e| e.to_string())?;
-                        let stamp = convert::stamp(&msg.header).map_err(|e| e.to_string())?;
-                        let image = convert::image_from_msg(&msg).map_err(|e| e.to_string())?;
-                        slots.put_image(stamp, image);
+                        super::ros_inputs::put_image(&slots, &section, &msg)?;
                         counters.images.fetch_add(1, Ordering::Relaxed);
                         Ok(())
                     }
@@ -173,24 +164,28 @@ pub fn subscribe_inputs(
                 counters.clone(),
                 rec(node, &ros.compressed_image_topic()).filter(|_| record_images),
                 {
-                    let (slots, counters) = (slots.clone(), counters.clone());
+                    let (slots, counters, section) =
+                        (slots.clone(), counters.clone(), Arc::new(ros.clone()));
                     move |msg| {
+                        // A wrong frame is refused at once, before decoding.
                         convert::expect_frame(
                             "header.frame_id",
                             &msg.header.frame_id,
-                            &camera_frame,
+                            &section.camera_frame,
                         )
                         .map_err(|e| e.to_string())?;
-                        let stamp = convert::stamp(&msg.header).map_err(|e| e.to_string())?;
                         if busy.swap(true, Ordering::AcqRel) {
                             return Err("the previous image is still being decoded".into());
                         }
-                        let (slots, counters, busy) =
-                            (slots.clone(), counters.clone(), busy.clone());
+                        let (slots, counters, busy, section) = (
+                            slots.clone(),
+                            counters.clone(),
+                            busy.clone(),
+                            section.clone(),
+                        );
                         handle.spawn_blocking(move || {
-                            match convert::image_from_compressed(&msg) {
-                                Ok(image) => {
-                                    slots.put_image(stamp, image);
+                            match super::ros_inputs::put_compressed_image(&slots, &section, &msg) {
+                                Ok(()) => {
                                     counters.images.fetch_add(1, Ordering::Relaxed);
                                 }
                                 Err(e) => {

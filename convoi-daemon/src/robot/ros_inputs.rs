@@ -36,3 +36,28 @@ pub fn put_goal(
     slots.put_goal(stamp, goal);
     Ok(changed.then_some(goal))
 }
+
+/// A `sensor_msgs/Image` in `ros.camera_frame`.
+pub fn put_image(slots: &InputSlots, ros: &RosSection, msg: &msgs::Image) -> Result<(), String> {
+    convert::expect_frame("header.frame_id", &msg.header.frame_id, &ros.camera_frame)
+        .map_err(|e| e.to_string())?;
+    let stamp = convert::stamp(&msg.header).map_err(|e| e.to_string())?;
+    let image = convert::image_from_msg(msg).map_err(|e| e.to_string())?;
+    slots.put_image(stamp, image);
+    Ok(())
+}
+
+/// A `sensor_msgs/CompressedImage` (JPEG or PNG) in `ros.camera_frame`,
+/// decoded (this takes milliseconds: not on a thread that must not wait).
+pub fn put_compressed_image(
+    slots: &InputSlots,
+    ros: &RosSection,
+    msg: &msgs::CompressedImage,
+) -> Result<(), String> {
+    convert::expect_frame("header.frame_id", &msg.header.frame_id, &ros.camera_frame)
+        .map_err(|e| e.to_string())?;
+    let stamp = convert::stamp(&msg.header).map_err(|e| e.to_string())?;
+    let image = convert::image_from_compressed(msg).map_err(|e| e.to_string())?;
+    slots.put_image(stamp, image);
+    Ok(())
+}

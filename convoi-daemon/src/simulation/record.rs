@@ -24,9 +24,6 @@ const CAMERA: &str = "camera";
 /// The world frame of the ground truth.
 const WORLD: &str = "world";
 
-/// The name of the metadata record of a simulated run (scenario, seed, method).
-pub const SIMULATION_METADATA: &str = "convoi.simulation";
-
 /// Records one simulated run.
 #[derive(Debug, Clone)]
 pub struct SimRecorder {
@@ -38,6 +35,9 @@ fn ns(stamp: Stamp) -> u64 {
 }
 
 impl SimRecorder {
+    /// The name of the metadata record of a simulated run (scenario, seed, method).
+    pub const METADATA: &'static str = "convoi.simulation";
+
     /// Records through `handle`.
     pub fn new(handle: RecorderHandle) -> Self {
         Self { handle }
@@ -73,15 +73,16 @@ impl SimRecorder {
         );
     }
 
-    /// Which simulated run this is ([`SIMULATION_METADATA`]): what a replay
+    /// Which simulated run this is ([`Self::METADATA`]): what a replay
     /// with the annotator needs to rebuild the world.
-    pub fn simulation(&self, scenario: &str, seed: u64, method: super::Method) {
+    pub fn simulation(&self, scenario: &str, seed: u64, method: super::Method, render_scale: f64) {
         self.handle.metadata(
-            SIMULATION_METADATA,
+            Self::METADATA,
             std::collections::BTreeMap::from([
                 ("scenario".to_string(), scenario.to_string()),
                 ("seed".to_string(), seed.to_string()),
                 ("method".to_string(), method.to_string()),
+                ("render_scale".to_string(), render_scale.to_string()),
             ]),
         );
     }

@@ -165,7 +165,7 @@ pub fn run(
     if let Some(r) = &options.record {
         r.goal(Stamp::ZERO, goal);
         r.mounts(&platform);
-        r.simulation(scenario.name(), options.seed, method);
+        r.simulation(scenario.name(), options.seed, method, options.render_scale);
     }
     let (mut next_scan, mut next_tick) = (0.0, 0.0);
     let mut pending: Vec<Pending> = Vec::new();
