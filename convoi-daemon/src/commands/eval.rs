@@ -36,6 +36,20 @@ pub struct EvalArgs {
     /// annotator (runs in real time while a query is in flight).
     #[arg(long)]
     pub vlm: Option<PathBuf>,
+    /// Do not record each run as MCAP (`runs/<scenario>-<method>-seed<N>.mcap`,
+    /// the form `convoi run --record` writes; `convoi replay` plays them back).
+    #[arg(long)]
+    pub no_record: bool,
+}
+
+/// Starts recording one run into `runs/` of `out`.
+fn run_recorder(out: &std::path::Path, name: &str) -> Result<convoi_bag::Recorder> {
+    let dir = out.join("runs");
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let path = dir.join(format!("{name}.mcap"));
+    let writer = convoi_bag::BagWriter::create(&path, convoi_bag::BagOptions::default())
+        .with_context(|| format!("cannot create {}", path.display()))?;
+    Ok(convoi_bag::Recorder::start(writer, 1 << 16)?)
 }
 
 /// Runs the evaluation.
@@ -94,9 +108,22 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode> {
         for &method in &methods {
             for seed in 1..=args.seeds {
                 bar.set_message(format!("{} / {method} / seed {seed}", scenario.name()));
+                // The method as --methods spells it (no spaces or slashes).
+                let slug = clap::ValueEnum::to_possible_value(&method)
+                    .map_or_else(|| format!("{method:?}"), |v| v.get_name().to_string());
+                let name = format!("{}-{slug}-seed{seed}", scenario.name());
+                let recorder = if args.no_record {
+                    None
+                } else {
+                    Some(run_recorder(&args.out, &name)?)
+                };
                 let options = RunOptions {
                     seed,
                     predictive: args.predictive,
+                    record: recorder
+                        .as_ref()
+                        .and_then(|r| r.handle())
+                        .map(simulation::SimRecorder::new),
                     ..RunOptions::new(oracle.clone())
                 };
                 let r = simulation::run(
@@ -108,6 +135,20 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode> {
                     &mut |_| {},
                 )
                 .map_err(|e| anyhow!("{}: {e}", scenario.name()))?;
+                drop(options);
+                if let Some(rec) = recorder {
+                    let dropped = rec
+                        .stats()
+                        .dropped
+                        .load(std::sync::atomic::Ordering::Relaxed);
+                    rec.finish()
+                        .with_context(|| format!("cannot finish the recording of {name}"))?;
+                    if dropped > 0 {
+                        tracing::warn!(
+                            "{name}: {dropped} messages did not fit the recording queue"
+                        );
+                    }
+                }
                 rows.push(summarize(&r, scenario, seed));
                 bar.inc(1);
             }

@@ -138,13 +138,18 @@ fn answers(args: &ReplayArgs, bag: &Bag, loaded: &config_file::Loaded) -> Result
                 .and_then(|m| m.get("render_scale"))
                 .and_then(|s| s.parse().ok())
                 .unwrap_or(1.0);
+            // The annotator's latency in the run recorded, or the platform's t_query.
+            let latency = meta
+                .and_then(|m| m.get("annotator_latency_s"))
+                .and_then(|s| s.parse().ok())
+                .unwrap_or(platform.reference.t_query);
             let scenario = crate::commands::demo::find_scenario(&name)?;
             ReplayVlm::Annotator(Box::new(AnnotatorWorld::new(
                 scenario,
                 seed,
                 platform,
                 render_scale,
-                platform.reference.t_query,
+                latency,
             )))
         }
     })

@@ -75,16 +75,24 @@ impl SimRecorder {
 
     /// Which simulated run this is ([`Self::METADATA`]): what a replay
     /// with the annotator needs to rebuild the world.
-    pub fn simulation(&self, scenario: &str, seed: u64, method: super::Method, render_scale: f64) {
-        self.handle.metadata(
-            Self::METADATA,
-            std::collections::BTreeMap::from([
-                ("scenario".to_string(), scenario.to_string()),
-                ("seed".to_string(), seed.to_string()),
-                ("method".to_string(), method.to_string()),
-                ("render_scale".to_string(), render_scale.to_string()),
-            ]),
-        );
+    pub fn simulation(
+        &self,
+        scenario: &str,
+        seed: u64,
+        method: super::Method,
+        render_scale: f64,
+        annotator_latency: Option<f64>,
+    ) {
+        let mut entries = std::collections::BTreeMap::from([
+            ("scenario".to_string(), scenario.to_string()),
+            ("seed".to_string(), seed.to_string()),
+            ("method".to_string(), method.to_string()),
+            ("render_scale".to_string(), render_scale.to_string()),
+        ]);
+        if let Some(l) = annotator_latency {
+            entries.insert("annotator_latency_s".into(), l.to_string());
+        }
+        self.handle.metadata(Self::METADATA, entries);
     }
 
     /// Where the lidar and the camera sit (`/tf_static`, latched).

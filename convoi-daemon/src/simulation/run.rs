@@ -165,7 +165,17 @@ pub fn run(
     if let Some(r) = &options.record {
         r.goal(Stamp::ZERO, goal);
         r.mounts(&platform);
-        r.simulation(scenario.name(), options.seed, method, options.render_scale);
+        let latency = match &options.oracle {
+            Oracle::Annotator(a) => Some(a.latency()),
+            _ => None,
+        };
+        r.simulation(
+            scenario.name(),
+            options.seed,
+            method,
+            options.render_scale,
+            latency,
+        );
     }
     let (mut next_scan, mut next_tick) = (0.0, 0.0);
     let mut pending: Vec<Pending> = Vec::new();
