@@ -11,12 +11,15 @@
 # SCHED_FIFO (realtime.priority = 80, as root), with SCHED_FIFO while
 # recording everything to MCAP (`--record`: its overhead on the period
 # error, and the bytes per minute of the recording), and without SCHED_FIFO
-# (priority = 0).
+# (priority = 0). The FIFO runs with and without recording alternate ROUNDS
+# times (default 3), so that the machine's drift over minutes falls on both
+# alike; the last table compares their medians.
 #
-#   scripts/measure-realtime.sh [SECONDS]
+#   scripts/measure-realtime.sh [SECONDS] [ROUNDS]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 secs="${1:-60}"
+rounds="${2:-3}"
 # shellcheck source=scripts/clip-test-env.sh
 source scripts/clip-test-env.sh
 cargo build --release --locked -p convoi-daemon
@@ -46,9 +49,13 @@ pids+=($!)
 for _ in $(seq 50); do [ -s "$port_file" ] && break; sleep 0.1; done
 port="$(cat "$port_file")"
 
-for mode in fifo record normal; do
+runs=()
+for r in $(seq "$rounds"); do runs+=("fifo-$r" "record-$r"); done
+runs+=(normal-1)
+for run in "${runs[@]}"; do
+    mode="${run%-*}"
     prio=80; [ "$mode" = normal ] && prio=0
-    record=(); [ "$mode" = record ] && record=(--record "$dir/recording")
+    record=(); [ "$mode" = record ] && record=(--record "$dir/recording-$run")
     sed -e "s|catalogue = \"contexts/default.toml\"|catalogue = \"$PWD/config/contexts/default.toml\"|" \
         -e "s|^base_url = \"https://api.openai.com/v1\"|base_url = \"http://127.0.0.1:$port/v1\"|" \
         -e "s|^api_key_env = \"OPENAI_API_KEY\"|api_key_env = \"CONVOI_MEASURE_KEY\"|" \
@@ -57,32 +64,43 @@ for mode in fifo record normal; do
         -e 's|^interfaces = \[\]|interfaces = ["127.0.0.1"]|' \
         -e 's|^image_transport = "raw"|image_transport = "compressed"|' \
         -e "s|^priority = 80 |priority = $prio |" \
-        config/turtlebot2.toml > "$dir/$mode.toml"
+        config/turtlebot2.toml > "$dir/$run.toml"
     export ROS_DOMAIN_ID=$((180 + RANDOM % 40))
-    "$convoi" sim serve --config "$dir/$mode.toml" --duration "$((secs + 30))" > "$dir/$mode-sim.log" 2>&1 &
+    "$convoi" sim serve --config "$dir/$run.toml" --duration "$((secs + 30))" > "$dir/$run-sim.log" 2>&1 &
     pids+=($!)
     timeout "$((secs + 5))" sh -c 'while :; do :; done' &
     pids+=($!)
-    CONVOI_MEASURE_KEY=stand-in "$convoi" run --config "$dir/$mode.toml" --exit-after "$secs" "${record[@]}" \
-        --stats-out "$dir/$mode.json" > "$dir/$mode-run.log" 2>&1
-    grep -m1 'real time:' "$dir/$mode-run.log" | sed 's/^.*real time:/  real time:/' || true
+    CONVOI_MEASURE_KEY=stand-in "$convoi" run --config "$dir/$run.toml" --exit-after "$secs" "${record[@]}" \
+        --stats-out "$dir/$run.json" > "$dir/$run-run.log" 2>&1
+    grep -m1 'real time:' "$dir/$run-run.log" | sed 's/^.*real time:/  real time:/' || true
     cleanup; pids=("${pids[0]}")
 done
-.venv/bin/python - "$dir" <<'PY'
-import json, sys
-d = sys.argv[1]
-print("| scheduler | periods | missed | period error p50 / p99 / max (µs) | step p50 / p99 (µs) | scan → cmd_vel p50 / p99 / max (ms) | queries |")
-print("|---|---|---|---|---|---|---|")
-for mode, name in (("fifo", "SCHED_FIFO 80, memory locked"), ("record", "SCHED_FIFO 80, recording to MCAP"), ("normal", "SCHED_OTHER")):
-    s = json.load(open(f"{d}/{mode}.json"))
+.venv/bin/python - "$dir" "$rounds" <<'PY'
+import glob, json, os, statistics, sys
+d, rounds = sys.argv[1], int(sys.argv[2])
+names = {"fifo": "SCHED_FIFO 80, memory locked", "record": "SCHED_FIFO 80, recording to MCAP", "normal": "SCHED_OTHER"}
+print("| run | scheduler | periods | missed | period error p50 / p99 / max (µs) | step p50 / p99 (µs) | scan → cmd_vel p50 / p99 / max (ms) | queries |")
+print("|---|---|---|---|---|---|---|---|")
+runs = [f"{m}-{r}" for r in range(1, rounds + 1) for m in ("fifo", "record")] + ["normal-1"]
+p99 = {"fifo": [], "record": []}
+for run in runs:
+    mode = run.rsplit("-", 1)[0]
+    s = json.load(open(f"{d}/{run}.json"))
     e, st, l = s["period_error_us"], s["step_us"], s["scan_to_cmd_vel_us"]
-    print(f"| {name} | {s['cycles']} | {s['missed_periods']} | {e['p50_us']:.0f} / {e['p99_us']:.0f} / {e['max_us']:.0f} "
+    if mode in p99:
+        p99[mode].append(e["p99_us"])
+    print(f"| {run} | {names[mode]} | {s['cycles']} | {s['missed_periods']} | {e['p50_us']:.0f} / {e['p99_us']:.0f} / {e['max_us']:.0f} "
           f"| {st['p50_us']:.0f} / {st['p99_us']:.0f} | {l['p50_us']/1000:.1f} / {l['p99_us']/1000:.1f} / {l['max_us']/1000:.1f} | {s['queries']} |")
-import glob, os
-files = glob.glob(f"{d}/recording/*.mcap")
-if files:
-    size = os.path.getsize(files[0])
-    secs = json.load(open(f"{d}/record.json"))["seconds"]
-    print(f"\nrecording: {size / 1e6:.1f} MB in {secs:.0f} s = {size / secs * 60 / 1e6:.1f} MB per minute ({files[0]})")
+f, r = statistics.median(p99["fifo"]), statistics.median(p99["record"])
+print(f"\nperiod error p99, median of {rounds} runs each: SCHED_FIFO {f:.0f} µs, SCHED_FIFO recording {r:.0f} µs "
+      f"(difference {r - f:+.0f} µs; the runs of each: {[round(x) for x in p99['fifo']]} and {[round(x) for x in p99['record']]})")
+sizes = []
+for run in runs:
+    if run.startswith("record"):
+        for f_ in glob.glob(f"{d}/recording-{run}/*.mcap"):
+            sizes.append((os.path.getsize(f_), json.load(open(f"{d}/{run}.json"))["seconds"]))
+if sizes:
+    mb_min = statistics.median(b / s * 60 / 1e6 for b, s in sizes)
+    print(f"recording: {mb_min:.1f} MB per minute (median of {len(sizes)} recordings)")
 PY
 echo "(logs and stats in $dir)"

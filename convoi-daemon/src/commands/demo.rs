@@ -205,6 +205,7 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
             tap: live.clone().map(|l| {
                 Box::new(convoi_daemon::live_view::LiveTap(l)) as Box<dyn convoi_bag::Tap>
             }),
+            on_start: None,
         },
     )?;
     if let Some(l) = &live {

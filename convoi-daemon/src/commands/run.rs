@@ -227,16 +227,33 @@ fn start_recorder(
     section: &convoi_core::config::RecordSection,
     camera_topics: [String; 2],
     live: Option<Arc<convoi_live::LiveServer>>,
+    control_cpus: &[usize],
 ) -> Result<Option<convoi_bag::Recorder>> {
+    let control_cpus_empty = control_cpus.is_empty();
     let mut exclude: std::collections::HashSet<String> = section.exclude.iter().cloned().collect();
     // Without `images`, the camera is not recorded (the live view still shows it).
     if !section.images {
         exclude.extend(camera_topics);
     }
+    // Compression is background work: below the robot's other threads, and
+    // off the control thread's CPUs when it has its own.
+    let others = rt_sys::cpus_except(control_cpus);
+    let on_start = move || {
+        if let Err(e) = rt_sys::lower_priority(10) {
+            tracing::debug!("recorder priority: {e}");
+        }
+        if !control_cpus_empty
+            && !others.is_empty()
+            && let Err(e) = rt_sys::set_affinity(&others)
+        {
+            tracing::debug!("recorder CPUs {others:?}: {e}");
+        }
+    };
     let options = convoi_bag::RecorderOptions {
         capacity: section.queue,
         exclude,
         tap: live.map(|l| Box::new(LiveTap(l)) as Box<dyn convoi_bag::Tap>),
+        on_start: Some(Box::new(on_start)),
     };
     let Some(dir) = dir else {
         if options.tap.is_none() {
@@ -359,6 +376,7 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
         &platform.record,
         camera_topics,
         live.clone(),
+        &platform.realtime.cpus,
     )?;
     let handle = recorder.as_ref().and_then(|r| r.handle());
     if let Some(h) = &handle {

@@ -77,6 +77,38 @@ pub fn set_affinity(cpus: &[usize]) -> io::Result<()> {
     }
 }
 
+/// Lowers the calling thread's scheduling priority to `nice` (0–19; Linux
+/// `setpriority` on a thread id affects that thread only): for background
+/// work such as the recorder's compression, so that it gives way to the
+/// robot's other threads as well as to the SCHED_FIFO control thread.
+pub fn lower_priority(nice: i32) -> io::Result<()> {
+    // SAFETY: gettid takes no arguments and cannot fail.
+    let tid = unsafe { libc::gettid() };
+    // SAFETY: setpriority takes plain integers.
+    let r = unsafe { libc::setpriority(libc::PRIO_PROCESS, tid as libc::id_t, nice.clamp(0, 19)) };
+    if r == 0 {
+        Ok(())
+    } else {
+        Err(io::Error::last_os_error())
+    }
+}
+
+/// The CPUs this process may run on other than `reserved` (empty when
+/// they are all reserved or the set cannot be read).
+pub fn cpus_except(reserved: &[usize]) -> Vec<usize> {
+    // SAFETY: an all-zero cpu_set_t is the empty set.
+    let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+    // SAFETY: `set` is a valid cpu_set_t of the size passed; 0 is the calling thread.
+    if unsafe { libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) } != 0
+    {
+        return Vec::new();
+    }
+    (0..libc::CPU_SETSIZE as usize)
+        // SAFETY: `c` is below CPU_SETSIZE.
+        .filter(|&c| unsafe { libc::CPU_ISSET(c, &set) } && !reserved.contains(&c))
+        .collect()
+}
+
 /// Locks the process's current and future memory (`mlockall`).
 pub fn lock_memory() -> io::Result<()> {
     // SAFETY: mlockall takes flags only.

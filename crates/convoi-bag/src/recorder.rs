@@ -92,6 +92,9 @@ pub struct RecorderOptions {
     pub exclude: HashSet<String>,
     /// Sees every message.
     pub tap: Option<Box<dyn Tap>>,
+    /// Runs first on the recorder thread (the daemon lowers its priority
+    /// and keeps it off the control thread's CPUs).
+    pub on_start: Option<Box<dyn FnOnce() + Send>>,
 }
 
 /// A handle to the recorder thread; clone the [`RecorderHandle`] to record
@@ -243,6 +246,9 @@ fn run(
     rx: Receiver<Item>,
     stats: &RecorderStats,
 ) -> Result<Target, BagError> {
+    if let Some(f) = options.on_start.take() {
+        f();
+    }
     let mut logged = false;
     let mut definitions: std::collections::HashMap<String, String> = Default::default();
     loop {

@@ -33,6 +33,7 @@ fn a_series_starts_a_new_complete_file_at_its_size_limit() {
             capacity: 10_000,
             exclude: ["/convoi/status".to_string()].into(),
             tap: None,
+            on_start: None,
         },
     )
     .unwrap();
@@ -119,6 +120,7 @@ fn the_tap_sees_every_message_even_without_a_file() {
             capacity: 100,
             exclude: Default::default(),
             tap: Some(Box::new(seen.clone())),
+            on_start: None,
         },
     )
     .unwrap();
