@@ -49,6 +49,21 @@ fn eval_records_each_run_and_a_recorded_run_replays() {
         assert_eq!(meta["seed"], "1");
         assert!(bag.on("/cmd_vel").count() > 100, "{file}");
     }
+    // convoi bag info shows the run's metadata.
+    let info = convoi(&[
+        "bag",
+        "info",
+        "--json",
+        &out.join("runs/corridor_right-convoi-seed1.mcap")
+            .display()
+            .to_string(),
+    ]);
+    let info: serde_json::Value = serde_json::from_slice(&info.stdout).expect("bag info JSON");
+    assert_eq!(info["metadata"][0]["name"], "convoi.simulation", "{info}");
+    assert_eq!(
+        info["metadata"][0]["entries"]["annotator_latency_s"], "3.5",
+        "{info}"
+    );
     let replay = convoi(&[
         "replay",
         "--json",

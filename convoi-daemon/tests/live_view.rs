@@ -2,7 +2,10 @@
 //! protocol, as Foxglove sees them — a client connects, is advertised the
 //! scan, the camera and the decisions with their schemas, subscribes, and
 //! decodes what it receives (CDR with convoi's ROS types, JSON). A viewer
-//! that goes away mid-run does not stop the run.
+//! that goes away mid-run does not stop the run. `convoi run` with `[live]
+//! listen` serves its channels the same way, with nothing recorded to disk.
+
+mod common;
 
 // The client of convoi-live's protocol tests; not every helper is used here.
 #[allow(dead_code)]
@@ -161,4 +164,105 @@ fn demo_live_serves_the_run_to_a_foxglove_client() {
     );
     assert!(out.join("run.mcap").exists());
     let _ = std::fs::remove_dir_all(&out);
+}
+
+/// Kills the child when the test ends, however it ends.
+struct Reap(std::process::Child);
+
+impl Drop for Reap {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+#[test]
+fn run_serves_its_live_view_where_the_config_says() {
+    let dir = std::env::temp_dir().join(format!("convoi-run-live-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let addr = free_port();
+    let config = common::loopback_config(&dir);
+    let text = std::fs::read_to_string(&config).unwrap();
+    assert_eq!(
+        text.matches("\nlisten = \"\"").count(),
+        1,
+        "the shipped [live] section changed"
+    );
+    std::fs::write(
+        &config,
+        text.replace("\nlisten = \"\"", &format!("\nlisten = \"{addr}\"")),
+    )
+    .unwrap();
+    let domain = (150 + std::process::id() % 40).to_string();
+    let _sim = Reap(
+        Command::new(env!("CARGO_BIN_EXE_convoi"))
+            .args(["sim", "serve", "--duration", "60", "--config"])
+            .arg(&config)
+            .env("ROS_DOMAIN_ID", &domain)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("start convoi sim serve"),
+    );
+    let mut run = Reap(
+        Command::new(env!("CARGO_BIN_EXE_convoi"))
+            .args(["run", "--exit-after", "50", "--config"])
+            .arg(&config)
+            .env("ROS_DOMAIN_ID", &domain)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("start convoi run"),
+    );
+    let (mut client, info) = connect(addr, &mut run.0);
+    assert!(info["name"].is_string(), "{info}");
+    let mut channels: Vec<serde_json::Value> = Vec::new();
+    let deadline = Instant::now() + Duration::from_secs(40);
+    let wanted = [
+        "/scan",
+        "/cmd_vel",
+        "/convoi/decisions",
+        "/convoi/status",
+        "/tf_static",
+    ];
+    while !wanted
+        .iter()
+        .all(|t| channels.iter().any(|c| c["topic"] == *t))
+    {
+        assert!(
+            Instant::now() < deadline,
+            "not all of {wanted:?} advertised: {channels:?}"
+        );
+        let advertise = client.expect_op("advertise", Duration::from_secs(40));
+        channels.extend(
+            advertise["channels"]
+                .as_array()
+                .cloned()
+                .unwrap_or_default(),
+        );
+    }
+    let cmd_vel = channels
+        .iter()
+        .find(|c| c["topic"] == "/cmd_vel")
+        .unwrap()
+        .clone();
+    assert_eq!(
+        cmd_vel["schemaName"], "geometry_msgs/msg/Twist",
+        "{cmd_vel}"
+    );
+    client.subscribe(5, channel_id(&cmd_vel));
+    let m = client
+        .next_message_data(Duration::from_secs(20))
+        .expect("a twist within 20 s");
+    assert_eq!(m.subscription_id, 5);
+    let twist: msgs::Twist = cdr::decode(&m.payload, "geometry_msgs/msg/Twist").expect("decodes");
+    assert!(twist.linear.x.is_finite() && twist.angular.z.is_finite());
+    // Nothing was recorded: the live view needs no recording.
+    let files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.path().extension().is_some_and(|x| x == "mcap"))
+        .collect();
+    assert!(files.is_empty(), "{files:?}");
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -6,9 +6,8 @@
 
 mod common;
 
-use common::{in_section, shipped_turtlebot};
+use common::{in_section, loopback_config, shipped_turtlebot};
 use std::os::unix::net::UnixDatagram;
-use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -20,25 +19,6 @@ impl Drop for Reap {
         let _ = self.0.kill();
         let _ = self.0.wait();
     }
-}
-
-/// The shipped TurtleBot 2 file on loopback, without a camera (plain DWA:
-/// the test needs no VLM), in `dir`.
-fn loopback_config(dir: &Path) -> std::path::PathBuf {
-    let path = shipped_turtlebot(dir, |text| {
-        text.replace("\ninterfaces = []", "\ninterfaces = [\"127.0.0.1\"]")
-            .replace(
-                "\nimage_transport = \"raw\"",
-                "\nimage_transport = \"none\"",
-            )
-    });
-    let text = std::fs::read_to_string(&path).unwrap();
-    assert!(
-        text.contains("\ninterfaces = [\"127.0.0.1\"]")
-            && text.contains("\nimage_transport = \"none\""),
-        "the shipped [ros] section changed: DDS must stay on loopback"
-    );
-    path
 }
 
 fn wait_exit(child: &mut Child, limit: Duration) -> Option<std::process::ExitStatus> {

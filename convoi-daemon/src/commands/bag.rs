@@ -75,6 +75,11 @@ fn info(args: &BagInfoArgs) -> Result<ExitCode> {
             "duration_s": duration,
             "topics": topics,
             "decisions": decisions,
+            "metadata": bag
+                .metadata
+                .iter()
+                .map(|(n, m)| serde_json::json!({"name": n, "entries": m}))
+                .collect::<Vec<_>>(),
         });
         println!("{}", serde_json::to_string_pretty(&json)?);
         return Ok(ExitCode::SUCCESS);
@@ -120,6 +125,10 @@ fn info(args: &BagInfoArgs) -> Result<ExitCode> {
         for (kind, n) in &decisions {
             println!("  {kind:<24} {n}");
         }
+    }
+    for (name, entries) in &bag.metadata {
+        let e: Vec<String> = entries.iter().map(|(k, v)| format!("{k}={v}")).collect();
+        println!("\nmetadata {name}: {}", e.join(", "));
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -109,14 +109,23 @@ pub fn cpus_except(reserved: &[usize]) -> Vec<usize> {
         .collect()
 }
 
-/// Locks the process's current and future memory (`mlockall`).
+/// Locks the process's current and future memory (`mlockall`), and keeps
+/// the heap from ever going back to the kernel (glibc: no trimming, no
+/// `mmap` for large blocks): with memory locked, every page the process
+/// maps is faulted in at once and every unmap interrupts all its CPUs (TLB
+/// shootdown) — a recorder freeing its chunk buffers would do that several
+/// times a second. After this, freed memory is reused from the heap.
 pub fn lock_memory() -> io::Result<()> {
     // SAFETY: mlockall takes flags only.
-    if unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) } == 0 {
-        Ok(())
-    } else {
-        Err(io::Error::last_os_error())
+    if unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) } != 0 {
+        return Err(io::Error::last_os_error());
     }
+    // SAFETY: mallopt takes two integers; a refused option leaves glibc's default.
+    unsafe {
+        libc::mallopt(libc::M_TRIM_THRESHOLD, -1);
+        libc::mallopt(libc::M_MMAP_MAX, 0);
+    }
+    Ok(())
 }
 
 /// A resource limit's soft value (`None`: unlimited).

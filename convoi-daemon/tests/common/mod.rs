@@ -53,3 +53,22 @@ pub fn in_section(text: &str, section: &str, lines: &str) -> String {
     );
     text.replace(&header, &format!("{header}{lines}"))
 }
+
+/// The shipped TurtleBot 2 file on loopback, without a camera (plain DWA:
+/// the test needs no VLM), in `dir`.
+pub fn loopback_config(dir: &Path) -> std::path::PathBuf {
+    let path = shipped_turtlebot(dir, |text| {
+        text.replace("\ninterfaces = []", "\ninterfaces = [\"127.0.0.1\"]")
+            .replace(
+                "\nimage_transport = \"raw\"",
+                "\nimage_transport = \"none\"",
+            )
+    });
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(
+        text.contains("\ninterfaces = [\"127.0.0.1\"]")
+            && text.contains("\nimage_transport = \"none\""),
+        "the shipped [ros] section changed: DDS must stay on loopback"
+    );
+    path
+}

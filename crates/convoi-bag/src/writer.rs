@@ -31,7 +31,10 @@ impl Default for BagOptions {
     fn default() -> Self {
         Self {
             compress: true,
-            chunk_size: 4 << 20,
+            // Small chunks: each compression and each allocation of its
+            // buffers is short (with `mlockall` every new page is faulted in
+            // at once), and so is each write to the page cache.
+            chunk_size: 1 << 20,
             flush_interval: Duration::from_secs(1),
         }
     }
@@ -57,6 +60,10 @@ impl std::fmt::Debug for BagWriter {
     }
 }
 
+/// Bytes handed to the kernel per `write`: a short system call each, so the
+/// page-cache copy never holds a CPU for long.
+const WRITE_BYTES: usize = 64 << 10;
+
 /// The MCAP header's `library` string.
 pub const LIBRARY: &str = concat!("convoi ", env!("CARGO_PKG_VERSION"), " (mcap crate)");
 
@@ -73,7 +80,7 @@ impl BagWriter {
             .library(LIBRARY)
             .compression(options.compress.then_some(mcap::Compression::Zstd))
             .chunk_size(Some(options.chunk_size))
-            .create(BufWriter::with_capacity(1 << 20, file))
+            .create(BufWriter::with_capacity(WRITE_BYTES, file))
             .map_err(|e| BagError::mcap(path, e))?;
         Ok(Self {
             writer,
