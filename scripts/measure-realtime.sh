@@ -16,6 +16,9 @@
 # alike; the last table compares their medians.
 #
 #   scripts/measure-realtime.sh [SECONDS] [ROUNDS]
+#
+# CONVOI_MEASURE_RECORD_DIR puts the recordings elsewhere (e.g. /dev/shm, to
+# tell the file system's share of the overhead from the recorder's).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 secs="${1:-60}"
@@ -25,6 +28,7 @@ source scripts/clip-test-env.sh
 cargo build --release --locked -p convoi-daemon
 convoi="$PWD/target/release/convoi"
 dir="$(mktemp -d)"
+record_base="${CONVOI_MEASURE_RECORD_DIR:-$dir}"
 pids=()
 cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; }
 trap cleanup EXIT
@@ -55,7 +59,7 @@ runs+=(normal-1)
 for run in "${runs[@]}"; do
     mode="${run%-*}"
     prio=80; [ "$mode" = normal ] && prio=0
-    record=(); [ "$mode" = record ] && record=(--record "$dir/recording-$run")
+    record=(); [ "$mode" = record ] && record=(--record "$record_base/recording-$run")
     sed -e "s|catalogue = \"contexts/default.toml\"|catalogue = \"$PWD/config/contexts/default.toml\"|" \
         -e "s|^base_url = \"https://api.openai.com/v1\"|base_url = \"http://127.0.0.1:$port/v1\"|" \
         -e "s|^api_key_env = \"OPENAI_API_KEY\"|api_key_env = \"CONVOI_MEASURE_KEY\"|" \
@@ -75,9 +79,9 @@ for run in "${runs[@]}"; do
     grep -m1 'real time:' "$dir/$run-run.log" | sed 's/^.*real time:/  real time:/' || true
     cleanup; pids=("${pids[0]}")
 done
-.venv/bin/python - "$dir" "$rounds" <<'PY'
+.venv/bin/python - "$dir" "$rounds" "$record_base" <<'PY'
 import glob, json, os, statistics, sys
-d, rounds = sys.argv[1], int(sys.argv[2])
+d, rounds, rec = sys.argv[1], int(sys.argv[2]), sys.argv[3]
 names = {"fifo": "SCHED_FIFO 80, memory locked", "record": "SCHED_FIFO 80, recording to MCAP", "normal": "SCHED_OTHER"}
 print("| run | scheduler | periods | missed | period error p50 / p99 / max (µs) | step p50 / p99 (µs) | scan → cmd_vel p50 / p99 / max (ms) | queries |")
 print("|---|---|---|---|---|---|---|---|")
@@ -97,7 +101,7 @@ print(f"\nperiod error p99, median of {rounds} runs each: SCHED_FIFO {f:.0f} µs
 sizes = []
 for run in runs:
     if run.startswith("record"):
-        for f_ in glob.glob(f"{d}/recording-{run}/*.mcap"):
+        for f_ in glob.glob(f"{rec}/recording-{run}/*.mcap"):
             sizes.append((os.path.getsize(f_), json.load(open(f"{d}/{run}.json"))["seconds"]))
 if sizes:
     mb_min = statistics.median(b / s * 60 / 1e6 for b, s in sizes)

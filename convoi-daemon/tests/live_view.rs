@@ -43,6 +43,29 @@ fn connect(addr: SocketAddr, child: &mut std::process::Child) -> (Client, serde_
     }
 }
 
+/// The channels advertised until every topic of `wanted` is (bounded: 40 s).
+fn advertised(client: &mut Client, wanted: &[&str]) -> Vec<serde_json::Value> {
+    let mut channels: Vec<serde_json::Value> = Vec::new();
+    let deadline = Instant::now() + Duration::from_secs(40);
+    while !wanted
+        .iter()
+        .all(|t| channels.iter().any(|c| c["topic"] == *t))
+    {
+        assert!(
+            Instant::now() < deadline,
+            "not all of {wanted:?} advertised within 40 s: {channels:?}"
+        );
+        let advertise = client.expect_op("advertise", Duration::from_secs(40));
+        channels.extend(
+            advertise["channels"]
+                .as_array()
+                .cloned()
+                .unwrap_or_default(),
+        );
+    }
+    channels
+}
+
 #[test]
 fn demo_live_serves_the_run_to_a_foxglove_client() {
     let out = std::env::temp_dir().join(format!("convoi-live-{}", std::process::id()));
@@ -68,24 +91,7 @@ fn demo_live_serves_the_run_to_a_foxglove_client() {
         "/camera/image_raw/compressed",
         "/convoi/decisions",
     ];
-    let mut channels: Vec<serde_json::Value> = Vec::new();
-    let deadline = Instant::now() + Duration::from_secs(40);
-    while !wanted
-        .iter()
-        .all(|t| channels.iter().any(|c| c["topic"] == *t))
-    {
-        assert!(
-            Instant::now() < deadline,
-            "not all of {wanted:?} advertised within 40 s: {channels:?}"
-        );
-        let advertise = client.expect_op("advertise", Duration::from_secs(40));
-        channels.extend(
-            advertise["channels"]
-                .as_array()
-                .cloned()
-                .unwrap_or_default(),
-        );
-    }
+    let channels = advertised(&mut client, &wanted);
     let channel = |t: &str| {
         channels
             .iter()
@@ -216,8 +222,6 @@ fn run_serves_its_live_view_where_the_config_says() {
     );
     let (mut client, info) = connect(addr, &mut run.0);
     assert!(info["name"].is_string(), "{info}");
-    let mut channels: Vec<serde_json::Value> = Vec::new();
-    let deadline = Instant::now() + Duration::from_secs(40);
     let wanted = [
         "/scan",
         "/cmd_vel",
@@ -225,22 +229,7 @@ fn run_serves_its_live_view_where_the_config_says() {
         "/convoi/status",
         "/tf_static",
     ];
-    while !wanted
-        .iter()
-        .all(|t| channels.iter().any(|c| c["topic"] == *t))
-    {
-        assert!(
-            Instant::now() < deadline,
-            "not all of {wanted:?} advertised: {channels:?}"
-        );
-        let advertise = client.expect_op("advertise", Duration::from_secs(40));
-        channels.extend(
-            advertise["channels"]
-                .as_array()
-                .cloned()
-                .unwrap_or_default(),
-        );
-    }
+    let channels = advertised(&mut client, &wanted);
     let cmd_vel = channels
         .iter()
         .find(|c| c["topic"] == "/cmd_vel")

@@ -142,6 +142,14 @@ impl Target {
         self.writer().map_or(Ok(()), |w| w.metadata(name, entries))
     }
 
+    /// The writer to write to next (a series first starts a new file when due).
+    fn next_writer(&mut self, stats: &RecorderStats) -> Result<Option<&mut BagWriter>, BagError> {
+        if let Target::Series(s) = self {
+            s.rotate_if_due(stats)?;
+        }
+        Ok(self.writer())
+    }
+
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn write_ros(
         &mut self,
@@ -153,16 +161,11 @@ impl Target {
         bytes: &[u8],
         stats: &RecorderStats,
     ) -> Result<(), BagError> {
-        if let Target::Series(s) = self {
-            s.rotate_if_due(stats)?;
-        }
-        match self.writer() {
-            Some(w) => {
-                w.ros_channel(topic, type_name, qos)?;
-                w.write(topic, log_time, publish_time, bytes)
-            }
-            None => Ok(()),
-        }
+        let Some(w) = self.next_writer(stats)? else {
+            return Ok(());
+        };
+        w.ros_channel(topic, type_name, qos)?;
+        w.write(topic, log_time, publish_time, bytes)
     }
 
     pub(crate) fn write_json(
@@ -174,16 +177,11 @@ impl Target {
         json: &[u8],
         stats: &RecorderStats,
     ) -> Result<(), BagError> {
-        if let Target::Series(s) = self {
-            s.rotate_if_due(stats)?;
-        }
-        match self.writer() {
-            Some(w) => {
-                w.json_channel(topic, schema_name, schema)?;
-                w.write(topic, log_time, log_time, json)
-            }
-            None => Ok(()),
-        }
+        let Some(w) = self.next_writer(stats)? else {
+            return Ok(());
+        };
+        w.json_channel(topic, schema_name, schema)?;
+        w.write(topic, log_time, log_time, json)
     }
 
     /// Finishes the file being written; returns every file of the target.
