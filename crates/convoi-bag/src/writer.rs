@@ -79,6 +79,9 @@ impl BagWriter {
             .profile("ros2")
             .library(LIBRARY)
             .compression(options.compress.then_some(mcap::Compression::Zstd))
+            // zstd on the calling thread only: the mcap crate would start one
+            // worker per CPU, on the control thread's core too.
+            .compression_threads(0)
             .chunk_size(Some(options.chunk_size))
             .create(BufWriter::with_capacity(WRITE_BYTES, file))
             .map_err(|e| BagError::mcap(path, e))?;
