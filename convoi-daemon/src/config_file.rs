@@ -3,6 +3,7 @@
 
 use anyhow::{Context, Result};
 use convoi_core::config::{Catalogue, PlatformConfig, parse_catalogue, parse_platform};
+use convoi_daemon::bounded_read;
 use std::path::{Path, PathBuf};
 
 /// A validated platform file and the catalogue it names.
@@ -18,21 +19,19 @@ pub struct Loaded {
 
 /// Reads and validates `path` and its catalogue (relative to the platform file).
 pub fn load(path: &Path) -> Result<Loaded> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read platform config {}", path.display()))?;
+    let text = bounded_read::read_text(path, bounded_read::CONFIG_BYTES, "platform file")?;
     let platform = parse_platform(&text)
         .with_context(|| format!("{} is not a valid platform config", path.display()))?;
     let catalogue_path = path
         .parent()
         .unwrap_or_else(|| Path::new("."))
         .join(&platform.contexts.catalogue);
-    let text = std::fs::read_to_string(&catalogue_path).with_context(|| {
-        format!(
-            "cannot read the context catalogue {} (contexts.catalogue in {})",
-            catalogue_path.display(),
-            path.display()
-        )
-    })?;
+    let text = bounded_read::read_text(
+        &catalogue_path,
+        bounded_read::CATALOGUE_BYTES,
+        "context catalogue",
+    )
+    .with_context(|| format!("contexts.catalogue in {}", path.display()))?;
     let catalogue = parse_catalogue(&text).with_context(|| {
         format!(
             "{} is not a valid context catalogue",

@@ -1,6 +1,7 @@
 //! The convoi daemon as a library: the pipeline above the robot-I/O seam,
 //! shared by the `convoi` binary and the closed-loop tests.
 
+pub mod bounded_read;
 pub mod live_view;
 pub mod pipeline;
 pub mod replay;

@@ -78,7 +78,103 @@ fn missing_file_is_reported() {
     let (code, out) = check(&[PathBuf::from("/nonexistent/convoi.toml")]);
     assert_eq!(code, 1);
     assert!(
-        out.contains("cannot read /nonexistent/convoi.toml"),
+        out.contains("cannot read config file /nonexistent/convoi.toml"),
         "{out}"
     );
+}
+
+/// `convoi ARGS`: exit code and stderr + stdout.
+fn convoi(args: &[&str]) -> (i32, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_convoi"))
+        .args(args)
+        .output()
+        .expect("run convoi");
+    (
+        out.status.code().unwrap_or(-1),
+        format!(
+            "{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        ),
+    )
+}
+
+#[test]
+fn files_without_end_are_refused_at_a_named_limit() {
+    // Each of these read /dev/zero until the machine ran out of memory.
+    let (code, out) = check(&[PathBuf::from("/dev/zero")]);
+    assert_ne!(code, 0);
+    assert!(
+        out.contains("/dev/zero is larger than 1048576 bytes, the limit for a config file"),
+        "{out}"
+    );
+
+    let dir = std::env::temp_dir().join(format!("convoi-dev-zero-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let config = dir.join("robot.toml");
+    let shipped = std::fs::read_to_string(repo().join("config/turtlebot2.toml")).unwrap();
+    assert!(shipped.contains("catalogue = \"contexts/default.toml\""));
+    std::fs::write(
+        &config,
+        shipped.replace(
+            "catalogue = \"contexts/default.toml\"",
+            "catalogue = \"/dev/zero\"",
+        ),
+    )
+    .unwrap();
+    let (code, out) = check(std::slice::from_ref(&config));
+    assert_ne!(code, 0);
+    assert!(out.contains("the limit for a context catalogue"), "{out}");
+    let (code, out) = convoi(&[
+        "demo",
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        dir.join("o").to_str().unwrap(),
+    ]);
+    assert_ne!(code, 0);
+    assert!(out.contains("the limit for a context catalogue"), "{out}");
+
+    let csv = dir.join("path.csv");
+    std::fs::write(&csv, "x,y\n0,0\n1,0\n").unwrap();
+    let (code, out) = convoi(&[
+        "compare-paths",
+        "--reference",
+        "/dev/zero",
+        "--candidate",
+        csv.to_str().unwrap(),
+    ]);
+    assert_ne!(code, 0);
+    assert!(out.contains("path CSV /dev/zero is larger than"), "{out}");
+
+    let turtlebot = repo().join("config/turtlebot2.toml");
+    let png = dir.join("frame.png");
+    image::RgbImage::new(64, 36).save(&png).unwrap();
+    let (code, out) = convoi(&[
+        "mark",
+        "--config",
+        turtlebot.to_str().unwrap(),
+        "--image",
+        png.to_str().unwrap(),
+        "--scan",
+        "/dev/zero",
+        "--out",
+        dir.join("m.png").to_str().unwrap(),
+    ]);
+    assert_ne!(code, 0);
+    assert!(
+        out.contains("scan JSON /dev/zero is larger than 16777216 bytes"),
+        "{out}"
+    );
+
+    let (code, out) = convoi(&[
+        "demo",
+        "--scenario",
+        "/dev/zero",
+        "--out",
+        dir.join("o").to_str().unwrap(),
+    ]);
+    assert_ne!(code, 0);
+    assert!(out.contains("the limit for a scenario file"), "{out}");
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -118,5 +118,38 @@ fn marks_a_corridor_frame_and_writes_png_and_table() {
         stderr.contains("scan.json") && stderr.contains("angle_increment"),
         "{stderr}"
     );
+    // An --out whose table (.json beside it) would be the scan is refused,
+    // and the scan is left as it was (it used to be overwritten).
+    let scan_text = std::fs::read_to_string(&scan_path).unwrap();
+    let clash = dir.join("scan.png");
+    let (code, _, stderr) = convoi(&[
+        "mark".as_ref(),
+        "--config".as_ref(),
+        config.as_os_str(),
+        "--image".as_ref(),
+        image_path.as_os_str(),
+        "--scan".as_ref(),
+        scan_path.as_os_str(),
+        "--out".as_ref(),
+        clash.as_os_str(),
+    ]);
+    assert_ne!(code, 0);
+    assert!(stderr.contains("would overwrite --scan"), "{stderr}");
+    assert_eq!(std::fs::read_to_string(&scan_path).unwrap(), scan_text);
+    assert!(!clash.exists());
+    // Nor may --out be the image itself.
+    let (code, _, stderr) = convoi(&[
+        "mark".as_ref(),
+        "--config".as_ref(),
+        config.as_os_str(),
+        "--image".as_ref(),
+        image_path.as_os_str(),
+        "--scan".as_ref(),
+        scan_path.as_os_str(),
+        "--out".as_ref(),
+        image_path.as_os_str(),
+    ]);
+    assert_ne!(code, 0);
+    assert!(stderr.contains("would overwrite --image"), "{stderr}");
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -11,6 +11,7 @@ mod clip;
 mod live;
 mod platform;
 mod platform_rules;
+pub mod polygon;
 mod record;
 mod ros;
 mod validate;

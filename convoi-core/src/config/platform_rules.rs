@@ -49,14 +49,11 @@ pub fn validate_platform(c: &PlatformConfig) -> Vec<Problem> {
         Incl(50.0),
     );
     if let Some(fp) = &r.footprint {
-        if fp.len() < 3 {
-            k.problem(
-                "robot.footprint",
-                format!("has {} points: a polygon needs at least 3", fp.len()),
-            );
-        }
         if fp.iter().flatten().any(|v| !v.is_finite()) {
             k.problem("robot.footprint", "every coordinate must be finite");
+        } else if let Some(why) = super::polygon::polygon_problem(fp) {
+            // A degenerate footprint would reach the planner and the simulator.
+            k.problem("robot.footprint", why);
         } else if let Some(cr) = r.footprint_circumradius()
             && cr > r.radius + 1e-9
         {

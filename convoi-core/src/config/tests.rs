@@ -393,3 +393,23 @@ fn the_live_view_is_off_unless_an_address_is_given() {
         "{err}"
     );
 }
+
+#[test]
+fn a_degenerate_footprint_is_a_config_error() {
+    // Zero area: it passed before and panicked later in the simulator's convex hull.
+    for (footprint, says) in [
+        ("[[0, 0], [0, 0], [0, 0]]", "repeats point"),
+        (
+            "[[0.2, 0.2], [-0.2, -0.2], [0.2, -0.2], [-0.2, 0.2]]",
+            "crosses itself",
+        ),
+        ("[[0.1, 0.0], [0.0, 0.0], [-0.1, 0.0]]", "lie on a line"),
+    ] {
+        let err = parse_platform(&format!("[robot]\nfootprint = {footprint}\n")).unwrap_err();
+        assert!(
+            err.to_string().contains("robot.footprint") && err.to_string().contains(says),
+            "{footprint}: {err}"
+        );
+    }
+    assert!(parse_platform("[robot]\nradius = 0.4\nfootprint = [[0.2, 0.2], [-0.2, 0.2], [-0.2, -0.2], [0.2, -0.2]]\n").is_ok());
+}

@@ -1,6 +1,7 @@
 //! `convoi check-config FILE…`
 
 use convoi_core::config::{FileKind, file_kind, parse_catalogue, parse_platform};
+use convoi_daemon::bounded_read;
 use std::path::Path;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -37,9 +38,9 @@ pub fn run(args: &CheckConfigArgs) -> ExitCode {
 
 /// Every problem with one file, as printable lines.
 fn check_file(path: &Path) -> Vec<String> {
-    let text = match std::fs::read_to_string(path) {
+    let text = match bounded_read::read_text(path, bounded_read::CONFIG_BYTES, "config file") {
         Ok(t) => t,
-        Err(e) => return vec![format!("cannot read {}: {e}", path.display())],
+        Err(e) => return vec![e.to_string()],
     };
     match file_kind(&text) {
         Some(FileKind::Catalogue) => match parse_catalogue(&text) {
@@ -52,7 +53,11 @@ fn check_file(path: &Path) -> Vec<String> {
                     .parent()
                     .unwrap_or_else(|| Path::new("."))
                     .join(&cfg.contexts.catalogue);
-                match std::fs::read_to_string(&cat) {
+                match bounded_read::read_text(
+                    &cat,
+                    bounded_read::CATALOGUE_BYTES,
+                    "context catalogue",
+                ) {
                     Ok(t) => match parse_catalogue(&t) {
                         Ok(_) => vec![],
                         Err(e) => e
@@ -61,10 +66,7 @@ fn check_file(path: &Path) -> Vec<String> {
                             .map(|p| format!("contexts.catalogue ({}): {p}", cat.display()))
                             .collect(),
                     },
-                    Err(e) => vec![format!(
-                        "contexts.catalogue: cannot read {}: {e}",
-                        cat.display()
-                    )],
+                    Err(e) => vec![format!("contexts.catalogue: {e}")],
                 }
             }
             Err(e) => e.problems().iter().map(|p| p.to_string()).collect(),

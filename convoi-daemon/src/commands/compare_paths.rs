@@ -2,6 +2,7 @@
 
 use anyhow::{Context, Result, bail};
 use convoi_core::metrics::{discrete_frechet, normalized_length, path_length};
+use convoi_daemon::bounded_read;
 use std::path::Path;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -22,8 +23,7 @@ pub struct ComparePathsArgs {
 
 /// Reads a CSV of `x,y` rows (a header line `x,y` first), metres.
 pub fn read_xy_csv(path: &Path) -> Result<Vec<(f64, f64)>> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let text = bounded_read::read_text(path, bounded_read::PATH_CSV_BYTES, "path CSV")?;
     let mut lines = text
         .lines()
         .enumerate()

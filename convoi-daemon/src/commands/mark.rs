@@ -6,7 +6,8 @@ use anyhow::{Context, Result};
 use convoi_core::grid::GridBuilder;
 use convoi_core::marking::{DropReason, LabelStyle, MarkingParams, mark};
 use convoi_core::scan::{LaserScan, quote_non_finite_json};
-use std::path::PathBuf;
+use convoi_daemon::bounded_read;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// Arguments of `convoi mark`.
@@ -32,8 +33,38 @@ pub struct MarkArgs {
     pub no_mmvm: bool,
 }
 
+/// Whether `a` and `b` name the same file (the same path, or both exist and
+/// resolve to one file).
+fn same_file(a: &Path, b: &Path) -> bool {
+    a == b
+        || matches!(
+            (std::fs::canonicalize(a), std::fs::canonicalize(b)),
+            (Ok(x), Ok(y)) if x == y
+        )
+}
+
 /// Runs the command; errors are printed by the caller.
 pub fn run(args: &MarkArgs) -> Result<ExitCode> {
+    // Neither output (the PNG, the table beside it) may overwrite an input.
+    let table_path = args.out.with_extension("json");
+    for (output, what) in [
+        (&args.out, "--out"),
+        (&table_path, "the marker table (--out as .json)"),
+    ] {
+        for (input, name) in [
+            (&args.image, "--image"),
+            (&args.scan, "--scan"),
+            (&args.config, "--config"),
+        ] {
+            if same_file(output, input) {
+                anyhow::bail!(
+                    "{what} {} would overwrite {name} {}: choose another --out",
+                    output.display(),
+                    input.display()
+                );
+            }
+        }
+    }
     let cfg = config_file::load(&args.config)?;
     let platform = &cfg.platform;
     let image = image::open(&args.image)
@@ -57,8 +88,7 @@ pub fn run(args: &MarkArgs) -> Result<ExitCode> {
             )
         })?;
 
-    let text = std::fs::read_to_string(&args.scan)
-        .with_context(|| format!("cannot read scan {}", args.scan.display()))?;
+    let text = bounded_read::read_text(&args.scan, bounded_read::SCAN_JSON_BYTES, "scan JSON")?;
     let scan: LaserScan = serde_json::from_str(&quote_non_finite_json(&text)).with_context(|| {
         format!(
             "{} is not a LaserScan in JSON (fields angle_min, angle_increment, range_min, range_max, ranges)",
@@ -102,7 +132,6 @@ pub fn run(args: &MarkArgs) -> Result<ExitCode> {
         .image
         .save(&args.out)
         .with_context(|| format!("cannot write {}", args.out.display()))?;
-    let table_path = args.out.with_extension("json");
     let json =
         serde_json::to_string_pretty(&marked.table).context("cannot serialise the marker table")?;
     std::fs::write(&table_path, json)

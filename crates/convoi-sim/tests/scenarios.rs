@@ -189,3 +189,33 @@ fn unreadable_file_names_it() {
         .map(|e| e.to_string());
     assert!(err.is_some_and(|e| e.contains("/nonexistent/x.toml")));
 }
+
+#[test]
+fn degenerate_polygons_say_what_is_wrong_with_them() {
+    let with = |poly: &str| {
+        GOOD.replacen(
+            "[[-1.0, -2.0], [6.0, -2.0], [6.0, 2.0], [-1.0, 2.0]]",
+            poly,
+            1,
+        )
+    };
+    // A bow tie has no net area, but what is wrong is the crossing (it used
+    // to be told that its points lie on a line).
+    let bow = problems(&with(
+        "[[-1.0, -2.0], [6.0, 2.0], [6.0, -2.0], [-1.0, 2.0]]",
+    ));
+    assert!(
+        bow.iter()
+            .any(|p| p.contains("region[0].polygon") && p.contains("crosses itself")),
+        "{bow:?}"
+    );
+    let repeated = problems(&with(
+        "[[-1.0, -2.0], [6.0, -2.0], [6.0, -2.0], [-1.0, 2.0]]",
+    ));
+    assert!(
+        repeated.iter().any(|p| p.contains("repeats point")),
+        "{repeated:?}"
+    );
+    let flat = problems(&with("[[-1.0, 0.0], [2.0, 0.0], [6.0, 0.0]]"));
+    assert!(flat.iter().any(|p| p.contains("lie on a line")), "{flat:?}");
+}

@@ -273,6 +273,9 @@ pub struct Scenario {
 /// Points closer than this to a wall are not acceptable ground, metres.
 pub const WALL_MARGIN: f64 = 0.05;
 
+/// Largest scenario file read, bytes.
+pub const MAX_SCENARIO_BYTES: u64 = 4 << 20;
+
 impl Scenario {
     /// Parses and validates a scenario file's text; every problem names its key.
     pub fn from_toml(text: &str) -> Result<Scenario, ScenarioError> {
@@ -280,12 +283,25 @@ impl Scenario {
         validate::validate(raw)
     }
 
-    /// Reads and validates a scenario file; errors name the file and the key.
+    /// Reads and validates a scenario file (at most [`MAX_SCENARIO_BYTES`]);
+    /// errors name the file and the key.
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
+        use std::io::Read;
+        let read = |source| ScenarioError::Read {
             path: path.to_path_buf(),
             source,
-        })?;
+        };
+        let mut text = String::new();
+        std::fs::File::open(path)
+            .map_err(read)?
+            .take(MAX_SCENARIO_BYTES + 1)
+            .read_to_string(&mut text)
+            .map_err(read)?;
+        if text.len() as u64 > MAX_SCENARIO_BYTES {
+            return Err(read(std::io::Error::other(format!(
+                "larger than {MAX_SCENARIO_BYTES} bytes, the limit for a scenario file"
+            ))));
+        }
         Scenario::from_toml(&text).map_err(|e| e.in_file(path))
     }
 

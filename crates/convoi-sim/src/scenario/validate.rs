@@ -75,13 +75,10 @@ impl Checker {
                 .iter()
                 .all(|p| p.0.is_finite() && p.1.is_finite())
         {
-            if poly.signed_area().abs() < 1e-4 {
-                self.problem(key, "encloses no area (its points lie on a line)");
-            } else if poly.self_intersects() {
-                self.problem(
-                    key,
-                    "crosses itself: list the corners in order around the outline",
-                );
+            // The crossing first: a bow tie's lobes cancel, so it has no
+            // net area, but what is wrong with it is the crossing.
+            if let Some(why) = convoi_core::config::polygon::polygon_problem(pts) {
+                self.problem(key, why);
             }
         }
         poly
