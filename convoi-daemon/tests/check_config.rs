@@ -178,3 +178,21 @@ fn files_without_end_are_refused_at_a_named_limit() {
     assert!(out.contains("the limit for a scenario file"), "{out}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn flag_values_out_of_range_are_refused_by_name() {
+    // --latency nan became 0, --timeout 1e9 ran for ever, --seeds 0 wrote
+    // empty tables, and -1 was taken for a flag.
+    for (args, says) in [
+        (&["demo", "--latency", "nan"][..], "allowed 0 to 120 s"),
+        (&["demo", "--timeout", "1e9"][..], "allowed 0 to 3600 s"),
+        (&["eval", "--seeds", "0"][..], "allowed 1 to 1000 seeds"),
+        // A negative number is a value, not a flag.
+        (&["eval", "--latency", "-1"][..], "allowed 0 to 120 s"),
+        (&["demo", "--timeout", "-5"][..], "allowed 0 to 3600 s"),
+    ] {
+        let (code, out) = convoi(args);
+        assert_eq!(code, 2, "{args:?}: {out}");
+        assert!(out.contains(says), "{args:?}: {out}");
+    }
+}

@@ -78,9 +78,12 @@ pub fn validate_platform(c: &PlatformConfig) -> Vec<Problem> {
     k.range("grid.resolution", g.resolution, Incl(0.005), Incl(1.0));
 
     let p = &c.planner;
-    k.range("planner.rate_hz", p.rate_hz, Excl(0.0), Incl(1000.0));
+    // Below 1 Hz a control loop is no control loop (1e-300 used to pass and
+    // make a simulated run never end).
+    k.range("planner.rate_hz", p.rate_hz, Incl(1.0), Incl(1000.0));
     k.range("planner.horizon", p.horizon, Excl(0.0), Incl(20.0));
-    k.range("planner.dt", p.dt, Excl(0.0), Incl(p.horizon.max(0.0)));
+    // At least 5 ms: a rollout of horizon / dt steps stays bounded.
+    k.range("planner.dt", p.dt, Incl(0.005), Incl(p.horizon.max(0.005)));
     if p.dt > 0.0 && p.horizon > 0.0 {
         let steps = p.horizon / p.dt;
         if steps > 1000.0 {

@@ -413,3 +413,14 @@ fn a_degenerate_footprint_is_a_config_error() {
     }
     assert!(parse_platform("[robot]\nradius = 0.4\nfootprint = [[0.2, 0.2], [-0.2, 0.2], [-0.2, -0.2], [0.2, -0.2]]\n").is_ok());
 }
+
+#[test]
+fn a_control_rate_below_one_hertz_is_refused() {
+    let err = parse_platform("[planner]\nrate_hz = 1e-300\n").unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("planner.rate_hz: 1e-300 is out of range: allowed [1, 1000]"),
+        "{err}"
+    );
+    assert!(parse_platform("[planner]\nrate_hz = 1.0\n").is_ok());
+}

@@ -17,6 +17,15 @@ impl fmt::Display for Problem {
     }
 }
 
+/// `v` as people write it: `1e-300`, not three hundred zeros.
+pub(crate) fn number(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && (v.abs() < 1e-4 || v.abs() >= 1e9) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// An end of an allowed interval.
 #[derive(Debug, Clone, Copy)]
 pub(crate) enum End {
@@ -61,7 +70,12 @@ impl Checker {
             };
             self.problem(
                 key,
-                format!("{value} is out of range: allowed {l}{lb}, {hb}{h}"),
+                format!(
+                    "{} is out of range: allowed {l}{}, {}{h}",
+                    number(value),
+                    number(lb),
+                    number(hb)
+                ),
             );
         }
     }

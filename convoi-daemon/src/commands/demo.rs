@@ -32,8 +32,8 @@ pub struct DemoArgs {
     /// Seed of the simulated sensor noise.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Simulated VLM latency in seconds (default: reference.t_query).
-    #[arg(long)]
+    /// Simulated VLM latency in seconds, 0 to 120 (default: reference.t_query).
+    #[arg(long, value_parser = super::values::latency_s, allow_negative_numbers = true)]
     pub latency: Option<f64>,
     /// Start queries early so that answers arrive before the path runs out.
     #[arg(long)]
@@ -41,8 +41,8 @@ pub struct DemoArgs {
     /// Use the ground-truth annotator (a stand-in) even when [vlm] providers are configured.
     #[arg(long)]
     pub annotator: bool,
-    /// Give up a run after this many sim seconds.
-    #[arg(long, default_value_t = 120.0)]
+    /// Give up a run after this many sim seconds (up to 3600).
+    #[arg(long, default_value_t = 120.0, value_parser = super::values::timeout_s, allow_negative_numbers = true)]
     pub timeout: f64,
     /// Serve CoNVOI's run live over the Foxglove WebSocket protocol at this
     /// address (default 127.0.0.1:8765) and run it in real time, to watch it

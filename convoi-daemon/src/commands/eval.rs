@@ -20,11 +20,11 @@ pub struct EvalArgs {
     /// Methods (default: all five).
     #[arg(long, value_enum, num_args = 1..)]
     pub methods: Vec<convoi_daemon::simulation::Method>,
-    /// Seeds per scenario and method.
-    #[arg(long, default_value_t = 1)]
+    /// Seeds per scenario and method (1 to 1000).
+    #[arg(long, default_value_t = 1, value_parser = super::values::seeds)]
     pub seeds: u64,
-    /// Simulated VLM latency, seconds.
-    #[arg(long, default_value_t = 5.0)]
+    /// Simulated VLM latency, seconds (0 to 120).
+    #[arg(long, default_value_t = 5.0, value_parser = super::values::latency_s, allow_negative_numbers = true)]
     pub latency: f64,
     /// Where to write eval.md, eval.json, eval.csv.
     #[arg(long, default_value = "convoi-eval")]

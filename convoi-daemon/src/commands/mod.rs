@@ -13,4 +13,5 @@ pub mod replay;
 pub mod run;
 pub mod sim;
 pub mod sim_serve;
+pub mod values;
 pub mod vlm;
