@@ -301,13 +301,28 @@ fn check_base_url(k: &mut Checker, key: &str, url: &str) {
     let rest = url
         .strip_prefix("http://")
         .or_else(|| url.strip_prefix("https://"));
+    // The value itself is never repeated: a key pasted here would be echoed
+    // into logs and terminals. A URL's scheme is safe to show.
+    const NOT_REPEATED: &str =
+        "(the value is not repeated here: an API key goes in api_key_env or api_key_credential)";
     match rest {
-        None => k.problem(
-            key,
-            format!("\"{url}\" must start with http:// or https://"),
-        ),
+        None => {
+            let scheme = url.split_once("://").map(|(s, _)| s).filter(|s| {
+                !s.is_empty()
+                    && s.len() <= 10
+                    && s.chars()
+                        .all(|c| c.is_ascii_alphanumeric() || "+-.".contains(c))
+            });
+            k.problem(
+                key,
+                match scheme {
+                    Some(s) => format!("must start with http:// or https://, not {s}://"),
+                    None => format!("must start with http:// or https:// {NOT_REPEATED}"),
+                },
+            )
+        }
         Some(r) if r.is_empty() || r.starts_with('/') => {
-            k.problem(key, format!("\"{url}\" has no host"))
+            k.problem(key, "has no host after http(s)://")
         }
         Some(r) if r.split('/').next().is_some_and(|host| host.contains('@')) => k.problem(
             key,
@@ -315,7 +330,7 @@ fn check_base_url(k: &mut Checker, key: &str, url: &str) {
              api_key_env or api_key_credential",
         ),
         Some(r) if r.contains(char::is_whitespace) => {
-            k.problem(key, format!("\"{url}\" contains whitespace"))
+            k.problem(key, format!("contains whitespace {NOT_REPEATED}"))
         }
         Some(_) => {}
     }

@@ -166,7 +166,7 @@ fn vlm_problems_name_key_value_and_range() {
         "vlm.max_retries: 11 is out of range: allowed 0 to 10",
         "vlm.backoff_initial_s: 20 is longer than vlm.retry_max_wait_s",
         "vlm.provider[0].model: \"models/gemini\" cannot be a Gemini model name",
-        "vlm.provider[0].base_url: \"ftp://x\" must start with http:// or https://",
+        "vlm.provider[0].base_url: must start with http:// or https://, not ftp://",
         "vlm.provider[0].max_tokens: 0 is out of range: allowed 1 to 65536",
         "vlm.provider[0].temperature: 3 is out of range: allowed [0, 2]",
         "vlm.provider[0].max_tokens_key: applies only to kind = \"openai\"",
@@ -423,4 +423,24 @@ fn a_control_rate_below_one_hertz_is_refused() {
         "{err}"
     );
     assert!(parse_platform("[planner]\nrate_hz = 1.0\n").is_ok());
+}
+
+#[test]
+fn a_key_pasted_into_base_url_is_not_echoed() {
+    const KEY: &str = "sk-proj-pasted5ecret77";
+    for url in [
+        KEY.to_string(),
+        format!("https://api.openai.com/v1 {KEY}"),
+        format!("http://{KEY}@api.openai.com/v1"),
+        format!("https://api.openai.com/v1?key={KEY}"),
+        format!("{KEY}://x"),
+        format!("http:///{KEY}"),
+    ] {
+        let text = format!(
+            "[[vlm.provider]]\nname = \"p\"\nmodel = \"gpt-4o\"\nbase_url = \"{url}\"\napi_key_env = \"K\"\n"
+        );
+        let err = parse_platform(&text).expect_err(&url).to_string();
+        assert!(err.contains("vlm.provider[0].base_url"), "{url}: {err}");
+        assert!(!err.contains("pasted5ecret"), "the key is echoed: {err}");
+    }
 }
