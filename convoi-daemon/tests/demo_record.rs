@@ -56,10 +56,7 @@ fn demo_writes_a_recording_other_readers_decode() {
         .count();
     assert_eq!(topics["/convoi/decisions"].count as usize, lines);
     // Each query carries its prompt and marker table, each answer who gave it.
-    let decisions: Vec<serde_json::Value> = bag
-        .on("/convoi/decisions")
-        .map(|m| serde_json::from_slice(&m.data).expect("decision JSON"))
-        .collect();
+    let decisions = common::bag::decisions(&bag);
     let queries: Vec<_> = decisions.iter().filter(|d| d["kind"] == "query").collect();
     assert!(!queries.is_empty(), "no query decision");
     for q in &queries {

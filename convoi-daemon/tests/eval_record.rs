@@ -89,8 +89,8 @@ fn eval_records_each_run_and_a_recorded_run_replays() {
     let answer_latency = {
         let bag =
             convoi_bag::Bag::read(&out.join("runs/corridor_right-convoi-seed1.mcap")).unwrap();
-        bag.on("/convoi/decisions")
-            .map(|m| serde_json::from_slice::<serde_json::Value>(&m.data).unwrap())
+        common::bag::decisions(&bag)
+            .into_iter()
             .find(|d| d["kind"] == "answer")
             .and_then(|d| d["latency"].as_f64())
             .expect("an answer")

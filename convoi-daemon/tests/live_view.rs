@@ -172,16 +172,6 @@ fn demo_live_serves_the_run_to_a_foxglove_client() {
     let _ = std::fs::remove_dir_all(&out);
 }
 
-/// Kills the child when the test ends, however it ends.
-struct Reap(std::process::Child);
-
-impl Drop for Reap {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
 #[test]
 fn run_serves_its_live_view_where_the_config_says() {
     let dir = std::env::temp_dir().join(format!("convoi-run-live-{}", std::process::id()));
@@ -200,7 +190,7 @@ fn run_serves_its_live_view_where_the_config_says() {
     )
     .unwrap();
     let domain = (150 + std::process::id() % 40).to_string();
-    let _sim = Reap(
+    let _sim = common::Reap(
         Command::new(env!("CARGO_BIN_EXE_convoi"))
             .args(["sim", "serve", "--duration", "60", "--config"])
             .arg(&config)
@@ -210,7 +200,7 @@ fn run_serves_its_live_view_where_the_config_says() {
             .spawn()
             .expect("start convoi sim serve"),
     );
-    let mut run = Reap(
+    let mut run = common::Reap(
         Command::new(env!("CARGO_BIN_EXE_convoi"))
             .args(["run", "--exit-after", "50", "--config"])
             .arg(&config)

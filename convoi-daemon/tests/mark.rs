@@ -45,17 +45,21 @@ fn marks_a_corridor_frame_and_writes_png_and_table() {
     let s = scan(&world, Pose2::default(), &LidarModel::full_circle(720));
     std::fs::write(&scan_path, serde_json::to_string(&s).unwrap()).unwrap();
     let out = dir.join("marked.png");
-    let (code, stdout, stderr) = convoi(&[
-        "mark".as_ref(),
-        "--config".as_ref(),
-        config.as_os_str(),
-        "--image".as_ref(),
-        image_path.as_os_str(),
-        "--scan".as_ref(),
-        scan_path.as_os_str(),
-        "--out".as_ref(),
-        out.as_os_str(),
-    ]);
+    // convoi mark on `image` and this scan, writing `out`.
+    let mark = |image: &std::path::Path, out: &std::path::Path| {
+        convoi(&[
+            "mark".as_ref(),
+            "--config".as_ref(),
+            config.as_os_str(),
+            "--image".as_ref(),
+            image.as_os_str(),
+            "--scan".as_ref(),
+            scan_path.as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ])
+    };
+    let (code, stdout, stderr) = mark(&image_path, &out);
     assert_eq!(code, 0, "{stdout}\n{stderr}");
     let marked = image::open(&out).unwrap().to_rgb8();
     assert_eq!(marked.dimensions(), (640, 360));
@@ -79,17 +83,7 @@ fn marks_a_corridor_frame_and_writes_png_and_table() {
     let square = image::RgbImage::new(300, 300);
     let square_path = dir.join("square.png");
     square.save(&square_path).unwrap();
-    let (code, _, stderr) = convoi(&[
-        "mark".as_ref(),
-        "--config".as_ref(),
-        config.as_os_str(),
-        "--image".as_ref(),
-        square_path.as_os_str(),
-        "--scan".as_ref(),
-        scan_path.as_os_str(),
-        "--out".as_ref(),
-        out.as_os_str(),
-    ]);
+    let (code, _, stderr) = mark(&square_path, &out);
     assert_eq!(code, 1);
     assert!(
         stderr.contains("300×300") && stderr.contains("1280×720"),
@@ -102,17 +96,7 @@ fn marks_a_corridor_frame_and_writes_png_and_table() {
         r#"{"angle_min": 0, "angle_increment": 0, "range_min": 0, "range_max": 5, "ranges": [1]}"#,
     )
     .unwrap();
-    let (code, _, stderr) = convoi(&[
-        "mark".as_ref(),
-        "--config".as_ref(),
-        config.as_os_str(),
-        "--image".as_ref(),
-        image_path.as_os_str(),
-        "--scan".as_ref(),
-        scan_path.as_os_str(),
-        "--out".as_ref(),
-        out.as_os_str(),
-    ]);
+    let (code, _, stderr) = mark(&image_path, &out);
     assert_eq!(code, 1);
     assert!(
         stderr.contains("scan.json") && stderr.contains("angle_increment"),
@@ -122,33 +106,13 @@ fn marks_a_corridor_frame_and_writes_png_and_table() {
     // and the scan is left as it was (it used to be overwritten).
     let scan_text = std::fs::read_to_string(&scan_path).unwrap();
     let clash = dir.join("scan.png");
-    let (code, _, stderr) = convoi(&[
-        "mark".as_ref(),
-        "--config".as_ref(),
-        config.as_os_str(),
-        "--image".as_ref(),
-        image_path.as_os_str(),
-        "--scan".as_ref(),
-        scan_path.as_os_str(),
-        "--out".as_ref(),
-        clash.as_os_str(),
-    ]);
+    let (code, _, stderr) = mark(&image_path, &clash);
     assert_ne!(code, 0);
     assert!(stderr.contains("would overwrite --scan"), "{stderr}");
     assert_eq!(std::fs::read_to_string(&scan_path).unwrap(), scan_text);
     assert!(!clash.exists());
     // Nor may --out be the image itself.
-    let (code, _, stderr) = convoi(&[
-        "mark".as_ref(),
-        "--config".as_ref(),
-        config.as_os_str(),
-        "--image".as_ref(),
-        image_path.as_os_str(),
-        "--scan".as_ref(),
-        scan_path.as_os_str(),
-        "--out".as_ref(),
-        image_path.as_os_str(),
-    ]);
+    let (code, _, stderr) = mark(&image_path, &image_path);
     assert_ne!(code, 0);
     assert!(stderr.contains("would overwrite --image"), "{stderr}");
     std::fs::remove_dir_all(&dir).ok();

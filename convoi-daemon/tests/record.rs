@@ -123,10 +123,7 @@ fn a_recording_holds_inputs_outputs_and_decisions_and_decodes_elsewhere() {
     assert!(decisions["count"].as_u64().unwrap() >= 3, "{decisions}");
     // The decision stream says what was asked, who answered and how.
     let bag = convoi_bag::Bag::read(&file).expect("convoi reads it");
-    let stream: Vec<serde_json::Value> = bag
-        .on("/convoi/decisions")
-        .map(|m| serde_json::from_slice(&m.data).expect("decision JSON"))
-        .collect();
+    let stream = common::bag::decisions(&bag);
     let kind = |k: &'static str| stream.iter().filter(move |d| d["kind"] == k);
     assert!(
         kind("mode").any(|d| d["mode"] == "convoi"),

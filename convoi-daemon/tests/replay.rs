@@ -202,10 +202,9 @@ fn live_replay_asks_the_configured_provider_on_the_recorded_images() {
     assert!(s["paths"].as_u64().unwrap() >= 1, "{s}");
     assert!(s["compared"].as_u64().unwrap() > 100, "{s}");
     let bag = convoi_bag::Bag::read(&out).unwrap();
-    let answers: Vec<serde_json::Value> = bag
-        .on("/convoi/decisions")
-        .map(|m| serde_json::from_slice(&m.data).unwrap())
-        .filter(|d: &serde_json::Value| d["kind"] == "answer")
+    let answers: Vec<serde_json::Value> = common::bag::decisions(&bag)
+        .into_iter()
+        .filter(|d| d["kind"] == "answer")
         .collect();
     assert!(!answers.is_empty());
     assert_eq!(answers[0]["provider"], "local test");

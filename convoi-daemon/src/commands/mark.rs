@@ -7,7 +7,7 @@ use convoi_core::grid::GridBuilder;
 use convoi_core::marking::{DropReason, LabelStyle, MarkingParams, mark};
 use convoi_core::scan::{LaserScan, quote_non_finite_json};
 use convoi_daemon::bounded_read;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `convoi mark`.
@@ -33,16 +33,6 @@ pub struct MarkArgs {
     pub no_mmvm: bool,
 }
 
-/// Whether `a` and `b` name the same file (the same path, or both exist and
-/// resolve to one file).
-fn same_file(a: &Path, b: &Path) -> bool {
-    a == b
-        || matches!(
-            (std::fs::canonicalize(a), std::fs::canonicalize(b)),
-            (Ok(x), Ok(y)) if x == y
-        )
-}
-
 /// Runs the command; errors are printed by the caller.
 pub fn run(args: &MarkArgs) -> Result<ExitCode> {
     // Neither output (the PNG, the table beside it) may overwrite an input.
@@ -56,7 +46,7 @@ pub fn run(args: &MarkArgs) -> Result<ExitCode> {
             (&args.scan, "--scan"),
             (&args.config, "--config"),
         ] {
-            if same_file(output, input) {
+            if super::same_file(output, input) {
                 anyhow::bail!(
                     "{what} {} would overwrite {name} {}: choose another --out",
                     output.display(),

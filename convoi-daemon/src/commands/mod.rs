@@ -15,3 +15,15 @@ pub mod sim;
 pub mod sim_serve;
 pub mod values;
 pub mod vlm;
+
+use std::path::Path;
+
+/// Whether `a` and `b` name the same file (the same path, or both exist and
+/// resolve to one file): an output that would overwrite an input.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    a == b
+        || matches!(
+            (std::fs::canonicalize(a), std::fs::canonicalize(b)),
+            (Ok(x), Ok(y)) if x == y
+        )
+}

@@ -14,12 +14,12 @@ use convoi_daemon::replay::{
     AnnotatorWorld, Pace, ReplayOptions, ReplayOutput, ReplaySummary, ReplayTopics, ReplayVlm,
     replay,
 };
+use convoi_daemon::robot::reference_loop::query_deadline;
 use convoi_daemon::simulation::{LiveVlm, SimRecorder};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::time::Duration;
 
 /// Who answers the replay's queries.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -107,14 +107,9 @@ fn answers(args: &ReplayArgs, bag: &Bag, loaded: &config_file::Loaded) -> Result
                     args.config.display()
                 ));
             }
-            let v = &platform.vlm;
-            let deadline =
-                v.timeout_s * f64::from(v.max_retries + 1) * v.provider.len().max(1) as f64
-                    + v.retry_max_wait_s
-                    + 5.0;
             ReplayVlm::Live {
                 vlm: LiveVlm::new(client).context("cannot start the VLM's runtime")?,
-                deadline: Duration::from_secs_f64(deadline),
+                deadline: query_deadline(&platform.vlm),
             }
         }
         VlmSource::Annotator => {
@@ -194,8 +189,7 @@ pub fn run(args: &ReplayArgs) -> Result<ExitCode> {
         None => Pace::Lockstep,
     };
     if let Some(out) = &args.out
-        && (out == &args.bag
-            || std::fs::canonicalize(out).ok() == std::fs::canonicalize(&args.bag).ok())
+        && super::same_file(out, &args.bag)
     {
         return Err(anyhow!(
             "--out {} would overwrite the recording being replayed",

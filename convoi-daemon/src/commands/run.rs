@@ -19,7 +19,7 @@ use convoi_daemon::robot::inputs::{InputCounters, subscribe_inputs};
 use convoi_daemon::robot::mounts::mount_transforms;
 use convoi_daemon::robot::outputs::{CmdVelStats, CmdVelThread, Outputs};
 use convoi_daemon::robot::reference_loop::{
-    ReferenceLoop, ReferenceLoopConfig, ReferenceStats, record_decision,
+    ReferenceLoop, ReferenceLoopConfig, ReferenceStats, query_deadline, record_decision,
 };
 use convoi_daemon::robot::ros_now;
 use convoi_daemon::robot::status::{StatusSources, status_json, status_line};
@@ -229,7 +229,6 @@ fn start_recorder(
     live: Option<Arc<convoi_live::LiveServer>>,
     control_cpus: &[usize],
 ) -> Result<Option<convoi_bag::Recorder>> {
-    let control_cpus_empty = control_cpus.is_empty();
     let mut exclude: std::collections::HashSet<String> = section.exclude.iter().cloned().collect();
     // Without `images`, the camera is not recorded (the live view still shows it).
     if !section.images {
@@ -237,13 +236,14 @@ fn start_recorder(
     }
     // Compression is background work: below the robot's other threads, and
     // off the control thread's CPUs when it has its own.
-    let others = rt_sys::cpus_except(control_cpus);
+    let others = (!control_cpus.is_empty())
+        .then(|| rt_sys::cpus_except(control_cpus))
+        .filter(|o| !o.is_empty());
     let on_start = move || {
         if let Err(e) = rt_sys::lower_priority(10) {
             tracing::debug!("recorder priority: {e}");
         }
-        if !control_cpus_empty
-            && !others.is_empty()
+        if let Some(others) = others
             && let Err(e) = rt_sys::set_affinity(&others)
         {
             tracing::debug!("recorder CPUs {others:?}: {e}");
@@ -512,18 +512,13 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
                 },
             )
             .map_err(|e| anyhow!("[camera]: {e}"))?;
-            let v = &platform.vlm;
-            let deadline =
-                v.timeout_s * f64::from(v.max_retries + 1) * v.provider.len().max(1) as f64
-                    + v.retry_max_wait_s
-                    + 5.0;
             Some(ReferenceLoop::start(
                 task,
                 Box::new(clip),
                 live,
                 ReferenceLoopConfig {
                     tick_period: 0.5,
-                    query_deadline: Duration::from_secs_f64(deadline),
+                    query_deadline: query_deadline(&platform.vlm),
                 },
                 slots.clone(),
                 outputs.clone(),

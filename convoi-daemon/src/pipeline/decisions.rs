@@ -175,6 +175,11 @@ pub enum DecisionRecord {
 }
 
 impl DecisionRecord {
+    /// Its time as a recording's log time, ns.
+    pub fn log_time_ns(&self) -> u64 {
+        convoi_core::time::Stamp::from_secs_f64(self.t()).0.max(0) as u64
+    }
+
     /// Its time, seconds on the pipeline clock.
     pub fn t(&self) -> f64 {
         match self {

@@ -121,7 +121,7 @@ impl ReplayOutput {
 
     /// A decision of the replayed pipeline.
     pub fn decision(&mut self, d: &DecisionRecord) {
-        let t = Stamp::from_secs_f64(d.t()).0.max(0) as u64;
+        let t = d.log_time_ns();
         let r = serde_json::to_string(d)
             .map_err(|e| BagError::UnknownType(e.to_string()))
             .and_then(|json| {

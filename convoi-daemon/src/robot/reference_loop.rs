@@ -49,9 +49,22 @@ pub struct ReferenceLoopConfig {
 /// Records one decision on [`DECISIONS_TOPIC`] at its own time.
 pub fn record_decision(recorder: &RecorderHandle, record: &DecisionRecord) {
     if let Ok(json) = serde_json::to_string(record) {
-        let t = Stamp::from_secs_f64(record.t()).0.max(0) as u64;
-        recorder.json(DECISIONS_TOPIC, "convoi.Decision", DECISION_SCHEMA, t, json);
+        recorder.json(
+            DECISIONS_TOPIC,
+            "convoi.Decision",
+            DECISION_SCHEMA,
+            record.log_time_ns(),
+            json,
+        );
     }
+}
+
+/// How long a query may wait for its answer: every provider's every
+/// attempt at its timeout, the longest back-off, and 5 s to spare (the
+/// providers' own timeouts and retries should end it sooner).
+pub fn query_deadline(v: &convoi_core::config::VlmSection) -> Duration {
+    let attempts = f64::from(v.max_retries + 1) * v.provider.len().max(1) as f64;
+    Duration::from_secs_f64(v.timeout_s * attempts + v.retry_max_wait_s + 5.0)
 }
 
 struct InFlight {

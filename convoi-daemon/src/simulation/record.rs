@@ -5,7 +5,6 @@
 //! simulator's ground truth on topics of its own (`/sim/ground_truth/…`).
 
 use crate::pipeline::decisions::DecisionRecord;
-use crate::robot::reference_loop::{DECISION_SCHEMA, DECISIONS_TOPIC};
 use convoi_bag::RecorderHandle;
 use convoi_core::frames::Pose2;
 use convoi_core::planner::Command;
@@ -178,15 +177,6 @@ impl SimRecorder {
 
     /// One decision of the reference task.
     pub fn decision(&self, record: &DecisionRecord) {
-        let t = record.t();
-        if let Ok(json) = serde_json::to_string(record) {
-            self.handle.json(
-                DECISIONS_TOPIC,
-                "convoi.Decision",
-                DECISION_SCHEMA,
-                ns(Stamp::from_secs_f64(t)),
-                json,
-            );
-        }
+        crate::robot::reference_loop::record_decision(&self.handle, record);
     }
 }

@@ -46,3 +46,11 @@ pub fn make_bags(dir: &Path, flags: &[&str]) {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+/// The decision records of `bag` (`/convoi/decisions`), parsed; a record
+/// that is not JSON fails the test.
+pub fn decisions(bag: &convoi_bag::Bag) -> Vec<Value> {
+    bag.on("/convoi/decisions")
+        .map(|m| serde_json::from_slice(&m.data).expect("decision JSON"))
+        .collect()
+}

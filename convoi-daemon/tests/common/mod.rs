@@ -72,3 +72,13 @@ pub fn loopback_config(dir: &Path) -> std::path::PathBuf {
     );
     path
 }
+
+/// Kills the child when the test ends, however it ends.
+pub struct Reap(pub std::process::Child);
+
+impl Drop for Reap {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
