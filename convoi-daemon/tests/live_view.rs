@@ -229,10 +229,35 @@ fn run_serves_its_live_view_where_the_config_says() {
         cmd_vel["schemaName"], "geometry_msgs/msg/Twist",
         "{cmd_vel}"
     );
+    // foxglove 0.30.3 sends a channel's advertise before it registers the
+    // channel for the client (connected_client.rs, advertise): a subscribe
+    // that comes back within microseconds is refused as "Unknown channel
+    // ID". A client subscribes again then (at most 5 times).
     client.subscribe(5, channel_id(&cmd_vel));
-    let m = client
-        .next_message_data(Duration::from_secs(20))
-        .expect("a twist within 20 s");
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let mut retries = 0;
+    let m = loop {
+        assert!(Instant::now() < deadline, "no twist within 20 s");
+        match client.next_frame(Duration::from_secs(20)) {
+            Some(foxglove_client::Frame::Binary(b)) => {
+                break foxglove_client::decode_message_data(&b);
+            }
+            Some(foxglove_client::Frame::Json(v))
+                if v["op"] == "status"
+                    && v["message"]
+                        .as_str()
+                        .unwrap_or("")
+                        .contains("Unknown channel")
+                    && retries < 5 =>
+            {
+                retries += 1;
+                std::thread::sleep(Duration::from_millis(50));
+                client.subscribe(5, channel_id(&cmd_vel));
+            }
+            Some(foxglove_client::Frame::Json(_)) => {}
+            Some(foxglove_client::Frame::Closed) | None => panic!("no twist within 20 s"),
+        }
+    };
     assert_eq!(m.subscription_id, 5);
     let twist: msgs::Twist = cdr::decode(&m.payload, "geometry_msgs/msg/Twist").expect("decodes");
     assert!(twist.linear.x.is_finite() && twist.angular.z.is_finite());
