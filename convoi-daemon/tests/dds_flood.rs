@@ -1,28 +1,37 @@
-//! A scan flood into `convoi run` over DDS on loopback (issue #14; the
-//! figures are in docs/floods.md, from scripts/measure-floods.sh): the robot
-//! is `tests/dds/flood.py` on Eclipse Cyclone DDS, driving convoi with
-//! odometry, a goal and scans, and for 10 s writing scans at 10 kHz, every
-//! tenth one in a wrong frame. Nothing here is timed (the machine is noisy):
-//! convoi stays alive and exits 0 on SIGTERM, its memory stays far below a
-//! generous bound, twists keep coming during the flood, the status counts the
-//! flood (scans received, wrong-frame ones dropped) and the wrong frame is
-//! logged once, not once per message.
+//! Floods into `convoi run` over DDS on loopback (issue #14; the figures are
+//! in docs/floods.md, from scripts/measure-floods.sh): the robot is
+//! `tests/dds/flood.py` on Eclipse Cyclone DDS, driving convoi with odometry,
+//! a goal and scans, and for 10 s writing scans at 10 kHz, every tenth one in
+//! a wrong frame, or 20 MB camera frames at 5 Hz. Nothing here is timed (the
+//! machine is noisy): convoi stays alive and exits 0 on SIGTERM, its memory
+//! stays below a bound, twists keep coming during the flood; for the scans,
+//! the status counts the flood (scans received, wrong-frame ones dropped)
+//! and the wrong frame is logged once, not once per message. The floods run
+//! one at a time.
 //!
 //! Needs `CONVOI_DDS_PYTHON` and `CONVOI_DDS_PEER_DIR` (scripts/test-all
 //! sources scripts/dds-test-env.sh); without them the test fails.
 
 mod common;
 
-use common::dds::{PeerEnv, Reaped, robot_config, start_convoi, test_dir};
+use common::dds::{
+    PeerEnv, Reaped, robot_config, start_convoi, test_dir, use_clip_test_models, vlm_section,
+};
+use common::http::{openai_body, serve_for};
 use serde_json::Value;
 use std::fs::File;
 use std::path::Path;
 use std::process::{Command, Stdio};
+use std::sync::Mutex;
 use std::time::Duration;
 
 /// Above the domains `common::dds::domain` gives the test files in use
 /// (150 + 20 × k + index, index ≤ 13), below scripts/measure-floods.sh's 230.
 const DOMAIN: u16 = 226;
+/// The camera flood's domain.
+const IMAGE_DOMAIN: u16 = 227;
+/// One flood at a time: each would disturb the other's figures.
+static ONE_FLOOD: Mutex<()> = Mutex::new(());
 /// Seconds of driving before and after the flood.
 const PRE: f64 = 4.0;
 const POST: f64 = 3.0;
@@ -35,6 +44,14 @@ const BAD_EVERY: u64 = 10;
 /// A bound on convoi's resident memory no flood of small messages should come
 /// near (plain DWA runs at ~20 MB; a 10 kHz scan flood took it to ~45 MB).
 const RSS_LIMIT_KB: u64 = 400 * 1024;
+/// The bound under 20 MB camera frames at 5 Hz. convoi mode with a 720p
+/// camera runs at ~260 MB; RustDDS's topic cache (5 frames, resource
+/// limits) and its reassembly budget (64 MiB a writer, third_party/) add at
+/// most ~170 MB. Unpatched, the lost frames' reassembly buffers took RSS to
+/// 2.4 GB within the flood.
+const IMAGE_RSS_LIMIT_KB: u64 = 1024 * 1024;
+/// The VLM stand-in's key variable.
+const KEY_VAR: &str = "CONVOI_TEST_FLOOD_VLM_KEY";
 
 /// A field of /proc/PID/status in kB (VmRSS, VmHWM), if the process is there.
 fn proc_kb(pid: u32, field: &str) -> Option<u64> {
@@ -45,8 +62,9 @@ fn proc_kb(pid: u32, field: &str) -> Option<u64> {
         .and_then(|v| v.parse().ok())
 }
 
-/// `flood.py --flood scan` for PRE + FLOOD + POST s, logging to `dir/flood.log`.
-fn start_flood(env: &PeerEnv, dir: &Path) -> Reaped {
+/// `flood.py` with `flood_args` for PRE + FLOOD + POST s, logging to
+/// `dir/flood.log`.
+fn start_flood(env: &PeerEnv, dir: &Path, domain: u16, flood_args: &[String]) -> Reaped {
     let log = dir.join("flood.log");
     let file = File::create(&log).expect("create the flood log");
     let script = env.dir.join("flood.py");
@@ -57,16 +75,15 @@ fn start_flood(env: &PeerEnv, dir: &Path) -> Reaped {
     );
     let child = Command::new(&env.python)
         .arg(script)
-        .args(["--domain", &DOMAIN.to_string()])
+        .args(["--domain", &domain.to_string()])
         .args(["--duration", &(PRE + FLOOD + POST).to_string()])
-        .args(["--flood", "scan", "--rate", &RATE.to_string()])
-        .args(["--bad-every", &BAD_EVERY.to_string()])
+        .args(flood_args)
         .args(["--flood-start", &PRE.to_string()])
         .args(["--flood-end", &(PRE + FLOOD).to_string()])
         .arg("--report")
         .arg(dir.join("flood.json"))
         .env("CYCLONEDDS_URI", env.cyclone_uri())
-        .env("ROS_DOMAIN_ID", DOMAIN.to_string())
+        .env("ROS_DOMAIN_ID", domain.to_string())
         .stdin(Stdio::null())
         .stdout(file.try_clone().expect("log file"))
         .stderr(file)
@@ -79,26 +96,25 @@ fn start_flood(env: &PeerEnv, dir: &Path) -> Reaped {
     }
 }
 
-fn u64_at(v: &Value, path: &[&str]) -> u64 {
-    let mut x = v;
-    for k in path {
-        x = &x[*k];
-    }
-    x.as_u64()
-        .unwrap_or_else(|| panic!("no count at {path:?} in {v}"))
+/// What was seen of convoi while a flood ran.
+struct Watched {
+    /// The largest VmRSS sampled, kB.
+    rss_max_kb: u64,
+    /// How many samples were taken.
+    samples: u32,
+    /// VmHWM at the end of the flood, kB.
+    hwm_kb: Option<u64>,
+    /// The flood's report.
+    report: Value,
+    /// flood.py's and convoi's logs, for failure messages.
+    logs: String,
 }
 
-#[test]
-fn a_scan_flood_is_taken_in_bounded_and_the_robot_keeps_driving() {
-    let env = PeerEnv::get();
-    let dir = test_dir("flood-scan");
-    let config = robot_config(&dir, "none", None);
-    let mut convoi = start_convoi(&dir, &config, DOMAIN, &[]);
+/// Samples convoi's memory every 0.5 s while `flood` runs (at most the run's
+/// length plus 60 s: a hung peer fails the test, it does not hang it), then
+/// stops convoi with SIGTERM and checks that both ended well.
+fn watch(convoi: &mut Reaped, mut flood: Reaped, dir: &Path) -> Watched {
     let pid = convoi.child.id();
-    let mut flood = start_flood(&env, &dir);
-
-    // convoi's memory while the flood runs, every 0.5 s (at most the run's
-    // length plus 60 s: a hung peer fails the test below, it does not hang it).
     let mut rss_max_kb = 0;
     let mut samples = 0;
     let mut convoi_died = false;
@@ -127,7 +143,7 @@ fn a_scan_flood_is_taken_in_bounded_and_the_robot_keeps_driving() {
     let logs = format!("{}{}", flood.log_tail(12), convoi.log_tail(30));
     assert!(
         !convoi_died,
-        "convoi run died during the flood ({:?})\n{logs}",
+        "convoi run died during the flood ({:?}; RSS max {rss_max_kb} kB)\n{logs}",
         convoi.child.try_wait()
     );
     let Some(flood_status) = flood_status else {
@@ -146,11 +162,51 @@ fn a_scan_flood_is_taken_in_bounded_and_the_robot_keeps_driving() {
         Some(0),
         "convoi run did not exit 0 on SIGTERM\n{logs}"
     );
-
     let text = std::fs::read_to_string(dir.join("flood.json"))
         .unwrap_or_else(|e| panic!("no flood report ({e})\n{logs}"));
-    let r: Value =
+    let report: Value =
         serde_json::from_str(&text).unwrap_or_else(|e| panic!("flood report: {e}\n{logs}"));
+    Watched {
+        rss_max_kb,
+        samples,
+        hwm_kb,
+        report,
+        logs,
+    }
+}
+
+fn u64_at(v: &Value, path: &[&str]) -> u64 {
+    let mut x = v;
+    for k in path {
+        x = &x[*k];
+    }
+    x.as_u64()
+        .unwrap_or_else(|| panic!("no count at {path:?} in {v}"))
+}
+
+#[test]
+fn a_scan_flood_is_taken_in_bounded_and_the_robot_keeps_driving() {
+    let _one = ONE_FLOOD.lock().unwrap_or_else(|e| e.into_inner());
+    let env = PeerEnv::get();
+    let dir = test_dir("flood-scan");
+    let config = robot_config(&dir, "none", None);
+    let mut convoi = start_convoi(&dir, &config, DOMAIN, &[]);
+    let flood_args = [
+        "--flood".to_string(),
+        "scan".into(),
+        "--rate".into(),
+        RATE.to_string(),
+        "--bad-every".into(),
+        BAD_EVERY.to_string(),
+    ];
+    let flood = start_flood(&env, &dir, DOMAIN, &flood_args);
+    let Watched {
+        rss_max_kb,
+        samples,
+        hwm_kb,
+        report: r,
+        logs,
+    } = watch(&mut convoi, flood, &dir);
     let fl = &r["flood"];
     let during = &r["phases"]["during"];
     eprintln!(
@@ -222,5 +278,76 @@ fn a_scan_flood_is_taken_in_bounded_and_the_robot_keeps_driving() {
         lines, 1,
         "the wrong-frame scan was logged {lines} times (once expected)\n{ctx}"
     );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn twenty_megabyte_camera_frames_keep_memory_bounded_and_the_robot_driving() {
+    let _one = ONE_FLOOD.lock().unwrap_or_else(|e| e.into_inner());
+    let env = PeerEnv::get();
+    let dir = test_dir("flood-image");
+    // convoi mode (plain DWA does not subscribe the camera): a VLM stand-in
+    // on 127.0.0.1 answering marker 1, CLIP on the tiny generated models.
+    let (url, _requests) = serve_for(200, openai_body("[1]"), 200, Duration::from_secs(120));
+    let config = robot_config(&dir, "raw", Some(&vlm_section(&url, KEY_VAR)));
+    use_clip_test_models(&config);
+    let mut convoi = start_convoi(&dir, &config, IMAGE_DOMAIN, &[(KEY_VAR, "stand-in")]);
+    assert!(
+        convoi.log_text().contains("mode convoi"),
+        "convoi did not start in convoi mode\n{}",
+        convoi.log_tail(30)
+    );
+    // rgb8 2600 x 2600: 20.3 MB a frame, 101 MB/s.
+    let flood_args = [
+        "--flood".to_string(),
+        "image".into(),
+        "--rate".into(),
+        "5".into(),
+        "--image-size".into(),
+        "2600x2600".into(),
+    ];
+    let flood = start_flood(&env, &dir, IMAGE_DOMAIN, &flood_args);
+    let w = watch(&mut convoi, flood, &dir);
+    let r = &w.report;
+    let fl = &r["flood"];
+    let during = &r["phases"]["during"];
+    eprintln!(
+        "image flood: {} frames written ({} Hz); convoi during the flood: {}; twists {}; \
+         RSS max {} MB over {} samples, VmHWM {:?} MB",
+        fl["messages"],
+        fl["achieved_hz"],
+        during["convoi"],
+        during["twists"],
+        w.rss_max_kb / 1024,
+        w.samples,
+        w.hwm_kb.map(|k| k / 1024),
+    );
+    let ctx = format!(
+        "flood {fl}\nduring {during}\nlast status {}\n{}",
+        r["last_status"], w.logs
+    );
+    let written = u64_at(fl, &["messages"]);
+    assert!(
+        written as f64 >= FLOOD * 2.0,
+        "the flood wrote only {written} frames\n{ctx}"
+    );
+    assert!(w.samples >= 3, "too few RSS samples ({})\n{ctx}", w.samples);
+    assert!(
+        w.rss_max_kb < IMAGE_RSS_LIMIT_KB,
+        "convoi's RSS reached {} kB (limit {IMAGE_RSS_LIMIT_KB} kB)\n{ctx}",
+        w.rss_max_kb
+    );
+    let hwm_kb = w
+        .hwm_kb
+        .unwrap_or_else(|| panic!("no VmHWM for convoi\n{ctx}"));
+    assert!(
+        hwm_kb < IMAGE_RSS_LIMIT_KB,
+        "convoi's VmHWM is {hwm_kb} kB (limit {IMAGE_RSS_LIMIT_KB} kB)\n{ctx}"
+    );
+    // The robot kept driving.
+    let twists = u64_at(during, &["twists", "count"]);
+    let nonzero = u64_at(during, &["twists", "nonzero"]);
+    assert!(twists > 0, "no twist during the flood\n{ctx}");
+    assert!(nonzero > 0, "only zero twists during the flood\n{ctx}");
     let _ = std::fs::remove_dir_all(&dir);
 }

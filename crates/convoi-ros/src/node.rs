@@ -5,7 +5,10 @@
 //! pipeline: the daemon wires the streams into its slots.
 
 use crate::msgs::RosMessage;
-use ros2_client::dds::rustdds::DomainParticipantBuilder;
+use ros2_client::dds::rustdds::policy::ResourceLimits;
+use ros2_client::dds::rustdds::{
+    DomainParticipantBuilder, QosPolicies, QosPolicyBuilder, TopicKind,
+};
 use ros2_client::qos::{Durability, History, Reliability, WhenFull};
 use ros2_client::{MessageTypeName, Name, NodeName, NodeOptions, QosProfile};
 use std::net::IpAddr;
@@ -67,12 +70,39 @@ pub enum Qos {
 }
 
 impl Qos {
+    /// The history depth: how many samples of the topic are kept.
+    pub fn depth(self) -> usize {
+        match self {
+            Qos::SensorData => 5,
+            Qos::Reliable { depth, .. } => depth.max(1),
+            Qos::Latched => 1,
+        }
+    }
+
+    /// The DDS QoS of the topic: the profile, and resource limits of
+    /// [`Qos::depth`] samples. Without them RustDDS keeps up to 64 samples of
+    /// every topic whatever its history depth: 1.3 GB of 20 MB camera frames.
+    pub fn topic_policies(self) -> QosPolicies {
+        let depth = i32::try_from(self.depth()).unwrap_or(i32::MAX);
+        QosPolicies::from(&self.profile()).modify_by(
+            &QosPolicyBuilder::new()
+                .resource_limits(ResourceLimits {
+                    max_samples: depth,
+                    max_instances: 1,
+                    max_samples_per_instance: depth,
+                })
+                .build(),
+        )
+    }
+
     /// The ros2-client profile.
     pub fn profile(self) -> QosProfile {
         match self {
             Qos::SensorData => QosProfile::subscription_default()
                 .reliability(Reliability::BestEffort)
-                .history(History::KeepLast { depth: 5 }),
+                .history(History::KeepLast {
+                    depth: self.depth(),
+                }),
             Qos::Reliable {
                 depth,
                 max_blocking,
@@ -120,6 +150,8 @@ pub fn domain_from_env(configured: u16) -> Result<(u16, &'static str), NodeError
 /// A ROS 2 node on DDS.
 pub struct RosNode {
     node: ros2_client::dds::Node,
+    context: ros2_client::dds::Context,
+    node_name: NodeName,
     domain_id: u16,
     namespace: String,
 }
@@ -157,10 +189,12 @@ impl RosNode {
         let name = NodeName::new(&config.namespace, &config.name)
             .map_err(|e| node_error(e.to_string()))?;
         let node = context
-            .new_node(name, NodeOptions::new().enable_rosout(false))
+            .new_node(name.clone(), NodeOptions::new().enable_rosout(false))
             .map_err(|e| node_error(format!("{e:?}")))?;
         Ok(Self {
             node,
+            context,
+            node_name: name,
             domain_id: config.domain_id,
             namespace: config.namespace.clone(),
         })
@@ -202,11 +236,15 @@ impl RosNode {
             message,
         };
         let parsed = Name::parse(&self.resolve(name)).map_err(|e| topic_error(e.to_string()))?;
-        self.node
+        // As ros2-client's `Node::create_topic` names and types it, but with
+        // the resource limits its QoS profiles cannot carry.
+        self.context
+            .domain_participant()
             .create_topic(
-                &parsed,
-                MessageTypeName::new(M::PACKAGE, M::NAME),
-                &qos.profile(),
+                parsed.to_dds_name("rt", &self.node_name, ""),
+                MessageTypeName::new(M::PACKAGE, M::NAME).dds_msg_type(),
+                &qos.topic_policies(),
+                TopicKind::NoKey,
             )
             .map_err(|e| topic_error(format!("{e:?}")))
     }
@@ -240,5 +278,50 @@ impl RosNode {
                 topic: name.to_string(),
                 message: format!("{e:?}"),
             })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_topic_keeps_no_more_samples_than_its_depth() {
+        let cases = [
+            (Qos::SensorData, 5),
+            (
+                Qos::Reliable {
+                    depth: 10,
+                    max_blocking: Duration::from_millis(5),
+                },
+                10,
+            ),
+            (
+                Qos::Reliable {
+                    depth: 0,
+                    max_blocking: Duration::from_millis(5),
+                },
+                1,
+            ),
+            (Qos::Latched, 1),
+        ];
+        for (qos, depth) in cases {
+            let policies = qos.topic_policies();
+            let limits = policies.resource_limits();
+            assert_eq!(
+                limits.map(|l| (l.max_samples, l.max_samples_per_instance)),
+                Some((depth, depth)),
+                "{qos:?}"
+            );
+            // The rest of the profile is unchanged.
+            assert_eq!(
+                policies.reliability(),
+                QosPolicies::from(&qos.profile()).reliability()
+            );
+            assert_eq!(
+                policies.history(),
+                QosPolicies::from(&qos.profile()).history()
+            );
+        }
     }
 }
