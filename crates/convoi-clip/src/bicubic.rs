@@ -1,8 +1,13 @@
 //! Pillow's `Image.resize(..., BICUBIC)` for 8-bit RGB, bit for bit: a
-//! separable convolution (horizontal pass, then vertical) with the bicubic
-//! kernel a = −0.5 whose support is widened by the scale when downscaling,
-//! fixed-point coefficients (22 fractional bits) and rounding to u8 after each
-//! pass.
+//! separable convolution with the bicubic kernel a = −0.5 whose support is
+//! widened by the scale when downscaling, fixed-point coefficients (22
+//! fractional bits) and rounding to u8 after each pass.
+//!
+//! Because of that rounding the order of the two passes shows in the result
+//! (by up to ~20 levels on noisy edges). Pillow 13 (`ImagingResampleInner`)
+//! runs the horizontal pass first, except when the height shrinks by more than
+//! twice as many pixels as the width does: then the vertical pass comes first
+//! — [`vertical_first`], which tall images (aspect ratio above ~2) meet.
 
 /// Fractional bits of Pillow's fixed-point coefficients (`32 - 8 - 2`).
 const PRECISION_BITS: u32 = 22;
@@ -85,6 +90,16 @@ fn clip8(acc: i32) -> u8 {
 
 /// Pillow's rounding offset, added before the shift.
 const HALF: i32 = 1 << (PRECISION_BITS - 1);
+
+/// Whether Pillow 13 runs the vertical pass first for a `width × height` →
+/// `out_w × out_h` resize (`ImagingResampleInner`'s `horizontal_first` is
+/// false): the height shrinks, and by more than twice what the width shrinks.
+/// It only matters when both sides change.
+pub fn vertical_first((width, height): (usize, usize), (out_w, out_h): (usize, usize)) -> bool {
+    let shrink = |from: usize, to: usize| from as i128 - to as i128;
+    let dy = shrink(height, out_h);
+    dy > 0 && dy > shrink(width, out_w) * 2
+}
 
 /// One row of the horizontal pass: `out` gets one RGB pixel per output column of `c`.
 #[inline(always)]
@@ -206,16 +221,76 @@ fn accumulate(acc: &mut [i32], row: &[u8], w: i32) {
     accumulate_generic(acc, row, w)
 }
 
+/// The horizontal pass over `rows` of `src` (rows of `stride_in` bytes, column 0
+/// at byte 0 of the row as `c`'s bounds expect) into `out`, one row of
+/// `c`'s output pixels per input row, rounded to u8 as Pillow does.
+fn horizontal_pass(
+    src: &[u8],
+    stride_in: usize,
+    rows: std::ops::Range<usize>,
+    c: &Coeffs,
+    out: &mut [u8],
+) {
+    let stride = c.bounds.len() * 3;
+    if stride == 0 {
+        return;
+    }
+    let row = |y: usize| &src[y * stride_in..(y + 1) * stride_in];
+    let mut done = 0;
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("sse4.1") {
+        let groups = out.chunks_exact_mut(stride * ROWS_AT_ONCE);
+        for (block, y) in groups.zip(rows.clone().step_by(ROWS_AT_ONCE)) {
+            let mut outs = block.chunks_exact_mut(stride);
+            let (Some(o0), Some(o1), Some(o2), Some(o3)) =
+                (outs.next(), outs.next(), outs.next(), outs.next())
+            else {
+                break;
+            };
+            let rows4 = [row(y), row(y + 1), row(y + 2), row(y + 3)];
+            // SAFETY: the CPU has SSE4.1 (checked just above), the only requirement of the call.
+            unsafe { horizontal_rows_sse41(rows4, c, [o0, o1, o2, o3]) };
+            done += ROWS_AT_ONCE;
+        }
+    }
+    for (out_row, y) in out.chunks_exact_mut(stride).zip(rows).skip(done) {
+        horizontal_row_generic(row(y), c, out_row);
+    }
+}
+
+/// One output row of the vertical pass: `out = clip8(½ + Σ w · row)` over the
+/// taps `(first, weights)`, row `first + i` being the bytes `span` of the
+/// `stride`-byte row `first + i` of `src`. `acc` is scratch, `out.len()` long.
+fn vertical_row(
+    src: &[u8],
+    stride: usize,
+    span: &std::ops::Range<usize>,
+    (first, k): (usize, &[i32]),
+    acc: &mut [i32],
+    out: &mut [u8],
+) {
+    acc.fill(HALF);
+    for (i, &w) in k.iter().enumerate() {
+        let start = (first + i) * stride;
+        accumulate(acc, &src[start + span.start..start + span.end], w);
+    }
+    for (o, &a) in out.iter_mut().zip(acc.iter()) {
+        *o = clip8(a);
+    }
+}
+
 /// Everything about one resize + crop that does not depend on the pixels:
-/// the fixed-point weights of the crop's columns and rows, and which input rows
-/// the crop needs. Build it once per image size and reuse it.
+/// the fixed-point weights of the crop's columns and rows, the order of the
+/// passes, and which input rows and columns the crop needs. Build it once per
+/// image size and reuse it.
 #[derive(Debug, Clone)]
 pub struct ResizeCrop {
     width: usize,
     height: usize,
     crop_w: usize,
     crop_h: usize,
-    /// Horizontal weights of the crop's columns (`None`: the width does not change).
+    /// Horizontal weights of the crop's columns (`None`: the width does not
+    /// change). With [`Self::vertical_first`] their bounds are relative to `col_range.start`.
     cols: Option<Coeffs>,
     /// First crop column (when the width does not change).
     col0: usize,
@@ -223,6 +298,22 @@ pub struct ResizeCrop {
     rows: Option<Coeffs>,
     /// The input rows the crop needs.
     row_range: std::ops::Range<usize>,
+    /// The input columns the crop needs (used when the vertical pass comes first).
+    col_range: std::ops::Range<usize>,
+    /// Pillow's order for this size: vertical pass first (both sides change).
+    vertical_first: bool,
+}
+
+/// The input indices the taps of `c` cover, `fallback` without weights.
+fn span(c: Option<&Coeffs>, fallback: std::ops::Range<usize>) -> std::ops::Range<usize> {
+    match c {
+        Some(c) => {
+            let first = c.bounds.iter().map(|b| b.0).min().unwrap_or(0);
+            let end = c.bounds.iter().map(|b| b.0 + b.1).max().unwrap_or(0);
+            first..end.max(first)
+        }
+        None => fallback,
+    }
 }
 
 impl ResizeCrop {
@@ -232,16 +323,19 @@ impl ResizeCrop {
         (out_w, out_h): (usize, usize),
         (cx, cy, cw, ch): (usize, usize, usize, usize),
     ) -> Self {
-        let cols = (out_w != width).then(|| coeffs(width, out_w, cx..cx + cw));
+        let mut cols = (out_w != width).then(|| coeffs(width, out_w, cx..cx + cw));
         let rows = (out_h != height).then(|| coeffs(height, out_h, cy..cy + ch));
-        let row_range = match &rows {
-            Some(r) => {
-                let first = r.bounds.iter().map(|b| b.0).min().unwrap_or(0);
-                let end = r.bounds.iter().map(|b| b.0 + b.1).max().unwrap_or(0);
-                first..end.max(first)
+        let row_range = span(rows.as_ref(), cy..cy + ch);
+        let col_range = span(cols.as_ref(), cx..cx + cw);
+        let v_first =
+            cols.is_some() && rows.is_some() && vertical_first((width, height), (out_w, out_h));
+        if v_first && let Some(c) = &mut cols {
+            // The vertical pass keeps only the needed columns (Pillow shifts its
+            // vertical bounds the same way for the needed rows).
+            for b in &mut c.bounds {
+                b.0 -= col_range.start;
             }
-            None => cy..cy + ch,
-        };
+        }
         Self {
             width,
             height,
@@ -251,6 +345,8 @@ impl ResizeCrop {
             col0: cx,
             rows,
             row_range,
+            col_range,
+            vertical_first: v_first,
         }
     }
 
@@ -266,38 +362,20 @@ impl ResizeCrop {
         let stride = self.crop_w * 3;
         let rows = self.row_range.clone();
         let mut out = vec![0u8; rows.len() * stride];
-        let Some(c) = &self.cols else {
-            for (o, y) in out.chunks_exact_mut(stride).zip(rows) {
-                let start = y * stride_in + self.col0 * 3;
-                o.copy_from_slice(&src[start..start + stride]);
+        match &self.cols {
+            Some(c) => horizontal_pass(src, stride_in, rows, c, &mut out),
+            None => {
+                for (o, y) in out.chunks_exact_mut(stride).zip(rows) {
+                    let start = y * stride_in + self.col0 * 3;
+                    o.copy_from_slice(&src[start..start + stride]);
+                }
             }
-            return out;
-        };
-        let row = |y: usize| &src[y * stride_in..(y + 1) * stride_in];
-        let mut done = 0;
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("sse4.1") {
-            let groups = out.chunks_exact_mut(stride * ROWS_AT_ONCE);
-            for (block, y) in groups.zip(rows.clone().step_by(ROWS_AT_ONCE)) {
-                let mut outs = block.chunks_exact_mut(stride);
-                let (Some(o0), Some(o1), Some(o2), Some(o3)) =
-                    (outs.next(), outs.next(), outs.next(), outs.next())
-                else {
-                    break;
-                };
-                let rows4 = [row(y), row(y + 1), row(y + 2), row(y + 3)];
-                // SAFETY: the CPU has SSE4.1 (checked just above), the only requirement of the call.
-                unsafe { horizontal_rows_sse41(rows4, c, [o0, o1, o2, o3]) };
-                done += ROWS_AT_ONCE;
-            }
-        }
-        for (out_row, y) in out.chunks_exact_mut(stride).zip(rows).skip(done) {
-            horizontal_row_generic(row(y), c, out_row);
         }
         out
     }
 
-    /// The vertical pass: calls `emit(row, pixels)` with each crop row's `crop_w × 3` u8 values.
+    /// The vertical pass after the horizontal one: calls `emit(row, pixels)`
+    /// with each crop row's `crop_w × 3` u8 values.
     fn vertical(&self, horizontal: &[u8], mut emit: impl FnMut(usize, &[u8])) {
         let stride = self.crop_w * 3;
         let first = self.row_range.start;
@@ -315,15 +393,54 @@ impl ResizeCrop {
         let mut row_out = vec![0u8; stride];
         for y in 0..self.crop_h {
             let (ymin, k) = c.taps(y);
-            acc.fill(HALF);
-            for (i, &w) in k.iter().enumerate() {
-                let r = ymin + i - first;
-                accumulate(&mut acc, &horizontal[r * stride..(r + 1) * stride], w);
-            }
-            for (o, &a) in row_out.iter_mut().zip(&acc) {
-                *o = clip8(a);
-            }
+            vertical_row(
+                horizontal,
+                stride,
+                &(0..stride),
+                (ymin - first, k),
+                &mut acc,
+                &mut row_out,
+            );
             emit(y, &row_out);
+        }
+    }
+
+    /// Both passes, vertical first (both weights present): the vertical pass over
+    /// the needed input columns, then the horizontal one; calls `emit(row, pixels)`
+    /// with each crop row's `crop_w × 3` u8 values.
+    fn vertical_then_horizontal(
+        &self,
+        src: &[u8],
+        rows: &Coeffs,
+        cols: &Coeffs,
+        mut emit: impl FnMut(usize, &[u8]),
+    ) {
+        let span = self.col_range.start * 3..self.col_range.end * 3;
+        let stride_v = span.len();
+        let mut vertical = vec![0u8; self.crop_h * stride_v];
+        let mut acc = vec![0i32; stride_v];
+        for (y, out) in vertical.chunks_exact_mut(stride_v).enumerate() {
+            vertical_row(src, self.width * 3, &span, rows.taps(y), &mut acc, out);
+        }
+        let stride = self.crop_w * 3;
+        let mut out = vec![0u8; self.crop_h * stride];
+        horizontal_pass(&vertical, stride_v, 0..self.crop_h, cols, &mut out);
+        for (y, row) in out.chunks_exact(stride).enumerate() {
+            emit(y, row);
+        }
+    }
+
+    /// The resize + crop in Pillow's order: calls `emit(row, pixels)` with each
+    /// crop row's `crop_w × 3` u8 values.
+    fn resize(&self, src: &[u8], emit: impl FnMut(usize, &[u8])) {
+        if self.crop_w == 0 || self.crop_h == 0 {
+            return;
+        }
+        match (&self.rows, &self.cols) {
+            (Some(rows), Some(cols)) if self.vertical_first => {
+                self.vertical_then_horizontal(src, rows, cols, emit)
+            }
+            _ => self.vertical(&self.horizontal(src), emit),
         }
     }
 
@@ -332,10 +449,9 @@ impl ResizeCrop {
     /// Panics if `src` is not `width × height × 3` bytes.
     pub fn run(&self, src: &[u8]) -> Vec<u8> {
         assert_eq!(src.len(), self.width * self.height * 3, "input size");
-        let horizontal = self.horizontal(src);
         let stride = self.crop_w * 3;
         let mut out = vec![0u8; self.crop_h * stride];
-        self.vertical(&horizontal, |y, row| {
+        self.resize(src, |y, row| {
             out[y * stride..(y + 1) * stride].copy_from_slice(row)
         });
         out
@@ -347,13 +463,12 @@ impl ResizeCrop {
     /// Panics if `src` is not `width × height × 3` bytes.
     pub fn run_planar(&self, src: &[u8], lut: &[[f32; 256]; 3]) -> Vec<f32> {
         assert_eq!(src.len(), self.width * self.height * 3, "input size");
-        let horizontal = self.horizontal(src);
         let plane = self.crop_w * self.crop_h;
         let mut out = vec![0f32; 3 * plane];
         let (r, rest) = out.split_at_mut(plane);
         let (g, b) = rest.split_at_mut(plane);
         let w = self.crop_w;
-        self.vertical(&horizontal, |y, row| {
+        self.resize(src, |y, row| {
             let (r, g, b) = (
                 &mut r[y * w..(y + 1) * w],
                 &mut g[y * w..(y + 1) * w],
@@ -390,52 +505,57 @@ pub fn resize_crop_rgb8(
 mod tests {
     use super::*;
 
-    /// The straightforward two-pass implementation (whole horizontal pass over all
-    /// rows, one tap at a time), which matched Pillow bit for bit before the fast path.
+    /// The straightforward two-pass implementation: each pass over the whole
+    /// image, one tap at a time, in Pillow 13's order, then the crop.
     fn reference(
         src: &[u8],
         (width, height): (usize, usize),
         (out_w, out_h): (usize, usize),
         (cx, cy, cw, ch): (usize, usize, usize, usize),
     ) -> Vec<u8> {
-        let horizontal: Vec<u8> = if out_w != width {
-            let c = coeffs(width, out_w, 0..out_w);
-            let mut out = vec![0u8; cw * height * 3];
-            for (y, out_row) in out.chunks_exact_mut(cw * 3).enumerate() {
-                let row = &src[y * width * 3..(y + 1) * width * 3];
-                for (o, xx) in out_row.chunks_exact_mut(3).zip(cx..cx + cw) {
-                    let (xmin, k) = c.taps(xx);
-                    for ch in 0..3 {
+        // One pass along `axis` (0: horizontal) of a `w × h` image to `n` pixels.
+        let pass = |img: &[u8], (w, h): (usize, usize), axis: usize, n: usize| -> Vec<u8> {
+            let (in_size, ow, oh) = if axis == 0 { (w, n, h) } else { (h, w, n) };
+            let c = coeffs(in_size, n, 0..n);
+            let mut out = Vec::with_capacity(ow * oh * 3);
+            for y in 0..oh {
+                for x in 0..ow {
+                    let (min, k) = c.taps(if axis == 0 { x } else { y });
+                    for chan in 0..3 {
                         let mut acc = HALF;
-                        for (t, &w) in k.iter().enumerate() {
-                            acc += i32::from(row[(xmin + t) * 3 + ch]) * w;
+                        for (t, &wt) in k.iter().enumerate() {
+                            let (sx, sy) = if axis == 0 {
+                                (min + t, y)
+                            } else {
+                                (x, min + t)
+                            };
+                            acc += i32::from(img[(sy * w + sx) * 3 + chan]) * wt;
                         }
-                        o[ch] = clip8(acc);
+                        out.push(clip8(acc));
                     }
                 }
             }
             out
-        } else {
-            (0..height)
-                .flat_map(|y| src[(y * width + cx) * 3..(y * width + cx + cw) * 3].to_vec())
-                .collect()
         };
-        if out_h == height {
-            return horizontal[cy * cw * 3..(cy + ch) * cw * 3].to_vec();
-        }
-        let c = coeffs(height, out_h, 0..out_h);
-        let mut out = Vec::with_capacity(cw * ch * 3);
-        for yy in cy..cy + ch {
-            let (ymin, k) = c.taps(yy);
-            for i in 0..cw * 3 {
-                let mut acc = HALF;
-                for (t, &w) in k.iter().enumerate() {
-                    acc += i32::from(horizontal[(ymin + t) * cw * 3 + i]) * w;
-                }
-                out.push(clip8(acc));
+        let mut img = src.to_vec();
+        let mut size = (width, height);
+        let order = if vertical_first((width, height), (out_w, out_h)) {
+            [1, 0]
+        } else {
+            [0, 1]
+        };
+        for axis in order {
+            if axis == 0 && out_w != width {
+                img = pass(&img, size, 0, out_w);
+                size.0 = out_w;
+            } else if axis == 1 && out_h != height {
+                img = pass(&img, size, 1, out_h);
+                size.1 = out_h;
             }
         }
-        out
+        (cy..cy + ch)
+            .flat_map(|y| img[(y * out_w + cx) * 3..(y * out_w + cx + cw) * 3].to_vec())
+            .collect()
     }
 
     fn pattern(w: usize, h: usize, seed: usize) -> Vec<u8> {
@@ -458,6 +578,15 @@ mod tests {
             ((300, 224), (300, 224), (38, 0, 224, 224)),
             ((5, 3), (224, 224), (0, 0, 224, 224)),
             ((1, 1), (224, 224), (0, 0, 224, 224)),
+            // Tall: the vertical pass first, crops inside and at the edges.
+            ((227, 1000), (224, 986), (0, 381, 224, 224)),
+            ((226, 500), (224, 495), (0, 136, 224, 224)),
+            ((240, 1900), (224, 1773), (0, 0, 224, 224)),
+            ((240, 1900), (224, 1773), (0, 1549, 224, 224)),
+            ((61, 300), (23, 113), (5, 40, 11, 50)),
+            ((226, 453), (224, 448), (0, 112, 224, 224)),
+            ((226, 452), (224, 448), (0, 112, 224, 224)),
+            ((1000, 227), (986, 224), (381, 0, 224, 224)),
         ];
         for (k, (size, out, crop)) in cases.into_iter().enumerate() {
             let src = pattern(size.0, size.1, k + 3);
@@ -467,6 +596,35 @@ mod tests {
                 "{size:?} -> {out:?}, crop {crop:?}"
             );
         }
+    }
+
+    #[test]
+    fn pass_order_follows_pillow_13() {
+        // Height shrinks by more than twice the width's shrink: vertical first.
+        assert!(vertical_first((227, 1000), (224, 986)));
+        assert!(vertical_first((226, 453), (224, 448)));
+        assert!(vertical_first((100, 60), (100, 30)));
+        assert!(vertical_first((100, 60), (120, 30)));
+        // Exactly twice, less, growing height, and wide images: horizontal first.
+        assert!(!vertical_first((226, 452), (224, 448)));
+        assert!(!vertical_first((720, 1280), (224, 398)));
+        assert!(!vertical_first((1000, 227), (986, 224)));
+        assert!(!vertical_first((100, 347), (224, 777)));
+        assert!(!vertical_first((5, 3), (224, 224)));
+    }
+
+    #[test]
+    fn pass_order_shows_in_the_result() {
+        // Noise, so the two orders' roundings differ; the plan must take Pillow's.
+        let (size, out, crop) = ((227, 1000), (224, 986), (0, 381, 224, 224));
+        let src = pattern(size.0, size.1, 5);
+        let plan = ResizeCrop::new(size, out, crop);
+        assert!(plan.vertical_first);
+        let mut horizontal_first = plan.clone();
+        horizontal_first.vertical_first = false;
+        horizontal_first.cols = Some(coeffs(size.0, out.0, crop.0..crop.0 + crop.2));
+        assert_ne!(horizontal_first.run(&src), plan.run(&src));
+        assert_eq!(plan.run(&src), reference(&src, size, out, crop));
     }
 
     #[test]

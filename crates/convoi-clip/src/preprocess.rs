@@ -114,7 +114,13 @@ mod tests {
     fn sizes_and_offsets_follow_torchvision() {
         assert_eq!(resized_size(450, 655), (224, 326));
         assert_eq!(resized_size(1280, 720), (398, 224));
+        assert_eq!(resized_size(227, 1000), (224, 986));
+        assert_eq!(resized_size(1000, 227), (986, 224));
+        assert_eq!(resized_size(97, 97), (224, 224));
         assert_eq!(crop_offset(326), 51);
+        // (451 - 224) / 2 = 113.5 rounds to 114, (449 - 224) / 2 = 112.5 to 112.
+        assert_eq!(crop_offset(451), 114);
+        assert_eq!(crop_offset(449), 112);
         // (281 - 224) / 2 = 28.5 rounds to 28, (283 - 224) / 2 = 29.5 to 30.
         assert_eq!(crop_offset(281), 28);
         assert_eq!(crop_offset(283), 30);
