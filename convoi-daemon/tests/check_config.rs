@@ -196,3 +196,60 @@ fn flag_values_out_of_range_are_refused_by_name() {
         assert!(out.contains(says), "{args:?}: {out}");
     }
 }
+
+#[test]
+fn scenario_files_are_checked_as_scenarios() {
+    // Each printed ten "unknown section" lines: it was read as a platform file.
+    let mut files: Vec<PathBuf> = std::fs::read_dir(repo().join("config/scenarios"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 11, "{files:?}");
+    let (code, out) = check(&files);
+    assert_eq!(code, 0, "{out}");
+    assert!(!out.contains("unknown section"), "{out}");
+    for f in &files {
+        let name = f.file_stem().unwrap().to_string_lossy();
+        let line = format!("{}: ok (scenario file: {name}, ", f.display());
+        assert!(out.contains(&line), "no {line:?} in:\n{out}");
+    }
+
+    // A broken scenario gets the simulator's problems, each naming its key.
+    let dir = std::env::temp_dir().join(format!("convoi-check-scenario-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad_scenario.toml");
+    let shipped =
+        std::fs::read_to_string(repo().join("config/scenarios/corridor_right.toml")).unwrap();
+    assert!(shipped.contains("goal = { x = 12.0, y = 0.0 }"));
+    std::fs::write(
+        &bad,
+        shipped.replace(
+            "goal = { x = 12.0, y = 0.0 }",
+            "goal = { x = 12.0, y = 0.0, z = 1.0 }",
+        ),
+    )
+    .unwrap();
+    let (code, out) = check(std::slice::from_ref(&bad));
+    assert_eq!(code, 1, "{out}");
+    assert!(
+        out.contains(&format!("{} (scenario file): 1 problem(s)", bad.display())),
+        "{out}"
+    );
+    assert!(out.contains("goal.z"), "{out}");
+    assert!(!out.contains("unknown section"), "{out}");
+
+    // A file that is no kind at all says what was expected.
+    let odd = dir.join("odd.toml");
+    std::fs::write(&odd, "[robto]\nradius = 0.2\n").unwrap();
+    let (code, out) = check(std::slice::from_ref(&odd));
+    assert_eq!(code, 1, "{out}");
+    assert!(out.contains("robto: unknown section"), "{out}");
+    assert!(
+        out.contains("read as a platform file, whose sections are platform, robot"),
+        "{out}"
+    );
+    assert!(out.contains("a scenario file family, start, goal"), "{out}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

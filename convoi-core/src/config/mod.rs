@@ -116,13 +116,60 @@ pub enum FileKind {
     Platform,
     /// A context catalogue (`[[context]]` tables).
     Catalogue,
+    /// A simulator scenario (`config/scenarios/*.toml`: `family`, `start`,
+    /// `goal`, `[[region]]`, `[[wall]]` …), which `convoi-sim` parses.
+    Scenario,
 }
 
-/// Guesses the kind of a config text from its top-level tables; `None` if it is not TOML.
+/// The top-level sections of a platform file.
+pub const PLATFORM_SECTIONS: [&str; 15] = [
+    "platform",
+    "robot",
+    "lidar",
+    "grid",
+    "planner",
+    "marking",
+    "reference",
+    "contexts",
+    "vlm",
+    "camera",
+    "clip",
+    "ros",
+    "realtime",
+    "record",
+    "live",
+];
+
+/// The top-level keys only a scenario file has (`name` and `description`
+/// are common to other kinds).
+pub const SCENARIO_KEYS: [&str; 15] = [
+    "family",
+    "start",
+    "goal",
+    "reference_route",
+    "unacceptable",
+    "ceiling",
+    "region",
+    "behaviour",
+    "wall",
+    "obstacle",
+    "walker",
+    "group",
+    "sign",
+    "line",
+    "faults",
+];
+
+/// Guesses the kind of a config text from its top-level keys; `None` if it
+/// is not TOML. `[[context]]` tables make a catalogue; more scenario keys
+/// than platform sections a scenario; anything else is read as a platform file.
 pub fn file_kind(text: &str) -> Option<FileKind> {
     let table: toml::Table = toml::from_str(text).ok()?;
+    let count = |keys: &[&str]| table.keys().filter(|k| keys.contains(&k.as_str())).count();
     Some(if table.contains_key("context") {
         FileKind::Catalogue
+    } else if count(&SCENARIO_KEYS) > count(&PLATFORM_SECTIONS) {
+        FileKind::Scenario
     } else {
         FileKind::Platform
     })

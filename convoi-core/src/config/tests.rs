@@ -514,3 +514,36 @@ fn every_word_reads_back_as_it_is_written() {
     round_trip::<Extrinsics>(Extrinsics::WORDS);
     round_trip::<crate::planner::NoAdmissiblePolicy>(crate::planner::NoAdmissiblePolicy::WORDS);
 }
+
+#[test]
+fn scenario_files_are_told_from_platform_files() {
+    let scenario = "name = \"s\"\nfamily = \"corridor\"\nstart = { x = 0.0, y = 0.0 }\ngoal = { x = 5.0, y = 0.0 }\n[[wall]]\npoints = [[0.0, 1.0], [5.0, 1.0]]\n";
+    assert_eq!(file_kind(scenario), Some(FileKind::Scenario));
+    for shipped in [
+        include_str!("../../../config/scenarios/corridor_right.toml"),
+        include_str!("../../../config/scenarios/crosswalk.toml"),
+        include_str!("../../../config/scenarios/detour_left.toml"),
+    ] {
+        assert_eq!(file_kind(shipped), Some(FileKind::Scenario));
+    }
+    assert_eq!(
+        file_kind(include_str!("../../../config/turtlebot2.toml")),
+        Some(FileKind::Platform)
+    );
+    // A platform file with one key mistyped at the top level is still one.
+    assert_eq!(
+        file_kind("goal = 3\n[robot]\nradius = 0.2\n[planner]\ndt = 0.1\n"),
+        Some(FileKind::Platform)
+    );
+    // The list of sections is the parser's: each is known to it.
+    for section in PLATFORM_SECTIONS {
+        let problems = parse_platform(&format!("[{section}]\n"))
+            .err()
+            .map(|e| e.problems().to_vec())
+            .unwrap_or_default();
+        assert!(
+            !problems.iter().any(|p| p.message == "unknown section"),
+            "{section}: {problems:?}"
+        );
+    }
+}

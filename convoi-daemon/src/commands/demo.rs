@@ -331,9 +331,14 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
 
     println!("\n{table}");
     println!("trajectories: {}", plot.display());
+    let m = &metrics[0];
     println!(
-        "marked images of the {} queries: {}",
-        results[0].queries.len(),
+        "marked images of the {} queries ({} answered, {} failed, {} still waiting at the end): {}",
+        m.queries,
+        m.answered_queries,
+        m.failed_queries,
+        m.queries
+            .saturating_sub(m.answered_queries + m.failed_queries),
         out.join("queries").display()
     );
     println!(
@@ -501,12 +506,12 @@ fn write_csv(path: &Path, points: &[(f64, f64)]) -> Result<()> {
 pub fn metrics_markdown(rows: &[RunMetrics]) -> String {
     let f = |v: Option<f64>| v.map_or("–".to_string(), |x| format!("{x:.3}"));
     let mut s = String::from(
-        "| scenario | method | Fréchet (m) | norm. length | mean v (m/s) | turns | ref. path error (m) | cosine sim. | % unacceptable | inference (s) | queries | queries/m | collisions | goal | step median / p99 (µs) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| scenario | method | Fréchet (m) | norm. length | mean v (m/s) | turns | ref. path error (m) | cosine sim. | % unacceptable | inference (s) | queries | failed | queries/m | collisions | goal | step median / p99 (µs) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for m in rows {
         let _ = writeln!(
             s,
-            "| {} | {} | {:.3} | {:.3} | {:.3} | {:.2} | {} | {} | {} | {} | {} | {:.3} | {} | {} | {:.0} / {:.0} |",
+            "| {} | {} | {:.3} | {:.3} | {:.3} | {:.2} | {} | {} | {} | {} | {} | {} | {:.3} | {} | {} | {:.0} / {:.0} |",
             m.scenario,
             m.method,
             m.frechet,
@@ -519,6 +524,7 @@ pub fn metrics_markdown(rows: &[RunMetrics]) -> String {
                 .map_or("–".into(), |u| format!("{:.0}", 100.0 * u)),
             f(m.inference_time),
             m.queries,
+            m.failed_queries,
             m.queries_per_metre,
             m.collisions,
             if m.reached_goal { "yes" } else { "no" },

@@ -208,13 +208,13 @@ fn runs<'a>(
 fn eval_markdown(rows: &[RunMetrics], methods: &[Method], scenarios: &[String]) -> String {
     let f = |v: Option<f64>| v.map_or("–".to_string(), |x| format!("{x:.3}"));
     let mut s = String::from(
-        "### Table I — reference paths (against the ground-truth annotator's pick)\n\n| scenario | method | ref. path error (m) ↓ | cosine sim. ↑ | % unacceptable ↓ | inference (s) ↓ | queries/m |\n|---|---|---|---|---|---|---|\n",
+        "### Table I — reference paths (against the ground-truth annotator's pick)\n\n| scenario | method | ref. path error (m) ↓ | cosine sim. ↑ | % unacceptable ↓ | inference (s) ↓ | queries/m | failed / queries |\n|---|---|---|---|---|---|---|---|\n",
     );
     for sc in scenarios {
         for &m in methods.iter().filter(|m| m.uses_vlm()) {
             let _ = writeln!(
                 s,
-                "| {sc} | {m} | {} | {} | {} | {} | {} |",
+                "| {sc} | {m} | {} | {} | {} | {} | {} | {} / {} |",
                 f(mean(
                     runs(rows, sc, m).filter_map(|r| r.reference_path_error)
                 )),
@@ -223,6 +223,8 @@ fn eval_markdown(rows: &[RunMetrics], methods: &[Method], scenarios: &[String]) 
                     .map_or("–".into(), |u| format!("{:.1}", 100.0 * u)),
                 f(mean(runs(rows, sc, m).filter_map(|r| r.inference_time))),
                 f(mean(runs(rows, sc, m).map(|r| r.queries_per_metre))),
+                runs(rows, sc, m).map(|r| r.failed_queries).sum::<usize>(),
+                runs(rows, sc, m).map(|r| r.queries).sum::<usize>(),
             );
         }
     }
@@ -253,12 +255,12 @@ fn eval_markdown(rows: &[RunMetrics], methods: &[Method], scenarios: &[String]) 
 fn csv(rows: &[RunMetrics]) -> String {
     let o = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x:.5}"));
     let mut s = String::from(
-        "scenario,method,seed,frechet,normalized_length,mean_velocity,turns,reference_path_error,cosine_similarity,unacceptable_paths,inference_time,collisions,reached_goal,queries,queries_per_metre,q2_share,step_median_us,step_p99_us,duration\n",
+        "scenario,method,seed,frechet,normalized_length,mean_velocity,turns,reference_path_error,cosine_similarity,unacceptable_paths,inference_time,collisions,reached_goal,queries,answered_queries,failed_queries,queries_per_metre,q2_share,step_median_us,step_p99_us,duration\n",
     );
     for r in rows {
         let _ = writeln!(
             s,
-            "{},{:?},{},{:.5},{:.5},{:.5},{:.3},{},{},{},{},{},{},{},{:.5},{:.4},{:.1},{:.1},{:.2}",
+            "{},{:?},{},{:.5},{:.5},{:.5},{:.3},{},{},{},{},{},{},{},{},{},{:.5},{:.4},{:.1},{:.1},{:.2}",
             r.scenario,
             r.method,
             r.seed,
@@ -273,6 +275,8 @@ fn csv(rows: &[RunMetrics]) -> String {
             r.collisions,
             r.reached_goal,
             r.queries,
+            r.answered_queries,
+            r.failed_queries,
             r.queries_per_metre,
             r.q2_share,
             r.step_median_us,

@@ -81,14 +81,30 @@ impl Reply {
     }
 }
 
+/// `seconds` rounded to the microsecond: the times of a simulated run are
+/// sums of f64 steps, and `4.99999999999999` says no more than `5.0`.
+pub fn round_to_microsecond(seconds: f64) -> f64 {
+    if seconds.is_finite() {
+        (seconds * 1e6).round() / 1e6
+    } else {
+        seconds
+    }
+}
+
+fn to_the_microsecond<S: serde::Serializer>(seconds: &f64, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_f64(round_to_microsecond(*seconds))
+}
+
 /// One entry of the decision stream (also what gets recorded). As JSON, each
-/// record is an object with `"kind"` (`context`, `query`, `answer`, …) and its fields.
+/// record is an object with `"kind"` (`context`, `query`, `answer`, …) and its
+/// fields; times (`t`, `latency`) are written to the microsecond.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum DecisionRecord {
     /// The detected context changed (or was detected for the first time).
     Context {
         /// Time of the image it was detected on.
+        #[serde(serialize_with = "to_the_microsecond")]
         t: f64,
         /// c_max ([`UNKNOWN_CONTEXT`] when detection is unavailable).
         name: String,
@@ -98,6 +114,7 @@ pub enum DecisionRecord {
     /// A query was sent.
     Query {
         /// Time sent.
+        #[serde(serialize_with = "to_the_microsecond")]
         t: f64,
         /// Query id.
         id: u64,
@@ -116,6 +133,7 @@ pub enum DecisionRecord {
     /// An answer became the reference path.
     Answer {
         /// Time received.
+        #[serde(serialize_with = "to_the_microsecond")]
         t: f64,
         /// Query id.
         id: u64,
@@ -124,6 +142,7 @@ pub enum DecisionRecord {
         /// The path, odom frame.
         path: Vec<(f64, f64)>,
         /// Seconds from send to answer.
+        #[serde(serialize_with = "to_the_microsecond")]
         latency: f64,
         /// Who answered, its raw text and tokens.
         #[serde(flatten)]
@@ -132,6 +151,7 @@ pub enum DecisionRecord {
     /// A query failed or its answer was unusable; the robot stays on Q1 or its old path.
     Failure {
         /// Time.
+        #[serde(serialize_with = "to_the_microsecond")]
         t: f64,
         /// Query id (0 when no query could be made).
         id: u64,
@@ -141,6 +161,7 @@ pub enum DecisionRecord {
     /// The path was extended by extrapolation.
     Extrapolated {
         /// Time.
+        #[serde(serialize_with = "to_the_microsecond")]
         t: f64,
         /// The new point, odom frame.
         point: (f64, f64),
@@ -148,6 +169,7 @@ pub enum DecisionRecord {
     /// Extrapolation was refused.
     ExtrapolationRefused {
         /// Time.
+        #[serde(serialize_with = "to_the_microsecond")]
         t: f64,
         /// Why (blocked, unpaved, off the image).
         why: &'static str,
@@ -155,6 +177,7 @@ pub enum DecisionRecord {
     /// The daemon's mode: `convoi`, or plain `dwa` with why (a fallback).
     Mode {
         /// Time.
+        #[serde(serialize_with = "to_the_microsecond")]
         t: f64,
         /// `convoi` or `dwa`.
         mode: String,
@@ -164,6 +187,7 @@ pub enum DecisionRecord {
     /// The control thread missed periods since the last record (an overrun).
     Overrun {
         /// Time.
+        #[serde(serialize_with = "to_the_microsecond")]
         t: f64,
         /// Periods missed since the previous record.
         missed: u64,
@@ -192,5 +216,72 @@ impl DecisionRecord {
             | DecisionRecord::Mode { t, .. }
             | DecisionRecord::Overrun { t, .. } => *t,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn times_are_written_to_the_microsecond() {
+        // A simulated clock is a sum of f64 steps: 0.05 added 100 times.
+        let t = (0..100).fold(0.0, |t, _| t + 0.05);
+        assert_ne!(t, 5.0);
+        let records = [
+            DecisionRecord::Failure {
+                t,
+                id: 3,
+                error: "HTTP 503".into(),
+            },
+            DecisionRecord::Answer {
+                t: 2.000000000000001,
+                id: 1,
+                numbers: vec![2],
+                path: vec![(1.23456789012345, 0.5)],
+                latency: 4.99999999999999,
+                source: AnswerSource::stand_in("annotator (stand-in)"),
+            },
+            DecisionRecord::Extrapolated {
+                t: 7.1234564999,
+                point: (1.0, 2.0),
+            },
+        ];
+        let lines: Vec<String> = records
+            .iter()
+            .map(|r| serde_json::to_string(r).expect("a record serialises"))
+            .collect();
+        assert!(lines[0].contains(r#""t":5.0,"#), "{}", lines[0]);
+        assert!(lines[1].contains(r#""t":2.0,"#), "{}", lines[1]);
+        assert!(lines[1].contains(r#""latency":5.0,"#), "{}", lines[1]);
+        assert!(lines[2].contains(r#""t":7.123456,"#), "{}", lines[2]);
+        // Positions keep their digits; only times are rounded.
+        assert!(lines[1].contains("1.23456789012345"), "{}", lines[1]);
+        // The records still follow the schema: its required keys, its keys
+        // only, and a number for each time.
+        let schema: serde_json::Value =
+            serde_json::from_str(crate::robot::reference_loop::DECISION_SCHEMA)
+                .expect("the schema is JSON");
+        let properties = schema["properties"].as_object().expect("properties");
+        for line in &lines {
+            let v: serde_json::Value = serde_json::from_str(line).expect("JSON");
+            let object = v.as_object().expect("an object");
+            for key in schema["required"].as_array().expect("required") {
+                assert!(object.contains_key(key.as_str().unwrap_or("")), "{line}");
+            }
+            for (key, value) in object {
+                let declared = properties
+                    .get(key)
+                    .unwrap_or_else(|| panic!("{key} is not in the schema"));
+                if declared["type"] == "number" {
+                    assert!(value.is_f64(), "{key} in {line}");
+                }
+            }
+        }
+        assert_eq!(round_to_microsecond(f64::INFINITY), f64::INFINITY);
+        assert_eq!(
+            round_to_microsecond(1_765_000_000.1234567),
+            1_765_000_000.123457
+        );
     }
 }

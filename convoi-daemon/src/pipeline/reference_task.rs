@@ -564,3 +564,73 @@ impl ReferenceTask {
             .push(DecisionRecord::Failure { t: now, id, error });
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use convoi_core::synthetic::{LidarModel, corridor, scan};
+
+    /// Perception that calls every patch paved and remembers where it was asked.
+    #[derive(Default)]
+    struct PavedEverywhere {
+        asked: Vec<(f64, f64)>,
+    }
+
+    impl Perception for PavedEverywhere {
+        fn context(&mut self, _image: &RgbImage) -> Option<ContextEstimate> {
+            None
+        }
+        fn is_paved(&mut self, _image: &RgbImage, pixel: (f64, f64), _size: u32) -> Option<bool> {
+            self.asked.push(pixel);
+            Some(true)
+        }
+    }
+
+    #[test]
+    fn the_paved_check_projects_with_the_homography_of_the_image_received() {
+        let platform =
+            convoi_core::config::parse_platform(include_str!("../../../config/turtlebot2.toml"))
+                .expect("the shipped TurtleBot 2 file parses");
+        let cam = platform.camera.clone();
+        let mut task = ReferenceTask::new(&platform, &Catalogue::default(), TaskOptions::default())
+            .expect("the shipped camera has a homography");
+        let pose = Pose2::default();
+        // A straight path ahead: extrapolation extends it by d_row along x.
+        task.path = Some(ReferencePath::from_robot_frame(
+            &[(0.5, 0.0), (1.0, 0.0)],
+            pose,
+            "corridor",
+        ));
+        let lidar = LidarModel::full_circle(720);
+        let scan = scan(&corridor(2.0), pose, &lidar);
+        // The camera delivers half the platform file's size (another
+        // resolution, or the simulator's reduced render).
+        let image = RgbImage::new(cam.width / 2, cam.height / 2);
+        let mut perception = PavedEverywhere::default();
+        let result = task.try_extrapolate(0.0, pose, None, &scan, &image, &mut perception);
+        assert_eq!(result, Ok(()), "extrapolation refused");
+        let point = task
+            .path()
+            .and_then(|p| p.points.last().copied())
+            .expect("a path");
+        assert!(
+            (point.0 - (1.0 + platform.marking.row_spacing)).abs() < 1e-9,
+            "{point:?}"
+        );
+        let expected = platform
+            .camera
+            .homography()
+            .and_then(|h| h.scaled(0.5, 0.5))
+            .expect("a homography")
+            .to_pixel(point.0, point.1)
+            .expect("ahead of the camera");
+        assert_eq!(perception.asked.len(), 1, "{:?}", perception.asked);
+        let got = perception.asked[0];
+        assert!(
+            (got.0 - expected.0).abs() < 1e-6 && (got.1 - expected.1).abs() < 1e-6,
+            "the patch was taken at {got:?}, the point is at {expected:?} on the {}×{} image",
+            image.width(),
+            image.height()
+        );
+    }
+}

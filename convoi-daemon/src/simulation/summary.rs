@@ -2,6 +2,7 @@
 //! reached, VLM queries per metre and control-step timing.
 
 use super::{Method, RunResult};
+use crate::pipeline::decisions::DecisionRecord;
 use convoi_core::metrics::{
     cosine_similarity, discrete_frechet, normalized_length, path_length, reference_path_error,
     resample, turns,
@@ -45,6 +46,13 @@ pub struct RunMetrics {
     pub reached_goal: bool,
     /// Queries sent.
     pub queries: usize,
+    /// Of them, those whose answer became a reference path.
+    pub answered_queries: usize,
+    /// Of them, those that failed: an error from the VLM, an answer naming no
+    /// usable marker, or none by the deadline (each has a `failure` decision).
+    /// The rest (`queries − answered − failed`) were still waiting for their
+    /// answer when the run ended.
+    pub failed_queries: usize,
     /// Queries per metre driven.
     pub queries_per_metre: f64,
     /// Control steps that used Q2, as a share of all steps.
@@ -71,6 +79,23 @@ pub fn quantile(values: &[f64], q: f64) -> f64 {
 fn mean(values: impl Iterator<Item = f64>) -> Option<f64> {
     let (sum, n) = values.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
     (n > 0).then(|| sum / n as f64)
+}
+
+/// How many of `run`'s queries failed: distinct query ids with a failure
+/// record (id 0 is a query that could not be made, not a failed one).
+fn failed_queries(run: &RunResult) -> usize {
+    let failed: std::collections::BTreeSet<u64> = run
+        .records
+        .iter()
+        .filter_map(|r| match r {
+            DecisionRecord::Failure { id, .. } if *id != 0 => Some(*id),
+            _ => None,
+        })
+        .collect();
+    run.queries
+        .iter()
+        .filter(|q| failed.contains(&q.id))
+        .count()
 }
 
 /// Computes the metrics of `run`. The ground truth of each query is what the
@@ -122,6 +147,8 @@ pub fn summarize(run: &RunResult, scenario: &Scenario, seed: u64) -> RunMetrics 
         collisions: run.collisions,
         reached_goal: run.reached_goal,
         queries: run.queries.len(),
+        answered_queries: answered.len(),
+        failed_queries: failed_queries(run),
         queries_per_metre: if driven > 1e-9 {
             run.queries.len() as f64 / driven
         } else {
