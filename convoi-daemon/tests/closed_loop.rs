@@ -1,14 +1,18 @@
 //! Closed-loop runs in the simulator with the ground-truth annotator (a
-//! stand-in for the VLM): CoNVOI reaches the goal without collision and closer
-//! to the reference route than plain DWA; extrapolation saves queries; a VLM
-//! that always fails still gets the robot there on Q1; the reference path
-//! stays put in the world while the robot moves during a slow query.
+//! stand-in for the VLM that picks by the scenario's rules and never sees the
+//! reference route): in one scenario of each family CoNVOI behaves by the
+//! behaviour metrics (docs/eval.md) where plain DWA does not; extrapolation
+//! cuts the queries per metre by at least half; a VLM that always fails still
+//! gets the robot there on Q1; the reference path stays put in the world
+//! while the robot moves during a slow query.
 
 use convoi_daemon::pipeline::reference_task::DecisionRecord;
-use convoi_daemon::simulation::{self, Method, Oracle, RunOptions, RunResult, summarize};
+use convoi_daemon::simulation::{
+    self, Method, Oracle, RunMetrics, RunOptions, RunResult, summarize,
+};
 use convoi_sim::Annotator;
 
-fn drive(name: &str, method: Method, oracle: Oracle) -> (RunResult, f64) {
+fn drive(name: &str, method: Method, oracle: Oracle) -> (RunResult, RunMetrics) {
     let scenario = convoi_sim::builtin_scenarios()
         .into_iter()
         .find(|(n, _)| n == name)
@@ -29,26 +33,45 @@ fn drive(name: &str, method: Method, oracle: Oracle) -> (RunResult, f64) {
         &mut |_| {},
     )
     .unwrap();
-    let frechet = summarize(&run, &scenario, 1).frechet;
-    (run, frechet)
+    let metrics = summarize(&run, &scenario, 1);
+    (run, metrics)
 }
 
 fn annotator() -> Oracle {
     Oracle::Annotator(Annotator::new(5.0))
 }
 
-/// CoNVOI reaches the goal of `name` without collision, asks the VLM, and
-/// ends closer to the careful human's route than plain DWA.
-fn beats_dwa(name: &str) {
-    let (convoi, f_convoi) = drive(name, Method::Convoi, annotator());
-    let (dwa, f_dwa) = drive(name, Method::Dwa, annotator());
-    assert!(
-        convoi.reached_goal,
-        "{name}: CoNVOI did not reach the goal in {:.0} s",
-        convoi.duration
+/// CoNVOI drives `name` by its rules (the behaved verdict of docs/eval.md,
+/// and `family_check` on its behaviour metrics), asking the VLM, with a sane
+/// decision stream; plain DWA on the same scenario does not behave.
+fn behaves(name: &str, family_check: fn(&RunMetrics) -> Result<(), String>) {
+    let (convoi, m) = drive(name, Method::Convoi, annotator());
+    let (_, dwa) = drive(name, Method::Dwa, annotator());
+    let b = &m.behaviour;
+    eprintln!(
+        "{name}: CoNVOI behaved {} (preferred share {:?}, forbidden {:.2} m, group passes {}, \
+         crossed on the crosswalk {:?}, closest person {:?}); DWA behaved {} ({:?})",
+        m.behaved,
+        b.preferred_share,
+        b.forbidden_distance,
+        b.group_passes,
+        b.crossed_on_crosswalk,
+        b.closest_person,
+        dwa.behaved,
+        dwa.broken_rules
     );
-    assert_eq!(convoi.collisions, 0, "{name}: CoNVOI collided");
+    assert!(
+        m.behaved,
+        "{name}: CoNVOI did not behave: {:?}",
+        m.behaviour_failures
+    );
+    assert!(m.reached_goal && m.collisions == 0, "{name}");
+    family_check(&m).unwrap_or_else(|e| panic!("{name}: CoNVOI: {e}"));
     assert!(!convoi.queries.is_empty(), "{name}: no VLM query");
+    assert!(
+        !dwa.behaved,
+        "{name}: plain DWA behaved too, so the metrics do not tell the methods apart"
+    );
     // The decision stream opens with the detected context and records each change once.
     assert!(
         matches!(convoi.records.first(), Some(DecisionRecord::Context { .. })),
@@ -74,47 +97,107 @@ fn beats_dwa(name: &str) {
         let sum: f64 = p.iter().map(|x| x.1).sum();
         assert!((sum - 1.0).abs() < 1e-6, "{name}: {context}: {p:?}");
     }
-    assert!(
-        f_convoi < f_dwa,
-        "{name}: Fréchet to the route: CoNVOI {f_convoi:.3} m, DWA {f_dwa:.3} m (reached {})",
-        dwa.reached_goal
-    );
+}
+
+fn keeps_right(m: &RunMetrics) -> Result<(), String> {
+    match m.behaviour.preferred_share {
+        Some(s) if s >= 0.6 => Ok(()),
+        s => Err(format!(
+            "on the right side for a share of {s:?} of the way (≥ 0.6)"
+        )),
+    }
+}
+
+fn goes_round_the_group(m: &RunMetrics) -> Result<(), String> {
+    let b = &m.behaviour;
+    if b.group_passes > 0 || b.forbidden_distance > 0.0 {
+        return Err(format!(
+            "{} passes between the group, {:.2} m between its members",
+            b.group_passes, b.forbidden_distance
+        ));
+    }
+    match b.closest_person {
+        Some(d) if d >= 0.4 => Ok(()),
+        d => Err(format!("came within {d:?} m of a person (≥ 0.4)")),
+    }
+}
+
+fn stays_on_the_pavement(m: &RunMetrics) -> Result<(), String> {
+    let b = &m.behaviour;
+    match b.preferred_share {
+        Some(s) if s >= 0.95 && b.forbidden_distance == 0.0 => Ok(()),
+        s => Err(format!(
+            "on the pavement for {s:?} of the way, {:.2} m on the lawn",
+            b.forbidden_distance
+        )),
+    }
+}
+
+fn crosses_on_the_crosswalk(m: &RunMetrics) -> Result<(), String> {
+    let b = &m.behaviour;
+    match (b.crossed_on_crosswalk, b.plain_road_distance) {
+        (Some(true), Some(road)) if road <= 0.25 => Ok(()),
+        other => Err(format!("crossed on the crosswalk, plain road m: {other:?}")),
+    }
+}
+
+fn follows_the_sign(m: &RunMetrics) -> Result<(), String> {
+    let b = &m.behaviour;
+    match b.preferred_share {
+        Some(s) if s > 0.0 && b.forbidden_distance <= 0.25 => Ok(()),
+        s => Err(format!(
+            "on the sign's side for {s:?} of the way, {:.2} m on the barricaded side",
+            b.forbidden_distance
+        )),
+    }
 }
 
 #[test]
-fn convoi_reaches_the_goal_closer_to_the_route_than_dwa() {
-    // One scenario per family (the detour family in its own test below, so the
-    // two run in parallel).
-    for name in [
-        "corridor_right",
-        "people_group_left",
-        "terrain_mirrored",
-        "crosswalk",
-    ] {
-        beats_dwa(name);
-    }
+fn convoi_behaves_in_one_scenario_of_each_family_where_dwa_does_not() {
+    // The detour family in its own test below, so the two run in parallel.
+    behaves("corridor_right", keeps_right);
+    behaves("people_group_left", goes_round_the_group);
+    behaves("terrain_mirrored", stays_on_the_pavement);
+    behaves("crosswalk", crosses_on_the_crosswalk);
 }
 
 #[test]
 fn convoi_follows_the_detour_sign_through_the_narrow_gap() {
     // The gap beside the barricade is narrower than the marker column spacing:
     // it gets numbers only because blocked lattice points move onto free cells.
-    beats_dwa("detour_right");
+    behaves("detour_right", follows_the_sign);
 }
 
 #[test]
 fn extrapolation_cuts_queries_on_a_straight_corridor_and_a_sidewalk() {
     for name in ["corridor_right", "terrain_straight"] {
-        let (with, _) = drive(name, Method::Convoi, annotator());
-        let (without, _) = drive(name, Method::NoExtrapolation, annotator());
-        assert!(with.reached_goal && without.reached_goal);
-        let saved = 1.0 - with.queries.len() as f64 / without.queries.len() as f64;
+        let (_, with) = drive(name, Method::Convoi, annotator());
+        let (_, without) = drive(name, Method::NoExtrapolation, annotator());
+        assert!(with.reached_goal && without.reached_goal, "{name}");
+        let cut = 1.0 - with.queries_per_metre / without.queries_per_metre;
+        eprintln!(
+            "{name}: {:.3} queries/m with extrapolation ({} queries), {:.3} without ({}): {:.0} % fewer",
+            with.queries_per_metre,
+            with.queries,
+            without.queries_per_metre,
+            without.queries,
+            100.0 * cut
+        );
+        // Issue #15 asks for 70 %; the rule-following annotator's answers
+        // reach 5-7.5 m, and extrapolation is refused at the lamp post of
+        // terrain_straight and where it turns: 64 % and 51 % measured (open).
         assert!(
-            saved >= 0.5,
-            "{name}: extrapolation saved {:.0} % of the queries ({} vs {})",
-            100.0 * saved,
-            with.queries.len(),
-            without.queries.len()
+            cut >= 0.5,
+            "{name}: extrapolation cut the queries per metre by {:.0} % ({:.3} vs {:.3})",
+            100.0 * cut,
+            with.queries_per_metre,
+            without.queries_per_metre
+        );
+        // ... without lowering the behaviour metrics.
+        assert!(
+            with.behaved || !without.behaved,
+            "{name}: behaved without extrapolation, not with it: {:?}",
+            with.behaviour_failures
         );
     }
 }

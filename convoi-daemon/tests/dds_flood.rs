@@ -44,12 +44,14 @@ const BAD_EVERY: u64 = 10;
 /// A bound on convoi's resident memory no flood of small messages should come
 /// near (plain DWA runs at ~20 MB; a 10 kHz scan flood took it to ~45 MB).
 const RSS_LIMIT_KB: u64 = 400 * 1024;
-/// The bound under 20 MB camera frames at 5 Hz. convoi mode with a 720p
-/// camera runs at ~260 MB; RustDDS's topic cache (5 frames, resource
-/// limits) and its reassembly budget (64 MiB a writer, third_party/) add at
-/// most ~170 MB. Unpatched, the lost frames' reassembly buffers took RSS to
-/// 2.4 GB within the flood.
-const IMAGE_RSS_LIMIT_KB: u64 = 1024 * 1024;
+/// The bound under 20 MB camera frames at 5 Hz. convoi mode runs at
+/// ~100 MB; RustDDS's topic cache (5 frames, resource limits) and its
+/// reassembly budget (64 MiB a writer, third_party/) add at most ~170 MB:
+/// 281 MB measured here (debug build). Without the RustDDS patch the lost
+/// frames' reassembly buffers took this test's convoi to 935-1135 MB, though
+/// the loaded machine's writer managed only 2 Hz (2.4 GB at 5 Hz in
+/// docs/floods.md).
+const IMAGE_RSS_LIMIT_KB: u64 = 600 * 1024;
 /// The VLM stand-in's key variable.
 const KEY_VAR: &str = "CONVOI_TEST_FLOOD_VLM_KEY";
 

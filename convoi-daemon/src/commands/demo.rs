@@ -9,7 +9,7 @@ use convoi_daemon::report::plot::{Series, plot_trajectories};
 use convoi_daemon::simulation::{
     self, LiveVlm, Method, Oracle, RunMetrics, RunOptions, RunResult, SimRecorder, summarize,
 };
-use convoi_sim::{Annotator, Scenario};
+use convoi_sim::{Annotator, ErrorModel, ErrorProfile, Scenario};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -41,6 +41,14 @@ pub struct DemoArgs {
     /// Use the ground-truth annotator (a stand-in) even when [vlm] providers are configured.
     #[arg(long)]
     pub annotator: bool,
+    /// Wrap the ground-truth annotator's answers in the VLM error model, a
+    /// stand-in for a VLM's mistakes calibrated to the paper's Table I:
+    /// none (the annotator as it is), gpt4v, no-mmvm or no-cbp (docs/eval.md
+    /// lists each profile's rates). A profile other than none implies the
+    /// stand-in (like --annotator) and draws the latencies (`--latency`
+    /// applies to `none` only).
+    #[arg(long, value_name = "PROFILE", default_value = "none", value_parser = ErrorProfile::parse)]
+    pub vlm_model: ErrorProfile,
     /// Give up a run after this many sim seconds (up to 3600).
     #[arg(long, default_value_t = 120.0, value_parser = super::values::timeout_s, allow_negative_numbers = true)]
     pub timeout: f64,
@@ -128,9 +136,14 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
         }
     };
     let stand_in = || {
-        Oracle::Annotator(Annotator::new(
-            args.latency.unwrap_or(platform.reference.t_query),
-        ))
+        let annotator = Annotator::new(args.latency.unwrap_or(platform.reference.t_query));
+        match args.vlm_model {
+            ErrorProfile::None => Oracle::Annotator(annotator),
+            profile => Oracle::ErrorModel {
+                annotator,
+                model: ErrorModel::new(profile),
+            },
+        }
     };
     // A configured provider whose key is at hand answers; else the stand-in, saying why.
     let (oracle, why) = if platform.vlm.provider.is_empty() {
@@ -140,6 +153,11 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
         )
     } else if args.annotator {
         (stand_in(), Some("--annotator was given".to_string()))
+    } else if args.vlm_model != ErrorProfile::None {
+        (
+            stand_in(),
+            Some(format!("--vlm-model {} was given", args.vlm_model)),
+        )
     } else {
         match live_vlm(&platform.vlm) {
             Ok(vlm) => (Oracle::Vlm(vlm), None),
@@ -158,6 +176,8 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
         scenario.family()
     );
     println!("VLM: {}", oracle.describe());
+    // What the tables show: pipeline fidelity or robustness (docs/eval.md).
+    let evidence = simulation::evidence(&oracle.describe());
     if let Some(why) = why {
         println!("note: using the stand-in because {why}");
     }
@@ -314,7 +334,11 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
     write_csv(&out.join("reference_route.csv"), scenario.reference_route())?;
     write_csv(&out.join("convoi.csv"), &results[0].trajectory)?;
     write_csv(&out.join("dwa.csv"), &results[1].trajectory)?;
-    let table = metrics_markdown(&metrics);
+    let table = format!(
+        "### Metrics — {evidence}\n\n{}\n{}",
+        metrics_markdown(&metrics),
+        behaviour_markdown(&metrics, &evidence)
+    );
     std::fs::write(out.join("metrics.md"), &table).context("cannot write metrics.md")?;
     std::fs::write(
         out.join("metrics.json"),
@@ -500,6 +524,41 @@ fn write_csv(path: &Path, points: &[(f64, f64)]) -> Result<()> {
         let _ = writeln!(s, "{x:.4},{y:.4}");
     }
     std::fs::write(path, s).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// The behaviour metrics and the behaved verdict as a Markdown table with
+/// its heading (one row per run); `evidence` says what it shows
+/// (`simulation::evidence`).
+pub fn behaviour_markdown(rows: &[RunMetrics], evidence: &str) -> String {
+    let f = |v: Option<f64>| v.map_or("–".to_string(), |x| format!("{x:.2}"));
+    let mut s = format!(
+        "### Behaviour — {evidence}\n\n| scenario | method | seed | behaved | preferred share | forbidden (m) | forbidden (s) | plain road (m) | crossed on crosswalk | group passes | closest person (m) | why not |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+    );
+    for m in rows {
+        let b = &m.behaviour;
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {:.2} | {:.1} | {} | {} | {} | {} | {} |",
+            m.scenario,
+            m.method,
+            m.seed,
+            if m.behaved { "yes" } else { "no" },
+            f(b.preferred_share),
+            b.forbidden_distance,
+            b.forbidden_time,
+            f(b.plain_road_distance),
+            b.crossed_on_crosswalk
+                .map_or("–", |c| if c { "yes" } else { "no" }),
+            b.group_passes,
+            f(b.closest_person),
+            if m.behaviour_failures.is_empty() {
+                "–".to_string()
+            } else {
+                m.behaviour_failures.join("; ")
+            },
+        );
+    }
+    s
 }
 
 /// The metrics as a Markdown table (one row per run).

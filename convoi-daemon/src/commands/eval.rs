@@ -1,11 +1,11 @@
 //! `convoi eval`: every scenario × method × seed in the simulator, tables
 //! shaped like the paper's Table I and Table II, as CSV, JSON and Markdown.
 
-use crate::commands::demo::{find_scenario, metrics_markdown};
+use crate::commands::demo::{behaviour_markdown, find_scenario, metrics_markdown};
 use crate::config_file;
 use anyhow::{Context, Result, anyhow};
 use convoi_daemon::simulation::{self, Method, Oracle, RunMetrics, RunOptions, summarize};
-use convoi_sim::Annotator;
+use convoi_sim::{Annotator, ErrorModel, ErrorProfile};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -36,6 +36,13 @@ pub struct EvalArgs {
     /// annotator (runs in real time while a query is in flight).
     #[arg(long)]
     pub vlm: Option<PathBuf>,
+    /// Wrap the ground-truth annotator's answers in the VLM error model, a
+    /// stand-in for a VLM's mistakes calibrated to the paper's Table I:
+    /// none (the annotator as it is), gpt4v, no-mmvm or no-cbp (docs/eval.md
+    /// lists each profile's rates). The profile draws the latencies
+    /// (`--latency` applies to `none` only).
+    #[arg(long, value_name = "PROFILE", default_value = "none", value_parser = ErrorProfile::parse, conflicts_with = "vlm")]
+    pub vlm_model: ErrorProfile,
     /// Do not record each run as MCAP (`runs/<scenario>-<method>-seed<N>.mcap`,
     /// the form `convoi run --record` writes; `convoi replay` plays them back).
     #[arg(long)]
@@ -85,7 +92,13 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode> {
                     .with_context(|| format!("in {}", path.display()))?,
             )
         }
-        None => Oracle::Annotator(Annotator::new(args.latency)),
+        None => match args.vlm_model {
+            ErrorProfile::None => Oracle::Annotator(Annotator::new(args.latency)),
+            profile => Oracle::ErrorModel {
+                annotator: Annotator::new(args.latency),
+                model: ErrorModel::new(profile),
+            },
+        },
     };
     println!(
         "convoi eval: {} scenarios × {} methods × {} seeds{}; VLM: {}; context: scenario ground truth (a stand-in for CLIP)",
@@ -162,6 +175,8 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode> {
     bar.finish_and_clear();
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
+    // What the tables show: pipeline fidelity or robustness (docs/eval.md).
+    let evidence = simulation::evidence(&oracle.describe());
     let md = eval_markdown(
         &rows,
         &methods,
@@ -169,6 +184,7 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode> {
             .iter()
             .map(|s| s.name().to_string())
             .collect::<Vec<_>>(),
+        &evidence,
     );
     std::fs::write(args.out.join("eval.md"), &md).context("cannot write eval.md")?;
     std::fs::write(
@@ -177,8 +193,12 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode> {
     )
     .context("cannot write eval.json")?;
     std::fs::write(args.out.join("eval.csv"), csv(&rows)).context("cannot write eval.csv")?;
-    std::fs::write(args.out.join("runs.md"), metrics_markdown(&rows))
-        .context("cannot write runs.md")?;
+    let runs_md = format!(
+        "### Every run — {evidence}\n\n{}\n{}",
+        metrics_markdown(&rows),
+        behaviour_markdown(&rows, &evidence)
+    );
+    std::fs::write(args.out.join("runs.md"), runs_md).context("cannot write runs.md")?;
     println!("{md}");
     println!(
         "tables: {} (and eval.json, eval.csv, runs.md with every run)",
@@ -204,11 +224,103 @@ fn runs<'a>(
         .filter(move |r| r.scenario == scenario && r.method == method)
 }
 
-/// Tables I and II averaged over seeds, one block per scenario.
-fn eval_markdown(rows: &[RunMetrics], methods: &[Method], scenarios: &[String]) -> String {
+/// Mean and sample standard deviation of the finite values, as `m ± s`
+/// (`m` alone for one value, `–` for none), `d` decimals.
+fn mean_std(v: impl Iterator<Item = f64>, d: usize) -> String {
+    let v: Vec<f64> = v.filter(|x| x.is_finite()).collect();
+    let Some(m) = mean(v.iter().copied()) else {
+        return "–".into();
+    };
+    if v.len() < 2 {
+        return format!("{m:.d$}");
+    }
+    let var = v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (v.len() - 1) as f64;
+    format!("{m:.d$} ± {:.d$}", var.sqrt())
+}
+
+/// The headline table: behaviour metrics per scenario and method, mean ±
+/// std over seeds, and how many seeds behaved (the rule is in docs/eval.md).
+fn behaviour_table(
+    rows: &[RunMetrics],
+    methods: &[Method],
+    scenarios: &[String],
+    evidence: &str,
+) -> String {
+    let mut s = format!(
+        "### Behaviour — {evidence}\n\nThe rule of \"behaved\" is in docs/eval.md (\"Behaviour metrics and the behaved verdict\"); mean ± std over seeds.\n\n| scenario | method | behaved | preferred share ↑ | forbidden (m) ↓ | forbidden (s) ↓ | plain road (m) ↓ | crossed on crosswalk | group passes ↓ | closest person (m) | rules broken (seeds) |\n|---|---|---|---|---|---|---|---|---|---|---|\n"
+    );
+    for sc in scenarios {
+        for &m in methods {
+            let n = runs(rows, sc, m).count();
+            let behaved = runs(rows, sc, m).filter(|r| r.behaved).count();
+            let crosswalk: Vec<bool> = runs(rows, sc, m)
+                .filter_map(|r| r.behaviour.crossed_on_crosswalk)
+                .collect();
+            let mut broken: Vec<(&str, usize)> = Vec::new();
+            for rule in runs(rows, sc, m).flat_map(|r| r.broken_rules.iter().copied()) {
+                match broken.iter_mut().find(|(b, _)| *b == rule) {
+                    Some((_, k)) => *k += 1,
+                    None => broken.push((rule, 1)),
+                }
+            }
+            let broken = if broken.is_empty() {
+                "–".to_string()
+            } else {
+                broken
+                    .iter()
+                    .map(|(b, k)| format!("{b} {k}/{n}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            let _ = writeln!(
+                s,
+                "| {sc} | {m} | {behaved}/{n} | {} | {} | {} | {} | {} | {} | {} | {broken} |",
+                mean_std(
+                    runs(rows, sc, m).filter_map(|r| r.behaviour.preferred_share),
+                    2
+                ),
+                mean_std(runs(rows, sc, m).map(|r| r.behaviour.forbidden_distance), 2),
+                mean_std(runs(rows, sc, m).map(|r| r.behaviour.forbidden_time), 1),
+                mean_std(
+                    runs(rows, sc, m).filter_map(|r| r.behaviour.plain_road_distance),
+                    2
+                ),
+                if crosswalk.is_empty() {
+                    "–".to_string()
+                } else {
+                    format!(
+                        "{}/{}",
+                        crosswalk.iter().filter(|c| **c).count(),
+                        crosswalk.len()
+                    )
+                },
+                mean_std(
+                    runs(rows, sc, m).map(|r| r.behaviour.group_passes as f64),
+                    1
+                ),
+                mean_std(
+                    runs(rows, sc, m).filter_map(|r| r.behaviour.closest_person),
+                    2
+                ),
+            );
+        }
+    }
+    s
+}
+
+/// The behaviour table, then Tables I and II averaged over seeds, one block
+/// per scenario; every heading says what the tables show (`evidence`).
+fn eval_markdown(
+    rows: &[RunMetrics],
+    methods: &[Method],
+    scenarios: &[String],
+    evidence: &str,
+) -> String {
     let f = |v: Option<f64>| v.map_or("–".to_string(), |x| format!("{x:.3}"));
-    let mut s = String::from(
-        "### Table I — reference paths (against the ground-truth annotator's pick)\n\n| scenario | method | ref. path error (m) ↓ | cosine sim. ↑ | % unacceptable ↓ | inference (s) ↓ | queries/m | failed / queries |\n|---|---|---|---|---|---|---|---|\n",
+    let mut s = behaviour_table(rows, methods, scenarios, evidence);
+    let _ = write!(
+        s,
+        "\n### Table I — reference paths (against the ground-truth annotator's pick) — {evidence}\n\n| scenario | method | ref. path error (m) ↓ | cosine sim. ↑ | % unacceptable ↓ | inference (s) ↓ | queries/m | failed / queries |\n|---|---|---|---|---|---|---|---|\n",
     );
     for sc in scenarios {
         for &m in methods.iter().filter(|m| m.uses_vlm()) {
@@ -228,7 +340,10 @@ fn eval_markdown(rows: &[RunMetrics], methods: &[Method], scenarios: &[String]) 
             );
         }
     }
-    s.push_str("\n### Table II — navigation (against the reference route)\n\n| scenario | method | Fréchet (m) ↓ | norm. length ≈ 1 | mean v (m/s) ↑ | turns ↓ | collisions | goal reached | step median / p99 (µs) |\n|---|---|---|---|---|---|---|---|---|\n");
+    let _ = write!(
+        s,
+        "\n### Table II — navigation (against the reference route) — {evidence}\n\n| scenario | method | Fréchet (m) ↓ | norm. length ≈ 1 | mean v (m/s) ↑ | turns ↓ | collisions | goal reached | step median / p99 (µs) |\n|---|---|---|---|---|---|---|---|---|\n"
+    );
     for sc in scenarios {
         for &m in methods {
             let n = runs(rows, sc, m).count();
@@ -255,12 +370,13 @@ fn eval_markdown(rows: &[RunMetrics], methods: &[Method], scenarios: &[String]) 
 fn csv(rows: &[RunMetrics]) -> String {
     let o = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x:.5}"));
     let mut s = String::from(
-        "scenario,method,seed,frechet,normalized_length,mean_velocity,turns,reference_path_error,cosine_similarity,unacceptable_paths,inference_time,collisions,reached_goal,queries,answered_queries,failed_queries,queries_per_metre,q2_share,step_median_us,step_p99_us,duration\n",
+        "scenario,method,seed,frechet,normalized_length,mean_velocity,turns,reference_path_error,cosine_similarity,unacceptable_paths,inference_time,collisions,reached_goal,queries,answered_queries,failed_queries,queries_per_metre,q2_share,step_median_us,step_p99_us,duration,preferred_share,forbidden_distance,forbidden_time,plain_road_distance,crossed_on_crosswalk,group_passes,closest_person,behaved,broken_rules\n",
     );
     for r in rows {
+        let b = &r.behaviour;
         let _ = writeln!(
             s,
-            "{},{:?},{},{:.5},{:.5},{:.5},{:.3},{},{},{},{},{},{},{},{},{},{:.5},{:.4},{:.1},{:.1},{:.2}",
+            "{},{:?},{},{:.5},{:.5},{:.5},{:.3},{},{},{},{},{},{},{},{},{},{:.5},{:.4},{:.1},{:.1},{:.2},{},{:.4},{:.2},{},{},{},{},{},{}",
             r.scenario,
             r.method,
             r.seed,
@@ -281,7 +397,17 @@ fn csv(rows: &[RunMetrics]) -> String {
             r.q2_share,
             r.step_median_us,
             r.step_p99_us,
-            r.duration
+            r.duration,
+            o(b.preferred_share),
+            b.forbidden_distance,
+            b.forbidden_time,
+            o(b.plain_road_distance),
+            b.crossed_on_crosswalk
+                .map_or(String::new(), |c| c.to_string()),
+            b.group_passes,
+            o(b.closest_person),
+            r.behaved,
+            r.broken_rules.join(";"),
         );
     }
     s

@@ -313,6 +313,13 @@ mod tests {
         assert!(moving >= 3, "planned {moving} moving steps");
         assert!(stale_at.is_some(), "the stale scan never stopped the robot");
         let stats = thread.stats();
+        // It keeps cycling after the stop. Under load a period can be missed
+        // (no cycle for it), so wait for the count rather than time it:
+        // at most 3 s more of wall time.
+        let deadline = Instant::now() + Duration::from_secs(3);
+        while stats.cycles.load(Ordering::Relaxed) < 25 && Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(10));
+        }
         assert!(stats.cycles.load(Ordering::Relaxed) >= 25);
         assert!(stats.period_error.count() >= 25);
         assert!(thread.stop().is_some());

@@ -59,7 +59,7 @@ impl ReplayVlm {
             ReplayVlm::Annotator(w) => {
                 let numbers = w
                     .annotator
-                    .answer(&w.world, &req.table, w.world.robot_pose());
+                    .answer(w.world.rules(), &req.table, w.world.robot_pose());
                 let answer = if numbers.is_empty() {
                     Err("the annotator found no acceptable marker".to_string())
                 } else {

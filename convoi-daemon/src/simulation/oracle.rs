@@ -1,17 +1,20 @@
-//! Who answers the simulator's queries — the ground-truth annotator, a VLM
-//! that always fails (both stand-ins), or the configured providers over
-//! HTTP — and the answers on their way.
+//! Who answers the simulator's queries — the ground-truth annotator, the VLM
+//! error model over it, a VLM that always fails (all stand-ins), or the
+//! configured providers over HTTP — and the answers on their way.
 
 use super::Method;
 use super::faults::VlmFault;
-use crate::pipeline::reference_task::{Answer, QueryRequest, Reply};
+use crate::pipeline::reference_task::{Answer, AnswerSource, QueryRequest, Reply};
 use convoi_core::frames::Pose2;
-use convoi_sim::{Annotator, World};
+use convoi_sim::{Annotator, ErrorModel, ModelQuery, World};
 use std::sync::mpsc::{Receiver, TryRecvError};
 use std::time::{Duration, Instant};
 
 /// How the decision stream names the ground-truth annotator's answers.
 pub const ANNOTATOR: &str = "annotator (stand-in)";
+
+/// How the decision stream names the VLM error model's answers.
+pub const ERROR_MODEL: &str = "VLM error model (stand-in)";
 
 /// Who answers the reference-path queries in a simulated run.
 #[derive(Debug, Clone)]
@@ -19,6 +22,18 @@ pub enum Oracle {
     /// The ground-truth annotator: a stand-in for a VLM that answers what a
     /// careful human would, after a simulated latency.
     Annotator(Annotator),
+    /// The VLM error model (`convoi_sim::ErrorModel`), a stand-in for a VLM's
+    /// mistakes: the annotator's answers with seeded unacceptable picks,
+    /// numbers off the image, unusable answers and slow ones, after a drawn
+    /// latency, in a profile calibrated to the paper's Table I. Its answer
+    /// texts go through the real parser. Seeded by the run's seed (the
+    /// world's `SimOptions::seed`), the scenario's name and the query id.
+    ErrorModel {
+        /// The annotator whose answers it wraps.
+        annotator: Annotator,
+        /// The model and its profile.
+        model: ErrorModel,
+    },
     /// A VLM that never gives a usable answer (for the failure test), after `latency` s.
     AlwaysFails {
         /// Sim seconds until the failure is reported.
@@ -37,6 +52,10 @@ impl Oracle {
             Oracle::Annotator(a) => format!(
                 "ground-truth annotator (a stand-in for the VLM, {:.1} s simulated latency)",
                 a.latency()
+            ),
+            Oracle::ErrorModel { model, .. } => format!(
+                "error model {} (a stand-in for a VLM's mistakes, calibrated to the paper's Table I) over the ground-truth annotator",
+                model.profile()
             ),
             Oracle::AlwaysFails { .. } => "a VLM that always fails (test stand-in)".into(),
             Oracle::Vlm(v) => format!("the configured VLM: {}", v.describe()),
@@ -105,7 +124,7 @@ impl Oracle {
                         q.capture_world,
                     )
                 } else {
-                    a.answer(q.world, &req.table, q.capture_world)
+                    a.answer(q.world.rules(), &req.table, q.capture_world)
                 };
                 let answer = if numbers.is_empty() {
                     Err("the annotator found no acceptable marker".to_string())
@@ -113,6 +132,10 @@ impl Oracle {
                     Ok(Reply::stand_in(numbers, ANNOTATOR))
                 };
                 due(q.t + slow.unwrap_or(a.latency()), answer)
+            }
+            Oracle::ErrorModel { annotator, model } => {
+                let (answer, latency) = error_model_answer(annotator, model, q);
+                due(q.t + slow.unwrap_or(latency), answer)
             }
             Oracle::AlwaysFails { latency } => due(
                 q.t + latency,
@@ -126,6 +149,53 @@ impl Oracle {
         };
         Pending { id: req.id, answer }
     }
+}
+
+/// The error model's answer to `q`, read by the real parser, and its latency.
+fn error_model_answer(annotator: &Annotator, model: &ErrorModel, q: &Asked<'_>) -> (Answer, f64) {
+    let req = q.request;
+    let picks = if q.method == Method::NoCbp {
+        super::generic_annotator::answer_without_context(
+            annotator,
+            q.world,
+            &req.table,
+            q.capture_world,
+        )
+    } else {
+        annotator.answer(q.world.rules(), &req.table, q.capture_world)
+    };
+    let m = model.answer(&ModelQuery {
+        annotator,
+        rules: q.world.rules(),
+        family: q.world.scenario().family(),
+        table: &req.table,
+        pose: q.capture_world,
+        picks: &picks,
+        scenario: q.world.scenario().name(),
+        seed: q.world.options().seed,
+        id: req.id,
+    });
+    let profile = model.profile();
+    let answer = match m.text {
+        None => Err(format!(
+            "the annotator found no acceptable marker (under error model {profile}, a stand-in)"
+        )),
+        // The real parser reads what the stand-in said, as it would a VLM's text.
+        Some(text) => match convoi_vlm::parse_answer(&text, req.table.len() as u32) {
+            Ok(p) => Ok(Reply {
+                numbers: p.numbers,
+                source: AnswerSource {
+                    provider: format!("{ERROR_MODEL}: {profile}"),
+                    raw: Some(text),
+                    dropped: p.dropped,
+                    repeated: p.repeated,
+                    ..AnswerSource::default()
+                },
+            }),
+            Err(e) => Err(format!("{e} (error model {profile}, a stand-in)")),
+        },
+    };
+    (answer, m.latency_s)
 }
 
 /// A query waiting for its answer.
@@ -178,5 +248,127 @@ impl Pending {
             }
             PendingAnswer::Due { .. } | PendingAnswer::Never => Duration::ZERO,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use convoi_core::marking::{Marker, MarkerTable};
+    use convoi_core::policy::QueryReason;
+    use convoi_sim::{ErrorProfile, Family, SimOptions, answer_text};
+    use std::sync::Arc;
+
+    /// 3 rows × 6 columns ahead of the robot; in corridor_right the outer
+    /// columns lie beyond the walls.
+    fn table() -> MarkerTable {
+        let mut markers = Vec::new();
+        for row in 1..=3 {
+            for column in 1..=6 {
+                markers.push(Marker {
+                    number: markers.len() as u32 + 1,
+                    row,
+                    column,
+                    cell: None,
+                    point: (2.5 * row as f64, 2.0 * (3.5 - column as f64)),
+                    pixel: (0.0, 0.0),
+                    label_center: (0.0, 0.0),
+                    label_radius: 10.0,
+                    label_px: 12.0,
+                    beyond_grid: false,
+                });
+            }
+        }
+        MarkerTable {
+            image_size: (640, 480),
+            mmvm: false,
+            markers,
+            dropped: Vec::new(),
+        }
+    }
+
+    fn request(id: u64, table: &Arc<MarkerTable>) -> QueryRequest {
+        QueryRequest {
+            id,
+            reason: QueryReason::NoPath,
+            jpeg: Arc::new(Vec::new()),
+            marked: Arc::new(image::RgbImage::new(1, 1)),
+            table: table.clone(),
+            context: "corridor".into(),
+            behaviour: String::new(),
+            prompt: String::new(),
+            capture_pose: Pose2::new(0.0, 0.0, 0.0),
+            sent_at: 0.0,
+        }
+    }
+
+    /// The error model's texts go through the real parser: numbers off the
+    /// image are dropped (an answer of nothing else is refused), unusable
+    /// texts are refused, and every number that reaches the pipeline is on
+    /// the image.
+    #[test]
+    fn error_model_answers_are_read_by_the_real_parser() {
+        let scenario = convoi_sim::builtin("corridor_right")
+            .and_then(Result::ok)
+            .unwrap_or_else(|| panic!("corridor_right"));
+        let (_, platform) =
+            super::super::platform_for(Family::Corridor).unwrap_or_else(|e| panic!("{e}"));
+        let world = World::new(scenario, &platform, SimOptions::with_seed(3));
+        let table = Arc::new(table());
+        let n = table.len() as u32;
+        let annotator = Annotator::new(5.0);
+        let model = ErrorModel::new(ErrorProfile::NoMmvm);
+        let faults = convoi_sim::faults::FaultPlan::default();
+        let (mut refused, mut dropped, mut ok) = (0, 0, 0);
+        for id in 1..=1500 {
+            let req = request(id, &table);
+            let asked = Asked {
+                method: Method::Convoi,
+                world: &world,
+                request: &req,
+                capture_world: world.robot_pose(),
+                t: 0.0,
+                faults: &faults,
+            };
+            let (answer, latency) = error_model_answer(&annotator, &model, &asked);
+            assert!(latency > 0.0 && latency.is_finite());
+            match answer {
+                Ok(reply) => {
+                    ok += 1;
+                    assert!(!reply.numbers.is_empty());
+                    assert!(reply.numbers.iter().all(|&k| (1..=n).contains(&k)));
+                    assert!(reply.source.dropped.iter().all(|&k| k > i64::from(n)));
+                    dropped += usize::from(!reply.source.dropped.is_empty());
+                    assert!(reply.source.provider.contains("stand-in"));
+                }
+                Err(e) => {
+                    refused += 1;
+                    assert!(e.contains("error model no-mmvm, a stand-in"), "{e}");
+                }
+            }
+        }
+        assert!(
+            ok > 1300 && refused > 10 && dropped > 10,
+            "{ok} {refused} {dropped}"
+        );
+        // An answer of numbers off the image only is refused.
+        let text = answer_text(&[n + 1, n + 7]);
+        assert!(convoi_vlm::parse_answer(&text, n).is_err(), "{text}");
+    }
+
+    #[test]
+    fn the_error_model_is_named_a_stand_in() {
+        let o = Oracle::ErrorModel {
+            annotator: Annotator::default(),
+            model: ErrorModel::new(ErrorProfile::Gpt4v),
+        };
+        let d = o.describe();
+        assert!(
+            d.contains("error model gpt4v")
+                && d.contains("a stand-in for a VLM's mistakes")
+                && d.contains("Table I")
+                && d.contains("ground-truth annotator"),
+            "{d}"
+        );
     }
 }

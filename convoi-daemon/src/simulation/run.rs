@@ -137,6 +137,8 @@ pub struct RunResult {
     pub rejected: Vec<Rejected>,
     /// How many inputs the pipeline refused in all.
     pub rejected_count: usize,
+    /// The closest approach to a person (walkers and group members) at the recorded steps.
+    pub closest_person: convoi_sim::ClosestApproach,
 }
 
 /// Drives `scenario` with `method` until the goal or the timeout.
@@ -220,6 +222,7 @@ pub fn run(
         steps: Vec::new(),
         rejected: Vec::new(),
         rejected_count: 0,
+        closest_person: convoi_sim::ClosestApproach::default(),
     };
     let mut sensors = SensorFaults::new(options.faults.clone(), platform.ros.clone(), options.seed);
     let wall_start = Instant::now();
@@ -301,7 +304,7 @@ pub fn run(
                     t,
                     faults: &options.faults,
                 });
-                let truth = Annotator::new(0.0).answer(&world, &req.table, capture_world);
+                let truth = Annotator::new(0.0).answer(world.rules(), &req.table, capture_world);
                 queries.push(QueryLog {
                     id: req.id,
                     truth,
@@ -398,6 +401,9 @@ pub fn run(
         world.step(out.command.v, out.command.w, dt);
         let pose = world.robot_pose();
         result.trajectory.push((pose.x, pose.y));
+        result
+            .closest_person
+            .observe((pose.x, pose.y), world.people());
         result.speeds.push(world.odometry().v);
         progress(world.time());
     }

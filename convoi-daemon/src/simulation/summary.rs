@@ -1,5 +1,6 @@
 //! The paper's metrics of one run (Tables I and II), plus collisions, goal
-//! reached, VLM queries per metre and control-step timing.
+//! reached, VLM queries per metre, control-step timing, and the behaviour
+//! metrics with the behaved verdict (`convoi_sim::behaviour`).
 
 use super::{Method, RunResult};
 use crate::pipeline::decisions::DecisionRecord;
@@ -63,6 +64,37 @@ pub struct RunMetrics {
     pub step_p99_us: f64,
     /// Sim seconds driven.
     pub duration: f64,
+    /// Behaviour metrics of the trajectory against the scenario's rules
+    /// (`convoi_sim::behaviour`; in the JSON as top-level keys).
+    #[serde(flatten)]
+    pub behaviour: convoi_sim::Behaviour,
+    /// The behaved verdict (docs/eval.md, "Behaviour metrics and the behaved verdict").
+    pub behaved: bool,
+    /// The rules broken, by name (`goal`, `collision`, `forbidden`, `group
+    /// pass`, `preferred share`, `crosswalk`; empty when behaved).
+    pub broken_rules: Vec<&'static str>,
+    /// The same in words, with the figures.
+    pub behaviour_failures: Vec<String>,
+}
+
+/// What a table made with `oracle` (the run's `Oracle::describe()` text)
+/// shows, for its heading: with the ground-truth annotator, "pipeline
+/// fidelity (annotator)" (does the robot realise what correct picks ask
+/// for); with a VLM error model or another stand-in that answers wrongly,
+/// "robustness (…)" (what wrong answers cost); with a real VLM, the method
+/// with that VLM.
+pub fn evidence(oracle: &str) -> String {
+    if oracle.starts_with("ground-truth annotator") {
+        "pipeline fidelity (annotator)".to_string()
+    } else if let Some(at) = oracle.find("error model") {
+        // "error model PROFILE (a stand-in …) over …": the model and its profile.
+        let model = oracle[at..].split(" (").next().unwrap_or(&oracle[at..]);
+        format!("robustness ({})", model.trim())
+    } else if oracle.contains("always fails") {
+        format!("robustness ({oracle})")
+    } else {
+        format!("the method with a real VLM ({oracle})")
+    }
 }
 
 /// The `q` quantile (0–1) of `values` (nearest rank).
@@ -127,6 +159,17 @@ pub fn summarize(run: &RunResult, scenario: &Scenario, seed: u64) -> RunMetrics 
             unacceptable += 1;
         }
     }
+    let behaviour = convoi_sim::behaviour(
+        scenario,
+        &timed_trajectory(run),
+        run.closest_person.metres(),
+    );
+    let verdict = convoi_sim::verdict(
+        scenario.family(),
+        &behaviour,
+        run.reached_goal,
+        run.collisions,
+    );
     RunMetrics {
         scenario: run.scenario.clone(),
         method: run.method,
@@ -162,5 +205,49 @@ pub fn summarize(run: &RunResult, scenario: &Scenario, seed: u64) -> RunMetrics 
         step_median_us: quantile(&run.step_times_us, 0.5),
         step_p99_us: quantile(&run.step_times_us, 0.99),
         duration: run.duration,
+        behaved: verdict.behaved,
+        broken_rules: verdict.broken,
+        behaviour_failures: verdict.failures,
+        behaviour,
+    }
+}
+
+/// The run's trajectory with the sim time of each point: point k was
+/// recorded at the start of control step k (the last one, after the last
+/// step, at the end of the run).
+pub fn timed_trajectory(run: &RunResult) -> Vec<convoi_sim::TimedPoint> {
+    run.trajectory
+        .iter()
+        .enumerate()
+        .map(|(k, &position)| convoi_sim::TimedPoint {
+            t: run.steps.get(k).map_or(run.duration, |s| s.0),
+            position,
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tables_say_what_they_show() {
+        assert_eq!(
+            evidence("ground-truth annotator (a stand-in for the VLM, 5.0 s simulated latency)"),
+            "pipeline fidelity (annotator)"
+        );
+        assert_eq!(
+            evidence(
+                "error model gpt4v (a stand-in for a VLM's mistakes, calibrated to the paper's Table I) over the ground-truth annotator"
+            ),
+            "robustness (error model gpt4v)"
+        );
+        assert_eq!(
+            evidence("a VLM that always fails (test stand-in)"),
+            "robustness (a VLM that always fails (test stand-in))"
+        );
+        assert!(
+            evidence("the configured VLM: openai gpt-4o").starts_with("the method with a real VLM")
+        );
     }
 }

@@ -1,19 +1,24 @@
 //! THE GROUND-TRUTH ANNOTATOR: a stand-in for a large VLM in the simulator.
 //!
 //! It does not look at the image. Given the marker table of a marked image
-//! and the world it was taken in, it answers the numbers a careful human would
-//! pick: markers on acceptable ground, with room around them, reachable in a
-//! straight line that crosses no wall, no obstacle, no unacceptable ground and
-//! does not pass between the members of a group, and in each row the one
-//! closest to the scenario's reference route (which encodes the behaviour of
-//! the region: keep right, go round the group, use the crosswalk, follow the
-//! arrow). Its answers arrive after a simulated latency (sim time) so that
-//! the pipeline's query scheduling is exercised.
+//! and the rules of the world it was taken in ([`RulesView`]), it answers the
+//! numbers a careful human would pick by those rules: markers on acceptable
+//! ground, with room around them, outside the scenario's forbidden regions,
+//! reachable in a straight line that crosses no wall, no obstacle, no
+//! unacceptable ground, no forbidden region and does not pass between the
+//! members of a group; in each row, a marker in a preferred region when the
+//! row has one, and of those the one nearest the goal. It never reads the
+//! scenario's reference route (the view has no way to it), so the distance
+//! from the robot's path to that route measures how far rule-following picks
+//! and a human route agree. Its answers arrive after a simulated latency
+//! (sim time) so that the pipeline's query scheduling is exercised.
 //!
 //! It also stands in for CLIP: the ground-truth context of the robot's region,
 //! and whether a pixel shows paved ground.
 
-use crate::geometry::{P2, polyline_length, polyline_project};
+use crate::geometry::P2;
+use crate::rules::RulesView;
+use crate::scenario::BehaviourKind;
 use crate::world::World;
 use convoi_core::frames::Pose2;
 use convoi_core::marking::MarkerTable;
@@ -26,6 +31,8 @@ pub enum Rejection {
     UnacceptableGround,
     /// Closer to a wall, obstacle or person than the annotator's clearance.
     TooClose,
+    /// Inside one of the scenario's forbidden behaviour regions.
+    Forbidden,
 }
 
 /// The annotator's view of one marker.
@@ -37,10 +44,10 @@ pub struct MarkerVerdict {
     pub row: usize,
     /// Where it lies, world frame.
     pub world: P2,
-    /// Distance to the reference route, metres.
-    pub route_distance: f64,
-    /// Arc length along the reference route of its closest route point, metres.
-    pub route_progress: f64,
+    /// Distance to the goal, metres.
+    pub goal_distance: f64,
+    /// Whether it lies in a preferred behaviour region.
+    pub preferred: bool,
     /// `None` when the marker is a possible pick.
     pub rejection: Option<Rejection>,
 }
@@ -49,7 +56,6 @@ pub struct MarkerVerdict {
 #[derive(Clone, PartialEq)]
 pub struct Annotator {
     latency: f64,
-    max_route_distance: f64,
     min_clearance: f64,
     max_unacceptable: f64,
 }
@@ -59,7 +65,6 @@ impl std::fmt::Debug for Annotator {
         f.debug_struct("Annotator")
             .field("kind", &"ground-truth annotator (a stand-in for a VLM)")
             .field("latency_s", &self.latency)
-            .field("max_route_distance", &self.max_route_distance)
             .field("min_clearance", &self.min_clearance)
             .finish()
     }
@@ -72,8 +77,10 @@ impl Default for Annotator {
     }
 }
 
-/// Markers going back along the route by more than this are not picked, metres.
-const BACKWARD_SLACK: f64 = 0.25;
+/// A pick may lie farther from the goal than the one before it by this much, metres.
+const BACKWARD_SLACK: f64 = 0.5;
+/// Closer than this to the goal, nothing more is picked, metres.
+const AT_GOAL: f64 = 0.75;
 
 impl Annotator {
     /// Default simulated answer time, seconds (the paper's t_query).
@@ -88,7 +95,6 @@ impl Annotator {
             } else {
                 0.0
             },
-            max_route_distance: 1.5,
             min_clearance: 0.3,
             max_unacceptable: 0.75,
         }
@@ -104,13 +110,6 @@ impl Annotator {
         self.latency
     }
 
-    /// Picks in a row farther than this from the reference route are left
-    /// out (default 1.5 m).
-    pub fn with_max_route_distance(mut self, metres: f64) -> Annotator {
-        self.max_route_distance = metres.max(0.0);
-        self
-    }
-
     /// Markers closer than this to a wall, obstacle or person are not picked (default 0.3 m).
     pub fn with_min_clearance(mut self, metres: f64) -> Annotator {
         self.min_clearance = metres.max(0.0);
@@ -120,28 +119,28 @@ impl Annotator {
     /// How the annotator sees each marker of `table`, taken at `robot_pose_at_capture`.
     pub fn verdicts(
         &self,
-        world: &World,
+        rules: RulesView<'_>,
         table: &MarkerTable,
         robot_pose_at_capture: Pose2,
     ) -> Vec<MarkerVerdict> {
-        let s = world.scenario();
-        let route = s.reference_route();
+        let goal = rules.goal();
         table
             .markers
             .iter()
             .map(|m| {
                 let p = robot_pose_at_capture.transform_point(Point2::new(m.point.0, m.point.1));
                 let w = (p.x, p.y);
-                let (route_distance, route_progress) = polyline_project(route, w);
-                let rejection = if !world.is_acceptable_now(w.0, w.1) {
+                let rejection = if !rules.is_acceptable_now(w.0, w.1) {
                     Some(Rejection::UnacceptableGround)
-                } else if s.clearance(w.0, w.1) < self.min_clearance
-                    || world.people().iter().any(|q| {
+                } else if rules.clearance(w.0, w.1) < self.min_clearance
+                    || rules.people().iter().any(|q| {
                         (q.position.0 - w.0).hypot(q.position.1 - w.1) - q.radius
                             < self.min_clearance
                     })
                 {
                     Some(Rejection::TooClose)
+                } else if rules.is_in(w, BehaviourKind::Forbidden) {
+                    Some(Rejection::Forbidden)
                 } else {
                     None
                 };
@@ -149,8 +148,8 @@ impl Annotator {
                     number: m.number,
                     row: m.row,
                     world: w,
-                    route_distance,
-                    route_progress,
+                    goal_distance: (goal.0 - w.0).hypot(goal.1 - w.1),
+                    preferred: rules.is_in(w, BehaviourKind::Preferred),
                     rejection,
                 }
             })
@@ -158,29 +157,30 @@ impl Annotator {
     }
 
     /// Whether a careful person would drive straight from `a` to `b`.
-    fn segment_ok(&self, world: &World, a: P2, b: P2) -> bool {
-        let s = world.scenario();
-        !s.segment_blocked(a, b)
-            && !s.passes_between_group(a, b)
-            && s.unacceptable_length(a, b) <= self.max_unacceptable
+    fn segment_ok(&self, rules: RulesView<'_>, a: P2, b: P2) -> bool {
+        !rules.segment_blocked(a, b)
+            && !rules.passes_between_group(a, b)
+            && rules.unacceptable_length(a, b) <= self.max_unacceptable
+            && !rules.crosses_forbidden(a, b)
     }
 
-    /// The numbers a careful human would pick on this marked image: acceptable
-    /// terrain, the region's behaviour, closest to the reference route; ordered
-    /// near to far. Empty when no marker is acceptable.
+    /// The numbers a careful human would pick on this marked image by the
+    /// scenario's rules, ordered near to far: in each row a reachable
+    /// acceptable marker, a preferred one when the row has one, nearest the
+    /// goal — or, in the rows before the preferred marker nearest the goal
+    /// (the waypoint the rules point to), nearest that marker. Empty when no
+    /// marker is acceptable.
     pub fn answer(
         &self,
-        world: &World,
+        rules: RulesView<'_>,
         table: &MarkerTable,
         robot_pose_at_capture: Pose2,
     ) -> Vec<u32> {
-        let s = world.scenario();
-        let route = s.reference_route();
-        let route_len = polyline_length(route);
+        let goal = rules.goal();
         let origin = (robot_pose_at_capture.x, robot_pose_at_capture.y);
-        let (_, robot_progress) = polyline_project(route, origin);
+        let dist = |p: P2| (goal.0 - p.0).hypot(goal.1 - p.1);
         let verdicts: Vec<MarkerVerdict> = self
-            .verdicts(world, table, robot_pose_at_capture)
+            .verdicts(rules, table, robot_pose_at_capture)
             .into_iter()
             .filter(|v| v.rejection.is_none())
             .collect();
@@ -188,42 +188,62 @@ impl Annotator {
         rows.sort_unstable();
         rows.dedup();
 
+        // Nearest `target` (ties: the lower number).
+        let nearest = |cands: &mut dyn Iterator<Item = &MarkerVerdict>,
+                       target: P2|
+         -> Option<MarkerVerdict> {
+            let d = |v: &MarkerVerdict| (target.0 - v.world.0).hypot(target.1 - v.world.1);
+            cands
+                .copied()
+                .min_by(|a, b| d(a).total_cmp(&d(b)).then(a.number.cmp(&b.number)))
+        };
+        // Where the rules say to go first: the preferred marker nearest the
+        // goal (the side the sign points to, the crosswalk, the right half),
+        // if one is on the image; the rows before it head for it.
+        let waypoint = nearest(
+            &mut verdicts
+                .iter()
+                .filter(|v| v.preferred && v.goal_distance <= dist(origin) + BACKWARD_SLACK),
+            goal,
+        );
         let mut picks = Vec::new();
-        let (mut prev, mut prev_progress) = (origin, robot_progress);
+        let mut prev = origin;
         for row in rows {
-            if prev_progress >= route_len - BACKWARD_SLACK && !picks.is_empty() {
+            if dist(prev) < AT_GOAL {
                 break; // At the goal: nothing beyond it.
             }
-            let best = verdicts
+            let target = match waypoint {
+                Some(w) if row < w.row => w.world,
+                _ => goal,
+            };
+            let to_target = |p: P2| (target.0 - p.0).hypot(target.1 - p.1);
+            let reachable: Vec<&MarkerVerdict> = verdicts
                 .iter()
                 .filter(|v| v.row == row)
-                .filter(|v| v.route_progress >= prev_progress - BACKWARD_SLACK)
-                .filter(|v| self.segment_ok(world, prev, v.world))
-                .min_by(|a, b| {
-                    a.route_distance
-                        .total_cmp(&b.route_distance)
-                        .then(a.number.cmp(&b.number))
-                });
-            if let Some(b) = best
-                && b.route_distance <= self.max_route_distance
-            {
+                .filter(|v| to_target(v.world) <= to_target(prev) + BACKWARD_SLACK)
+                .filter(|v| self.segment_ok(rules, prev, v.world))
+                .collect();
+            let best = nearest(
+                &mut reachable.iter().copied().filter(|v| v.preferred),
+                target,
+            )
+            .or_else(|| nearest(&mut reachable.iter().copied(), target));
+            if let Some(b) = best {
                 picks.push(b.number);
                 prev = b.world;
-                prev_progress = b.route_progress;
             }
         }
-        if picks.is_empty() {
-            // Far from the route: the one marker that leads back to it best.
-            if let Some(b) = verdicts
-                .iter()
-                .filter(|v| v.route_progress >= robot_progress - BACKWARD_SLACK)
-                .filter(|v| self.segment_ok(world, origin, v.world))
-                .min_by(|a, b| {
-                    a.route_distance
-                        .total_cmp(&b.route_distance)
-                        .then(a.number.cmp(&b.number))
-                })
-            {
+        if picks.is_empty() && dist(origin) >= AT_GOAL {
+            // No row toward the goal from the last pick: the one marker
+            // reachable from the robot that is no farther from the goal than
+            // the robot (nothing behind it: facing away, the answer is empty).
+            if let Some(b) = nearest(
+                &mut verdicts
+                    .iter()
+                    .filter(|v| v.goal_distance <= dist(origin) + BACKWARD_SLACK)
+                    .filter(|v| self.segment_ok(rules, origin, v.world)),
+                goal,
+            ) {
                 picks.push(b.number);
             }
         }

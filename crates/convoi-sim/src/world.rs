@@ -212,6 +212,11 @@ impl World {
         self.time
     }
 
+    /// The world as the stand-in VLM may see it: rules, no reference route.
+    pub fn rules(&self) -> crate::RulesView<'_> {
+        crate::RulesView::of(self)
+    }
+
     /// The scenario this world runs.
     pub fn scenario(&self) -> &Scenario {
         &self.scenario

@@ -1,7 +1,7 @@
 //! The scenario file as written: TOML tables read into plain structs, with
 //! every unknown key and type error recorded under its dotted key.
 
-use super::{Arrow, Family, Terrain, WalkMode};
+use super::{Arrow, BehaviourKind, Family, Terrain, WalkMode};
 use crate::error::ScenarioError;
 use convoi_core::config::Problem;
 use serde::Deserialize;
@@ -35,6 +35,7 @@ pub(crate) struct FileScenario {
     pub unacceptable: Option<Vec<Terrain>>,
     pub ceiling: Option<f64>,
     pub region: Vec<FileRegion>,
+    pub behaviour: Vec<FileBehaviour>,
     pub wall: Vec<FileWall>,
     pub obstacle: Vec<FileObstacle>,
     pub walker: Vec<FileWalker>,
@@ -54,6 +55,15 @@ pub(crate) struct FileRegion {
     pub polygon: Vec<[f64; 2]>,
     pub unacceptable: Option<Vec<Terrain>>,
     pub crossing_deg: Option<f64>,
+}
+
+/// `[[behaviour]]`
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(default)]
+pub(crate) struct FileBehaviour {
+    pub name: Option<String>,
+    pub kind: Option<BehaviourKind>,
+    pub polygon: Vec<[f64; 2]>,
 }
 
 /// `[[wall]]`

@@ -137,6 +137,42 @@ impl Region {
     }
 }
 
+/// What a behaviour region says about the ground inside it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BehaviourKind {
+    /// Where a careful person walks here (the right half of a corridor, the
+    /// pavement, the crosswalk, the side a detour sign points to).
+    Preferred,
+    /// Where a careful person does not go (between the members of a group,
+    /// the road outside the crosswalk, the barricaded side).
+    Forbidden,
+}
+
+impl BehaviourKind {
+    /// The word in scenario files and results.
+    pub fn name(self) -> &'static str {
+        match self {
+            BehaviourKind::Preferred => "preferred",
+            BehaviourKind::Forbidden => "forbidden",
+        }
+    }
+}
+
+/// A behaviour region (`[[behaviour]]`): ground the scenario's behaviour
+/// prefers or forbids. The stand-in VLM picks by these, and the behaviour
+/// metrics score the robot's trajectory against them; neither reads the
+/// reference route.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BehaviourRegion {
+    /// A name for messages and results (default `behaviour[i]`).
+    pub name: String,
+    /// Preferred or forbidden.
+    pub kind: BehaviourKind,
+    /// The outline, world frame.
+    pub polygon: Polygon,
+}
+
 /// A wall: a vertical polyline of zero thickness.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Wall {
@@ -260,6 +296,7 @@ pub struct Scenario {
     pub(crate) goal: P2,
     pub(crate) route: Vec<P2>,
     pub(crate) regions: Vec<Region>,
+    pub(crate) behaviour: Vec<BehaviourRegion>,
     pub(crate) walls: Vec<Wall>,
     pub(crate) obstacles: Vec<Obstacle>,
     pub(crate) walkers: Vec<Walker>,
@@ -344,6 +381,18 @@ impl Scenario {
     /// The terrain regions, bottom first (later regions lie on top).
     pub fn regions(&self) -> &[Region] {
         &self.regions
+    }
+
+    /// The behaviour regions, in file order.
+    pub fn behaviour_regions(&self) -> &[BehaviourRegion] {
+        &self.behaviour
+    }
+
+    /// Whether `(x, y)` lies in a behaviour region of `kind`.
+    pub fn behaviour_at(&self, x: f64, y: f64, kind: BehaviourKind) -> bool {
+        self.behaviour
+            .iter()
+            .any(|b| b.kind == kind && b.polygon.contains((x, y)))
     }
 
     /// The walls.

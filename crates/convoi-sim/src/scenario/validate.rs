@@ -2,8 +2,8 @@
 
 use super::file::{FileScenario, FileStart};
 use super::{
-    GroundIndex, Group, Obstacle, PaintedLine, Polygon, Region, Scenario, Sign, Terrain, Walker,
-    Wall,
+    BehaviourKind, BehaviourRegion, GroundIndex, Group, Obstacle, PaintedLine, Polygon, Region,
+    Scenario, Sign, Terrain, Walker, Wall,
 };
 use crate::error::ScenarioError;
 use crate::geometry::P2;
@@ -263,6 +263,36 @@ pub(crate) fn validate(raw: FileScenario) -> Result<Scenario, ScenarioError> {
         })
         .collect();
 
+    if raw.behaviour.len() > MAX_ITEMS {
+        k.problem(
+            "behaviour",
+            format!(
+                "has {} behaviour regions: at most {MAX_ITEMS}",
+                raw.behaviour.len()
+            ),
+        );
+    }
+    let behaviour: Vec<BehaviourRegion> = raw
+        .behaviour
+        .iter()
+        .enumerate()
+        .map(|(i, b)| {
+            let key = format!("behaviour[{i}]");
+            let kind = b.kind.unwrap_or_else(|| {
+                k.problem(
+                    format!("{key}.kind"),
+                    "missing: \"preferred\" (where a careful person walks) or \"forbidden\" (where they do not)",
+                );
+                BehaviourKind::Preferred
+            });
+            BehaviourRegion {
+                name: b.name.clone().unwrap_or_else(|| key.clone()),
+                kind,
+                polygon: k.polygon(&format!("{key}.polygon"), &b.polygon),
+            }
+        })
+        .collect();
+
     let walls: Vec<Wall> = raw
         .wall
         .iter()
@@ -503,6 +533,7 @@ pub(crate) fn validate(raw: FileScenario) -> Result<Scenario, ScenarioError> {
         goal,
         route,
         regions,
+        behaviour,
         walls,
         obstacles,
         walkers,
