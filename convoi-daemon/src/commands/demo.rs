@@ -312,7 +312,10 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
         },
     ];
     let regions = scenario_regions(&scenario);
-    let mut series = series;
+    // The rules' outlines first, so that the runs are drawn over them.
+    let mut series_all = behaviour_outlines(&scenario);
+    series_all.extend(series);
+    let mut series = series_all;
     series.extend(walker_tracks(&scenario));
     let start = scenario.start();
     plot_trajectories(
@@ -474,6 +477,39 @@ pub fn scenario_regions(scenario: &Scenario) -> Vec<convoi_daemon::report::plot:
         });
     }
     out
+}
+
+/// The scenario's behaviour regions as closed dashed outlines: preferred
+/// ground in green, forbidden ground in red (one legend row each).
+pub fn behaviour_outlines(scenario: &Scenario) -> Vec<Series> {
+    use convoi_sim::BehaviourKind;
+    let mut labelled = [false, false];
+    scenario
+        .behaviour_regions()
+        .iter()
+        .map(|b| {
+            let (k, label, color) = match b.kind {
+                BehaviourKind::Preferred => (0, "preferred ground (the rules)", (120, 170, 40)),
+                BehaviourKind::Forbidden => (1, "forbidden ground (the rules)", (190, 40, 150)),
+            };
+            let mut points = b.polygon.points().to_vec();
+            if let Some(&first) = points.first() {
+                points.push(first);
+            }
+            let label = if labelled[k] {
+                String::new()
+            } else {
+                labelled[k] = true;
+                label.to_string()
+            };
+            Series {
+                label,
+                color,
+                points,
+                dashed: true,
+            }
+        })
+        .collect()
 }
 
 /// The walkers' tracks as dashed lines (where the moving people go).
