@@ -1,10 +1,51 @@
 //! Analytic laser scans of tiny worlds made of wall segments and round
-//! obstacles, for unit tests and benchmarks of the grid and planner. (The
+//! obstacles, for unit tests and benchmarks of the grid and planner, and a
+//! plain lattice of markers for tests of what answers a marker table. (The
 //! simulator crate has the full world; this is only enough geometry to make
-//! exact, hand-checkable scans.)
+//! exact, hand-checkable inputs.)
 
 use crate::frames::Pose2;
+use crate::marking::{Marker, MarkerTable};
 use crate::scan::LaserScan;
+
+/// A marker table of `rows` × `columns` markers ahead of the robot, numbered
+/// row by row from 1: row `r` at x = `row_spacing`·r, columns `column_spacing`
+/// apart and centred on y = 0 (column 1 leftmost). Pixels are not filled in;
+/// the image is 640 × 480, without MMVM.
+pub fn marker_lattice(
+    rows: usize,
+    columns: usize,
+    row_spacing: f64,
+    column_spacing: f64,
+) -> MarkerTable {
+    let centre = 0.5 * (columns as f64 + 1.0);
+    let mut markers = Vec::with_capacity(rows * columns);
+    for row in 1..=rows {
+        for column in 1..=columns {
+            markers.push(Marker {
+                number: markers.len() as u32 + 1,
+                row,
+                column,
+                cell: None,
+                point: (
+                    row_spacing * row as f64,
+                    column_spacing * (centre - column as f64),
+                ),
+                pixel: (0.0, 0.0),
+                label_center: (0.0, 0.0),
+                label_radius: 10.0,
+                label_px: 12.0,
+                beyond_grid: false,
+            });
+        }
+    }
+    MarkerTable {
+        image_size: (640, 480),
+        mmvm: false,
+        markers,
+        dropped: Vec::new(),
+    }
+}
 
 /// A piece of a synthetic world.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -254,7 +254,7 @@ impl Pending {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use convoi_core::marking::{Marker, MarkerTable};
+    use convoi_core::marking::MarkerTable;
     use convoi_core::policy::QueryReason;
     use convoi_sim::{ErrorProfile, Family, SimOptions, answer_text};
     use std::sync::Arc;
@@ -262,29 +262,7 @@ mod tests {
     /// 3 rows × 6 columns ahead of the robot; in corridor_right the outer
     /// columns lie beyond the walls.
     fn table() -> MarkerTable {
-        let mut markers = Vec::new();
-        for row in 1..=3 {
-            for column in 1..=6 {
-                markers.push(Marker {
-                    number: markers.len() as u32 + 1,
-                    row,
-                    column,
-                    cell: None,
-                    point: (2.5 * row as f64, 2.0 * (3.5 - column as f64)),
-                    pixel: (0.0, 0.0),
-                    label_center: (0.0, 0.0),
-                    label_radius: 10.0,
-                    label_px: 12.0,
-                    beyond_grid: false,
-                });
-            }
-        }
-        MarkerTable {
-            image_size: (640, 480),
-            mmvm: false,
-            markers,
-            dropped: Vec::new(),
-        }
+        convoi_core::synthetic::marker_lattice(3, 6, 2.5, 2.0)
     }
 
     fn request(id: u64, table: &Arc<MarkerTable>) -> QueryRequest {

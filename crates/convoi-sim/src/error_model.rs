@@ -541,7 +541,6 @@ mod tests {
     use super::*;
     use crate::world::{SimOptions, World};
     use convoi_core::config::{PlatformConfig, parse_platform};
-    use convoi_core::marking::Marker;
 
     fn turtlebot() -> PlatformConfig {
         parse_platform(include_str!("../../../config/turtlebot2.toml"))
@@ -558,30 +557,7 @@ mod tests {
     /// A table of 3 rows × 6 columns ahead of the robot, 2.5 m × 2 m apart:
     /// in a corridor, the outer columns lie beyond the walls.
     fn table() -> MarkerTable {
-        let mut markers = Vec::new();
-        for row in 1..=3 {
-            for column in 1..=6 {
-                let point = (2.5 * row as f64, 2.0 * (3.5 - column as f64));
-                markers.push(Marker {
-                    number: markers.len() as u32 + 1,
-                    row,
-                    column,
-                    cell: None,
-                    point,
-                    pixel: (0.0, 0.0),
-                    label_center: (0.0, 0.0),
-                    label_radius: 10.0,
-                    label_px: 12.0,
-                    beyond_grid: false,
-                });
-            }
-        }
-        MarkerTable {
-            image_size: (640, 480),
-            mmvm: false,
-            markers,
-            dropped: Vec::new(),
-        }
+        convoi_core::synthetic::marker_lattice(3, 6, 2.5, 2.0)
     }
 
     struct Fixture {
