@@ -68,12 +68,12 @@ from cyclonedds.domain import DomainParticipant  # noqa: E402
 from cyclonedds.idl._support import Endianness  # noqa: E402
 from cyclonedds.internal import InvalidSample  # noqa: E402
 from cyclonedds.pub import DataWriter  # noqa: E402
-from cyclonedds.qos import Policy, Qos  # noqa: E402
 from cyclonedds.sub import DataReader  # noqa: E402
 from cyclonedds.topic import Topic  # noqa: E402
 from cyclonedds.util import duration  # noqa: E402
 
 import ros_msgs as m  # noqa: E402
+from peer_common import finite, qos, yaw_quaternion  # noqa: E402
 
 ODOM_HZ = 50.0
 SCAN_HZ = 10.0
@@ -96,12 +96,6 @@ KINDS = (
 )
 
 
-def qos(reliability, durability="volatile", depth=10):
-    rel = Policy.Reliability.Reliable(duration(seconds=1)) if reliability == "reliable" else Policy.Reliability.BestEffort
-    dur = Policy.Durability.TransientLocal if durability == "transient_local" else Policy.Durability.Volatile
-    return Qos(rel, dur, Policy.History.KeepLast(depth))
-
-
 def cdr(msg):
     """The sample as DataWriter.write sends it: XCDR1 little endian, padded to 4."""
     ser = msg.serialize(endianness=Endianness.Little, use_version_2=False)
@@ -117,10 +111,6 @@ def patch_stamp(buf):
     """Header.stamp (int32 sec, uint32 nanosec) sits right after the 4-byte CDR header."""
     ns = time.time_ns()
     struct.pack_into("<iI", buf, 4, ns // 1_000_000_000, ns % 1_000_000_000)
-
-
-def yaw_quaternion(yaw):
-    return m.Quaternion(x=0.0, y=0.0, z=math.sin(yaw / 2.0), w=math.cos(yaw / 2.0))
 
 
 def corridor_ranges(x, y, yaw, half_width, n=BEAMS):
@@ -703,17 +693,6 @@ class Flood:
             "duration": self.duration_s,
             "exit_reason": self.exit_reason,
         }
-
-
-def finite(x):
-    """JSON has no NaN/inf: map them to None."""
-    if isinstance(x, float):
-        return x if math.isfinite(x) else None
-    if isinstance(x, dict):
-        return {k: finite(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [finite(v) for v in x]
-    return x
 
 
 def parse_pair(text, conv=float):

@@ -43,12 +43,12 @@ from cyclonedds.domain import DomainParticipant  # noqa: E402
 from cyclonedds.idl._support import Endianness  # noqa: E402
 from cyclonedds.internal import InvalidSample  # noqa: E402
 from cyclonedds.pub import DataWriter  # noqa: E402
-from cyclonedds.qos import Policy, Qos  # noqa: E402
 from cyclonedds.sub import DataReader  # noqa: E402
 from cyclonedds.topic import Topic  # noqa: E402
 from cyclonedds.util import duration  # noqa: E402
 
 import ros_msgs as m  # noqa: E402
+from peer_common import finite, qos, yaw_quaternion  # noqa: E402
 
 ODOM_HZ = 50.0
 IMAGE_HZ = 2.0
@@ -58,21 +58,11 @@ ZERO_EPS = 1e-6
 MAX_TWIST_LOG = 2000
 
 
-def qos(reliability, durability="volatile", depth=10):
-    rel = Policy.Reliability.Reliable(duration(seconds=1)) if reliability == "reliable" else Policy.Reliability.BestEffort
-    dur = Policy.Durability.TransientLocal if durability == "transient_local" else Policy.Durability.Volatile
-    return Qos(rel, dur, Policy.History.KeepLast(depth))
-
-
 def parse_xy(text, n=2, name="value"):
     parts = [float(p) for p in text.split(",")]
     if len(parts) != n:
         raise argparse.ArgumentTypeError(f"{name}: expected {n} comma-separated numbers, got {text!r}")
     return tuple(parts)
-
-
-def yaw_quaternion(yaw):
-    return m.Quaternion(x=0.0, y=0.0, z=math.sin(yaw / 2.0), w=math.cos(yaw / 2.0))
 
 
 def quaternion_yaw(q):
@@ -545,17 +535,6 @@ def image_size(data):
             return list(im.size)
     except Exception:
         return None
-
-
-def finite(x):
-    """JSON has no NaN/inf: map them to None."""
-    if isinstance(x, float):
-        return x if math.isfinite(x) else None
-    if isinstance(x, dict):
-        return {k: finite(v) for k, v in x.items()}
-    if isinstance(x, list):
-        return [finite(v) for v in x]
-    return x
 
 
 def main(argv=None):
