@@ -224,20 +224,7 @@ trap cleanup EXIT
 # marker 1; it stops by itself after the whole measurement's length.
 port_file="$dir/vlm-port"
 rm -f "$port_file"
-"$py" - "$port_file" "$(( ${#runs[@]} * (total + 90) ))" <<'PY' &
-import http.server, json, sys, threading
-class H(http.server.BaseHTTPRequestHandler):
-    def do_POST(self):
-        self.rfile.read(int(self.headers.get("content-length", 0)))
-        body = json.dumps({"choices": [{"index": 0, "message": {"role": "assistant", "content": "[1]"}, "finish_reason": "stop"}]}).encode()
-        self.send_response(200); self.send_header("content-type", "application/json")
-        self.send_header("content-length", str(len(body))); self.end_headers(); self.wfile.write(body)
-    def log_message(self, *a): pass
-s = http.server.ThreadingHTTPServer(("127.0.0.1", 0), H)
-open(sys.argv[1], "w").write(str(s.server_address[1]))
-threading.Timer(float(sys.argv[2]), s.shutdown).start()
-s.serve_forever()
-PY
+"$py" scripts/vlm-stand-in.py "$port_file" "$(( ${#runs[@]} * (total + 90) ))" &
 pids+=($!)
 for _ in $(seq 100); do [ -s "$port_file" ] && break; sleep 0.1; done
 [ -s "$port_file" ] || { echo "measure-floods: the VLM stand-in did not start" >&2; exit 1; }
