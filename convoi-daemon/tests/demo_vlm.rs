@@ -66,6 +66,12 @@ fn demo_asks_the_configured_provider_over_http() {
         "stdout:\n{out}"
     );
     assert!(!out.contains("stand-in for the VLM"), "stdout:\n{out}");
+    // The tables say they show the method with a real VLM.
+    let md = std::fs::read_to_string(dir.join("out/metrics.md")).expect("metrics.md");
+    assert!(
+        md.contains("— the method with a real VLM (the configured VLM: local test"),
+        "{md}"
+    );
     let got: Vec<(String, String)> = requests.try_iter().collect();
     assert!(!got.is_empty(), "the provider was never asked");
     for (head, body) in &got {

@@ -177,7 +177,7 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
     );
     println!("VLM: {}", oracle.describe());
     // What the tables show: pipeline fidelity or robustness (docs/eval.md).
-    let evidence = simulation::evidence(&oracle.describe());
+    let evidence = oracle.evidence();
     if let Some(why) = why {
         println!("note: using the stand-in because {why}");
     }

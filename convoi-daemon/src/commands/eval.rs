@@ -176,7 +176,7 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     // What the tables show: pipeline fidelity or robustness (docs/eval.md).
-    let evidence = simulation::evidence(&oracle.describe());
+    let evidence = oracle.evidence();
     let md = eval_markdown(
         &rows,
         &methods,

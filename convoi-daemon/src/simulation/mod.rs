@@ -23,7 +23,7 @@ pub use oracle::Oracle;
 pub use perception::SimPerception;
 pub use record::SimRecorder;
 pub use run::{QueryLog, RunOptions, RunResult, run, scale_camera};
-pub use summary::{RunMetrics, evidence, quantile, summarize, timed_trajectory};
+pub use summary::{RunMetrics, quantile, summarize, timed_trajectory};
 
 /// The faults of a run: the scenario's own `faults`, then `extra` (`--fault`).
 pub fn fault_plan(

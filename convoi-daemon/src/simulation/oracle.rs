@@ -61,6 +61,22 @@ impl Oracle {
             Oracle::Vlm(v) => format!("the configured VLM: {}", v.describe()),
         }
     }
+
+    /// What a table of runs answered by this oracle shows, for its heading:
+    /// with the ground-truth annotator, "pipeline fidelity (annotator)" (does
+    /// the robot realise what correct picks ask for); with a VLM error model
+    /// or another stand-in that answers wrongly, "robustness (…)" (what wrong
+    /// answers cost); with a real VLM, the method with that VLM.
+    pub fn evidence(&self) -> String {
+        match self {
+            Oracle::Annotator(_) => "pipeline fidelity (annotator)".into(),
+            Oracle::ErrorModel { model, .. } => {
+                format!("robustness (error model {})", model.profile())
+            }
+            Oracle::AlwaysFails { .. } => format!("robustness ({})", self.describe()),
+            Oracle::Vlm(_) => format!("the method with a real VLM ({})", self.describe()),
+        }
+    }
 }
 
 /// What the oracle is asked: one query of a run.
@@ -332,6 +348,27 @@ mod tests {
         // An answer of numbers off the image only is refused.
         let text = answer_text(&[n + 1, n + 7]);
         assert!(convoi_vlm::parse_answer(&text, n).is_err(), "{text}");
+    }
+
+    #[test]
+    fn tables_say_what_they_show() {
+        assert_eq!(
+            Oracle::Annotator(Annotator::new(5.0)).evidence(),
+            "pipeline fidelity (annotator)"
+        );
+        assert_eq!(
+            Oracle::ErrorModel {
+                annotator: Annotator::new(5.0),
+                model: ErrorModel::new(ErrorProfile::Gpt4v),
+            }
+            .evidence(),
+            "robustness (error model gpt4v)"
+        );
+        assert_eq!(
+            Oracle::AlwaysFails { latency: 1.0 }.evidence(),
+            "robustness (a VLM that always fails (test stand-in))"
+        );
+        // With a real VLM: tests/demo_vlm.rs (it needs a provider).
     }
 
     #[test]

@@ -77,26 +77,6 @@ pub struct RunMetrics {
     pub behaviour_failures: Vec<String>,
 }
 
-/// What a table made with `oracle` (the run's `Oracle::describe()` text)
-/// shows, for its heading: with the ground-truth annotator, "pipeline
-/// fidelity (annotator)" (does the robot realise what correct picks ask
-/// for); with a VLM error model or another stand-in that answers wrongly,
-/// "robustness (…)" (what wrong answers cost); with a real VLM, the method
-/// with that VLM.
-pub fn evidence(oracle: &str) -> String {
-    if oracle.starts_with("ground-truth annotator") {
-        "pipeline fidelity (annotator)".to_string()
-    } else if let Some(at) = oracle.find("error model") {
-        // "error model PROFILE (a stand-in …) over …": the model and its profile.
-        let model = oracle[at..].split(" (").next().unwrap_or(&oracle[at..]);
-        format!("robustness ({})", model.trim())
-    } else if oracle.contains("always fails") {
-        format!("robustness ({oracle})")
-    } else {
-        format!("the method with a real VLM ({oracle})")
-    }
-}
-
 /// The `q` quantile (0–1) of `values` (nearest rank).
 pub fn quantile(values: &[f64], q: f64) -> f64 {
     if values.is_empty() {
@@ -224,30 +204,4 @@ pub fn timed_trajectory(run: &RunResult) -> Vec<convoi_sim::TimedPoint> {
             position,
         })
         .collect()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn tables_say_what_they_show() {
-        assert_eq!(
-            evidence("ground-truth annotator (a stand-in for the VLM, 5.0 s simulated latency)"),
-            "pipeline fidelity (annotator)"
-        );
-        assert_eq!(
-            evidence(
-                "error model gpt4v (a stand-in for a VLM's mistakes, calibrated to the paper's Table I) over the ground-truth annotator"
-            ),
-            "robustness (error model gpt4v)"
-        );
-        assert_eq!(
-            evidence("a VLM that always fails (test stand-in)"),
-            "robustness (a VLM that always fails (test stand-in))"
-        );
-        assert!(
-            evidence("the configured VLM: openai gpt-4o").starts_with("the method with a real VLM")
-        );
-    }
 }
