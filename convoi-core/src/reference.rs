@@ -60,38 +60,133 @@ impl ReferencePath {
     /// the last point), extended `distance` beyond the last point's projection on it.
     /// `None` for an empty path.
     pub fn extrapolate(&self, distance: f64) -> Option<(f64, f64)> {
+        let (dir, anchor) = self.fitted_line()?;
+        Some((anchor.0 + distance * dir.0, anchor.1 + distance * dir.1))
+    }
+
+    /// [`Self::extrapolate`] on the way to a goal (odom frame). The line is
+    /// extended by `distance`, but never past the goal's foot on it, and on
+    /// the last stretch (the goal within 2 × `distance` of the last point) no
+    /// farther than where a 45° cut to the goal begins (its distance along
+    /// the line less its distance beside it): a path down a corridor does not
+    /// overshoot the goal and curl back. When the line has nothing left to
+    /// give there, the path bends toward the goal for up to `distance` (which
+    /// the caller's free, seen and paved checks still judge). Refused when
+    /// the new point would be no nearer the goal than the last one, and when
+    /// the goal lies beside the line farther away: the way on is a turn,
+    /// which the VLM is asked for.
+    pub fn extrapolate_toward(
+        &self,
+        distance: f64,
+        goal: Option<(f64, f64)>,
+    ) -> Result<Extension, ExtrapolationRefusal> {
+        let (dir, anchor) = self.fitted_line().ok_or(ExtrapolationRefusal::EmptyPath)?;
+        let Some(goal) = goal else {
+            return Ok(Extension {
+                point: (anchor.0 + distance * dir.0, anchor.1 + distance * dir.1),
+                toward_goal: false,
+            });
+        };
+        let last = self.points.last().copied().unwrap_or(anchor);
+        let (gx, gy) = (goal.0 - anchor.0, goal.1 - anchor.1);
+        let along = gx * dir.0 + gy * dir.1;
+        let beside = (gx * dir.1 - gy * dir.0).abs();
+        let to_goal = (goal.0 - last.0).hypot(goal.1 - last.1);
+        // Far from the goal, no farther than abreast of it; on the last
+        // stretch, no farther than where the 45° cut to it begins.
+        let near = to_goal <= 2.0 * distance;
+        let step = distance.min(if near { along - beside } else { along });
+        let extension = if step >= 0.25 * distance {
+            Extension {
+                point: (anchor.0 + step * dir.0, anchor.1 + step * dir.1),
+                toward_goal: false,
+            }
+        } else if along > 0.0 && to_goal <= 2.0 * distance && to_goal > 1e-9 {
+            let s = distance.min(to_goal) / to_goal;
+            Extension {
+                point: (
+                    last.0 + s * (goal.0 - last.0),
+                    last.1 + s * (goal.1 - last.1),
+                ),
+                toward_goal: true,
+            }
+        } else if along > 0.0 {
+            return Err(ExtrapolationRefusal::GoalBesideTheLine);
+        } else {
+            return Err(ExtrapolationRefusal::AwayFromGoal);
+        };
+        let (px, py) = extension.point;
+        if (px - goal.0).hypot(py - goal.1) >= to_goal {
+            return Err(ExtrapolationRefusal::AwayFromGoal);
+        }
+        Ok(extension)
+    }
+
+    /// The fitted line: its unit direction and the last point's projection on it.
+    fn fitted_line(&self) -> Option<((f64, f64), (f64, f64))> {
         let last = *self.points.last()?;
         let origin = (self.capture_pose.x, self.capture_pose.y);
         let (mx, my) = crate::metrics::mean_point(&self.points)?;
-        let (dir, anchor) = if self.points.len() >= 2 {
-            // Principal axis of the 2×2 scatter matrix.
-            let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
-            for &(x, y) in &self.points {
-                let (dx, dy) = (x - mx, y - my);
-                sxx += dx * dx;
-                sxy += dx * dy;
-                syy += dy * dy;
-            }
-            let angle = 0.5 * (2.0 * sxy).atan2(sxx - syy);
-            let mut d = (angle.cos(), angle.sin());
-            if sxx + syy < 1e-12 {
-                d = unit((last.0 - origin.0, last.1 - origin.1))?;
-            }
-            // Orient along the path's progress: from its first point (or the robot) to its last.
-            let first = if (last.0 - self.points[0].0).hypot(last.1 - self.points[0].1) > 1e-9 {
-                self.points[0]
-            } else {
-                origin
-            };
-            if d.0 * (last.0 - first.0) + d.1 * (last.1 - first.1) < 0.0 {
-                d = (-d.0, -d.1);
-            }
-            let t = (last.0 - mx) * d.0 + (last.1 - my) * d.1;
-            (d, (mx + t * d.0, my + t * d.1))
+        if self.points.len() < 2 {
+            return Some((unit((last.0 - origin.0, last.1 - origin.1))?, last));
+        }
+        // Principal axis of the 2×2 scatter matrix.
+        let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+        for &(x, y) in &self.points {
+            let (dx, dy) = (x - mx, y - my);
+            sxx += dx * dx;
+            sxy += dx * dy;
+            syy += dy * dy;
+        }
+        let angle = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+        let mut d = (angle.cos(), angle.sin());
+        if sxx + syy < 1e-12 {
+            d = unit((last.0 - origin.0, last.1 - origin.1))?;
+        }
+        // Orient along the path's progress: from its first point (or the robot) to its last.
+        let first = if (last.0 - self.points[0].0).hypot(last.1 - self.points[0].1) > 1e-9 {
+            self.points[0]
         } else {
-            (unit((last.0 - origin.0, last.1 - origin.1))?, last)
+            origin
         };
-        Some((anchor.0 + distance * dir.0, anchor.1 + distance * dir.1))
+        if d.0 * (last.0 - first.0) + d.1 * (last.1 - first.1) < 0.0 {
+            d = (-d.0, -d.1);
+        }
+        let t = (last.0 - mx) * d.0 + (last.1 - my) * d.1;
+        Some((d, (mx + t * d.0, my + t * d.1)))
+    }
+}
+
+/// A point [`ReferencePath::extrapolate_toward`] adds to the path.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Extension {
+    /// The new point, odom frame.
+    pub point: (f64, f64),
+    /// Whether it bends toward the goal (the last stretch) rather than
+    /// following the fitted line.
+    pub toward_goal: bool,
+}
+
+/// Why [`ReferencePath::extrapolate_toward`] gave no point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ExtrapolationRefusal {
+    /// The path has no points.
+    EmptyPath,
+    /// The line leads away from the goal (the crossing, the turn, the detour lie ahead).
+    AwayFromGoal,
+    /// The goal lies beside the line, farther than the last stretch: the
+    /// way on is a turn.
+    GoalBesideTheLine,
+}
+
+impl ExtrapolationRefusal {
+    /// The words the decision stream gives for it.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Self::EmptyPath => "empty path",
+            Self::AwayFromGoal => "leads away from the goal",
+            Self::GoalBesideTheLine => "the goal is beside the line: a turn lies ahead",
+        }
     }
 }
 
@@ -147,5 +242,82 @@ mod tests {
             ..path
         };
         assert!(back.extrapolate(1.0).unwrap().0 < 6.0);
+    }
+
+    #[test]
+    fn extrapolation_toward_a_goal_cuts_the_corner_instead_of_overshooting() {
+        let path = ReferencePath {
+            points: vec![(2.5, 1.0), (5.0, 1.0), (7.5, 1.0), (10.0, 1.0)],
+            capture_pose: Pose2::default(),
+            context: "terrain".into(),
+            extrapolated: 2,
+        };
+        let at = |e: Result<Extension, ExtrapolationRefusal>, x: f64, y: f64, bent: bool| {
+            let e = e.unwrap();
+            assert!(
+                (e.point.0 - x).abs() < 1e-9
+                    && (e.point.1 - y).abs() < 1e-9
+                    && e.toward_goal == bent,
+                "{e:?}, expected ({x}, {y}) bent {bent}"
+            );
+        };
+        // Far from the goal: the full d_row along the line, but not past its foot.
+        at(
+            path.extrapolate_toward(2.5, Some((30.0, 3.0))),
+            12.5,
+            1.0,
+            false,
+        );
+        at(
+            path.extrapolate_toward(2.5, Some((11.0, 8.0))),
+            11.0,
+            1.0,
+            false,
+        );
+        // The goal 4 m on and 2 m aside: straight on for 2 m, where the 45°
+        // cut to it begins.
+        at(
+            path.extrapolate_toward(2.5, Some((14.0, 3.0))),
+            12.0,
+            1.0,
+            false,
+        );
+        // From there the last stretch bends toward it, d_row at most.
+        let mut on = path.clone();
+        on.points.push((12.0, 1.0));
+        let s = 2.5 / 8.0f64.sqrt();
+        at(
+            on.extrapolate_toward(2.5, Some((14.0, 3.0))),
+            12.0 + 2.0 * s,
+            1.0 + 2.0 * s,
+            true,
+        );
+        // Within d_row: the goal itself.
+        at(
+            on.extrapolate_toward(2.5, Some((13.0, 2.0))),
+            13.0,
+            2.0,
+            true,
+        );
+        // Beside the line and far: a turn, for the VLM.
+        assert_eq!(
+            on.extrapolate_toward(2.5, Some((12.3, 9.0))),
+            Err(ExtrapolationRefusal::GoalBesideTheLine)
+        );
+        // Behind: away from it.
+        assert_eq!(
+            path.extrapolate_toward(2.5, Some((3.0, -2.0))),
+            Err(ExtrapolationRefusal::AwayFromGoal)
+        );
+        // No goal: the plain extrapolation.
+        at(path.extrapolate_toward(2.5, None), 12.5, 1.0, false);
+        let empty = ReferencePath {
+            points: vec![],
+            ..path
+        };
+        assert_eq!(
+            empty.extrapolate_toward(2.5, Some((1.0, 1.0))),
+            Err(ExtrapolationRefusal::EmptyPath)
+        );
     }
 }

@@ -222,12 +222,12 @@ fn scenario_files_are_checked_as_scenarios() {
     let bad = dir.join("bad_scenario.toml");
     let shipped =
         std::fs::read_to_string(repo().join("config/scenarios/corridor_right.toml")).unwrap();
-    assert!(shipped.contains("goal = { x = 12.0, y = 0.0 }"));
+    assert!(shipped.contains("goal = { x = 20.0, y = 0.0 }"));
     std::fs::write(
         &bad,
         shipped.replace(
-            "goal = { x = 12.0, y = 0.0 }",
-            "goal = { x = 12.0, y = 0.0, z = 1.0 }",
+            "goal = { x = 20.0, y = 0.0 }",
+            "goal = { x = 20.0, y = 0.0, z = 1.0 }",
         ),
     )
     .unwrap();

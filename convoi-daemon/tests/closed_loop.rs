@@ -2,9 +2,10 @@
 //! stand-in for the VLM that picks by the scenario's rules and never sees the
 //! reference route): in one scenario of each family CoNVOI behaves by the
 //! behaviour metrics (docs/eval.md) where plain DWA does not; extrapolation
-//! cuts the queries per metre by at least half; a VLM that always fails still
-//! gets the robot there on Q1; the reference path stays put in the world
-//! while the robot moves during a slow query.
+//! cuts the queries per metre by at least 70 % on a straight corridor and a
+//! straight sidewalk; a VLM that always fails still gets the robot there on
+//! Q1; the reference path stays put in the world while the robot moves
+//! during a slow query.
 
 use convoi_daemon::pipeline::reference_task::DecisionRecord;
 use convoi_daemon::simulation::{
@@ -183,11 +184,11 @@ fn extrapolation_cuts_queries_on_a_straight_corridor_and_a_sidewalk() {
             without.queries,
             100.0 * cut
         );
-        // Issue #15 asks for 70 %; the rule-following annotator's answers
-        // reach 5-7.5 m, and extrapolation is refused at the lamp post of
-        // terrain_straight and where it turns: 64 % and 51 % measured (open).
+        // Issue #15: at least 70 %. One answer and its extrapolations carry
+        // the robot down the 20 m corridor; the sidewalk takes a second query
+        // for the turn into the plaza (docs/eval_results.md).
         assert!(
-            cut >= 0.5,
+            cut >= 0.7,
             "{name}: extrapolation cut the queries per metre by {:.0} % ({:.3} vs {:.3})",
             100.0 * cut,
             with.queries_per_metre,

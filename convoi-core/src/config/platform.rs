@@ -272,6 +272,10 @@ pub struct ReferenceSection {
     pub t_query: f64,
     /// n_pat, pixels: side of the patch checked for pavement.
     pub patch_size: u32,
+    /// Extrapolated points allowed on one VLM answer before the VLM is asked
+    /// again although the context held (a fresh look at the scene every
+    /// `max_extrapolations × marking.row_spacing` metres); 0 never extrapolates.
+    pub max_extrapolations: u32,
 }
 
 impl Default for ReferenceSection {
@@ -280,6 +284,7 @@ impl Default for ReferenceSection {
             d_thresh: 4.0,
             t_query: 5.0,
             patch_size: 200,
+            max_extrapolations: 8,
         }
     }
 }

@@ -104,11 +104,24 @@ impl BeamFreeSpace {
     /// within `own_radius` of the robot (its own footprint) is not checked.
     /// A map built from points has no beams and always passes.
     pub fn segment_known_free(&self, x: f64, y: f64, step: f64, own_radius: f64) -> bool {
+        self.segment_known_free_between((0.0, 0.0), (x, y), step, own_radius)
+    }
+
+    /// [`Self::segment_known_free`] for the segment between two robot-frame
+    /// points; the part within `own_radius` of the robot origin is not checked.
+    pub fn segment_known_free_between(
+        &self,
+        from: (f64, f64),
+        to: (f64, f64),
+        step: f64,
+        own_radius: f64,
+    ) -> bool {
         if !self.from_scan {
             return true;
         }
-        let length = x.hypot(y);
-        if !length.is_finite() {
+        let (dx, dy) = (to.0 - from.0, to.1 - from.1);
+        let length = dx.hypot(dy);
+        if !length.is_finite() || !from.0.is_finite() || !from.1.is_finite() {
             return false;
         }
         let samples = (length / step.max(1e-3)).ceil().min(1e5) as usize;
@@ -118,7 +131,8 @@ impl BeamFreeSpace {
             } else {
                 i as f64 / samples as f64
             };
-            t * length <= own_radius || self.is_known_free(t * x, t * y)
+            let (x, y) = (from.0 + t * dx, from.1 + t * dy);
+            x.hypot(y) <= own_radius || self.is_known_free(x, y)
         })
     }
 }

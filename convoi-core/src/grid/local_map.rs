@@ -90,6 +90,33 @@ impl LocalMap {
         }
     }
 
+    /// The least [`Self::clearance`] of points every grid cell along the
+    /// segment between two robot-frame points, both ends included; points
+    /// within the inflation radius of the robot itself are skipped (what it
+    /// already touches is the planner's business). `f64::INFINITY` when no
+    /// point of it is near an obstacle, or when all of it lies outside the grid.
+    pub fn segment_clearance(&self, from: (f64, f64), to: (f64, f64)) -> f64 {
+        let (dx, dy) = (to.0 - from.0, to.1 - from.1);
+        let length = dx.hypot(dy);
+        if !(length.is_finite() && from.0.is_finite() && from.1.is_finite()) {
+            return f64::NEG_INFINITY;
+        }
+        let own = self.inflation_radius;
+        let samples = (length / self.geometry.resolution()).ceil().min(1e5) as usize;
+        (0..=samples)
+            .map(|i| {
+                let t = if samples == 0 {
+                    1.0
+                } else {
+                    i as f64 / samples as f64
+                };
+                (from.0 + t * dx, from.1 + t * dy)
+            })
+            .filter(|&(x, y)| x.hypot(y) > own)
+            .map(|(x, y)| self.clearance(x, y))
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// Whether robot-frame point (x, y) lies outside every inflated obstacle.
     #[inline]
     pub fn is_free(&self, x: f64, y: f64) -> bool {
@@ -112,5 +139,42 @@ impl LocalMap {
         self.occupied.fill(0);
         self.inflated.fill(0);
         self.distance.fill(f32::INFINITY);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::frames::Pose2;
+    use crate::grid::{GridBuilder, GridOptions};
+
+    #[test]
+    fn the_clearance_of_a_segment_is_that_of_its_nearest_point() {
+        let mut b = GridBuilder::new(GridOptions {
+            n: 200,
+            resolution: 0.05,
+            inflation_radius: 0.2,
+            lidar_extrinsic: Pose2::default(),
+            too_close_is_obstacle: false,
+        });
+        let mut m = b.new_map();
+        // A post at (2.0, 1.0); the robot's own surroundings are skipped.
+        b.build_from_points(&[(2.0, 1.0), (0.0, 0.15)], &mut m);
+        let far = m.segment_clearance((1.0, 0.0), (3.0, 0.0));
+        assert!((far - 0.8).abs() < 0.05, "1 m from the post: {far}");
+        // From the robot: the obstacle 0.15 m from it counts only beyond its radius.
+        let own = m.segment_clearance((0.0, 0.0), (1.0, 0.0));
+        assert!(own > 0.0 && own < 0.15, "{own}");
+        let near = m.segment_clearance((1.0, 0.7), (3.0, 0.7));
+        assert!((near - 0.1).abs() < 0.05, "0.3 m from it: {near}");
+        assert!(
+            m.segment_clearance((1.0, 1.0), (3.0, 1.0)) < 0.0,
+            "through it"
+        );
+        // Outside the grid (it spans +-5 m): nothing known to be near.
+        assert_eq!(m.segment_clearance((6.0, 6.0), (8.0, 6.0)), f64::INFINITY);
+        assert_eq!(
+            m.segment_clearance((f64::NAN, 0.0), (1.0, 0.0)),
+            f64::NEG_INFINITY
+        );
     }
 }

@@ -165,6 +165,8 @@ pub enum DecisionRecord {
         t: f64,
         /// The new point, odom frame.
         point: (f64, f64),
+        /// `line`: along the fitted line; `goal`: the last stretch, bent toward the goal.
+        toward: &'static str,
     },
     /// Extrapolation was refused.
     ExtrapolationRefused {
@@ -245,6 +247,7 @@ mod tests {
             DecisionRecord::Extrapolated {
                 t: 7.1234564999,
                 point: (1.0, 2.0),
+                toward: "line",
             },
         ];
         let lines: Vec<String> = records

@@ -77,8 +77,6 @@ pub struct TaskOptions {
     pub predictive: bool,
     /// Seconds before a failed query is retried.
     pub retry_after: f64,
-    /// Extrapolated points allowed on one VLM answer before asking again.
-    pub max_extrapolations: usize,
     /// Seconds without `stuck_distance` of progress after which the path is
     /// dropped and a new one asked for (0 disables).
     pub stuck_after: f64,
@@ -101,7 +99,6 @@ impl Default for TaskOptions {
             extrapolate: true,
             predictive: false,
             retry_after: 1.0,
-            max_extrapolations: 3,
             stuck_after: 6.0,
             stuck_distance: 0.25,
             image_max_age: 1.0,
@@ -302,30 +299,48 @@ impl ReferenceTask {
         perception: &mut dyn Perception,
     ) -> Result<(), &'static str> {
         let path = self.path.as_ref().ok_or("no path")?;
-        if path.extrapolated >= self.options.max_extrapolations {
+        if path.extrapolated >= self.platform.reference.max_extrapolations as usize {
             return Err("extrapolated often enough: ask again");
         }
-        let point = path
-            .extrapolate(self.platform.marking.row_spacing)
-            .ok_or("empty path")?;
         // A line that leads away from the goal is not the way there (the crossing,
-        // the turn, the detour lie ahead): ask the VLM instead.
-        if let (Some(g), Some(&last)) = (goal, path.points.last())
-            && (point.0 - g.0).hypot(point.1 - g.1) >= (last.0 - g.0).hypot(last.1 - g.1)
-        {
-            return Err("leads away from the goal");
-        }
+        // the turn, the detour lie ahead), nor is one past the goal: ask the VLM instead.
+        let extension = path
+            .extrapolate_toward(self.platform.marking.row_spacing, goal)
+            .map_err(|e| e.describe())?;
+        let point = extension.point;
         self.builder
             .build(scan, &mut self.map)
             .map_err(|_| "unusable scan")?;
         let p = pose.inverse_transform_point(Point2::new(point.0, point.1));
-        // Unknown space (beyond a return, an invalid beam) is not free either.
-        if !self.map.is_free(p.x, p.y)
-            || !convoi_core::marking::is_clear(convoi_core::marking::line_of_sight(
-                &self.map, p.x, p.y,
-            ))
-        {
-            return Err("blocked on O_t or not seen by the scan");
+        // The stretch the robot will drive, from the path's last point to the
+        // new one, must keep clear of the inflated obstacles of O_t and lie
+        // where the scan saw free space (unknown space, beyond a return or
+        // along an invalid beam, is not free). Half a cell of clearance is
+        // forgiven: the grid cannot place an obstacle's edge closer than
+        // that, and a path 0.75 m beside a lamp post (Spot's inflation is
+        // 0.71 m) fell on either side of the line by the pose noise alone.
+        // Checking the straight line from the robot instead refused points
+        // down a clear sidewalk whenever that line grazed a post the path passes.
+        let from = path
+            .points
+            .last()
+            .map(|&(x, y)| pose.inverse_transform_point(Point2::new(x, y)))
+            .unwrap_or(Point2::origin());
+        let tolerance = -0.5 * self.map.geometry().resolution();
+        if self.map.clearance(p.x, p.y) <= tolerance {
+            return Err("on an obstacle of O_t");
+        }
+        if self.map.segment_clearance((from.x, from.y), (p.x, p.y)) <= tolerance {
+            return Err("an obstacle of O_t is in the way");
+        }
+        let step = self.map.geometry().resolution();
+        if !self.map.beams().segment_known_free_between(
+            (from.x, from.y),
+            (p.x, p.y),
+            step,
+            self.map.inflation_radius(),
+        ) {
+            return Err("not seen by the scan");
         }
         // The image may not be the size the platform file gives (a camera
         // at another resolution, the simulator's reduced render): the
@@ -350,8 +365,15 @@ impl ReferenceTask {
             path.points.push(point);
             path.extrapolated += 1;
         }
-        self.records
-            .push(DecisionRecord::Extrapolated { t: now, point });
+        self.records.push(DecisionRecord::Extrapolated {
+            t: now,
+            point,
+            toward: if extension.toward_goal {
+                "goal"
+            } else {
+                "line"
+            },
+        });
         Ok(())
     }
 
