@@ -1,12 +1,29 @@
 //! Analytic laser scans of tiny worlds made of wall segments and round
 //! obstacles, for unit tests and benchmarks of the grid and planner, and a
-//! plain lattice of markers for tests of what answers a marker table. (The
+//! plain lattice of markers for tests of what answers a marker table, and a
+//! map built from obstacle points. (The
 //! simulator crate has the full world; this is only enough geometry to make
 //! exact, hand-checkable inputs.)
 
 use crate::frames::Pose2;
+use crate::grid::{GridBuilder, GridOptions, LocalMap};
 use crate::marking::{Marker, MarkerTable};
 use crate::scan::LaserScan;
+
+/// A 10 m × 10 m map (200 cells of 5 cm, the robot in the middle) of
+/// obstacle points in the robot frame, inflated by 0.2 m.
+pub fn point_map(points: &[(f64, f64)]) -> LocalMap {
+    let mut b = GridBuilder::new(GridOptions {
+        n: 200,
+        resolution: 0.05,
+        inflation_radius: 0.2,
+        lidar_extrinsic: Pose2::default(),
+        too_close_is_obstacle: false,
+    });
+    let mut m = b.new_map();
+    b.build_from_points(points, &mut m);
+    m
+}
 
 /// A marker table of `rows` × `columns` markers ahead of the robot, numbered
 /// row by row from 1: row `r` at x = `row_spacing`·r, columns `column_spacing`

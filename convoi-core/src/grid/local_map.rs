@@ -144,21 +144,12 @@ impl LocalMap {
 
 #[cfg(test)]
 mod tests {
-    use crate::frames::Pose2;
-    use crate::grid::{GridBuilder, GridOptions};
+    use crate::synthetic::point_map;
 
     #[test]
     fn the_clearance_of_a_segment_is_that_of_its_nearest_point() {
-        let mut b = GridBuilder::new(GridOptions {
-            n: 200,
-            resolution: 0.05,
-            inflation_radius: 0.2,
-            lidar_extrinsic: Pose2::default(),
-            too_close_is_obstacle: false,
-        });
-        let mut m = b.new_map();
         // A post at (2.0, 1.0); the robot's own surroundings are skipped.
-        b.build_from_points(&[(2.0, 1.0), (0.0, 0.15)], &mut m);
+        let m = point_map(&[(2.0, 1.0), (0.0, 0.15)]);
         let far = m.segment_clearance((1.0, 0.0), (3.0, 0.0));
         assert!((far - 0.8).abs() < 0.05, "1 m from the post: {far}");
         // From the robot: the obstacle 0.15 m from it counts only beyond its radius.

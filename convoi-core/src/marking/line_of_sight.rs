@@ -135,20 +135,9 @@ pub fn grid_sight(map: &LocalMap, x: f64, y: f64) -> Sight {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::frames::Pose2;
-    use crate::grid::{GridBuilder, GridOptions};
 
     fn map(points: &[(f64, f64)]) -> LocalMap {
-        let mut b = GridBuilder::new(GridOptions {
-            n: 200,
-            resolution: 0.05,
-            inflation_radius: 0.2,
-            lidar_extrinsic: Pose2::default(),
-            too_close_is_obstacle: false,
-        });
-        let mut m = b.new_map();
-        b.build_from_points(points, &mut m);
-        m
+        crate::synthetic::point_map(points)
     }
 
     #[test]
