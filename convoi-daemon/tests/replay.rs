@@ -174,7 +174,7 @@ fn live_replay_asks_the_configured_provider_on_the_recorded_images() {
     let (url, requests) = common::http::serve_for(
         200,
         common::http::openai_body("[1, 2]"),
-        50,
+        200,
         std::time::Duration::from_secs(120),
     );
     let config = common::shipped_turtlebot(&dir, |text| {

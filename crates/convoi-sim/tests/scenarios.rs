@@ -40,11 +40,15 @@ fn every_shipped_scenario_loads() {
         let st = s.start();
         let g = s.goal();
         let d = (g.0 - st.x).hypot(g.1 - st.y);
-        assert!((8.0..=15.0).contains(&d), "{name}: goal {d:.1} m away");
-        // Drivable at 0.3 m/s in 20–60 s.
+        // The two straight runs that measure extrapolation are longer
+        // (docs/scenarios.md): 20 m before any turn.
+        let straight = ["corridor_right", "terrain_straight"].contains(&name.as_ref());
+        let (far, long) = if straight { (23.0, 90.0) } else { (15.0, 60.0) };
+        assert!((8.0..=far).contains(&d), "{name}: goal {d:.1} m away");
+        // Drivable at 0.3 m/s in 20–60 s (the straight runs: up to 90 s).
         let t = s.reference_length() / 0.3;
         assert!(
-            (20.0..=60.0).contains(&t),
+            (20.0..=long).contains(&t),
             "{name}: {t:.0} s along the route"
         );
         assert_eq!(s.context_at(st.x, st.y), Some(s.family().name()));
