@@ -204,6 +204,20 @@ fn extrapolation_cuts_queries_on_a_straight_corridor_and_a_sidewalk() {
 }
 
 #[test]
+fn convoi_does_not_loop_at_the_goal() {
+    // Issue #15: CoNVOI overshot and curled back in people_group and
+    // circled near the goal in terrain_sidewalk (turns 1.16 and 2.26 over 5
+    // seeds; 1.16 and 1.64 with seed 1, which this test drives).
+    // The extrapolated line now stops abreast of the goal and bends toward it.
+    for name in ["people_group", "terrain_sidewalk"] {
+        let (_, m) = drive(name, Method::Convoi, annotator());
+        eprintln!("{name}: {:.2} turns", m.turns);
+        assert!(m.reached_goal, "{name}");
+        assert!(m.turns <= 1.0, "{name}: {:.2} turns", m.turns);
+    }
+}
+
+#[test]
 fn a_vlm_that_always_fails_still_gets_the_robot_there_on_q1() {
     let (run, _) = drive(
         "corridor_right",
