@@ -8,7 +8,13 @@ pub enum Decision {
     /// Send a query (the reason says why).
     Query(QueryReason),
     /// Same context and the path is running out: extrapolate it; query if that fails.
-    Extrapolate,
+    Extrapolate {
+        /// The path runs out only by the predictive lead (its last point is
+        /// still beyond d_thresh): a refusal that getting closer can lift
+        /// (the point not yet in view or seen by the scan) is no reason to
+        /// query yet.
+        early: bool,
+    },
     /// Keep following the current path.
     Keep,
     /// A query is in flight or a retry is not due yet.
@@ -41,7 +47,11 @@ pub struct PolicyInput {
     pub last_point_distance: f64,
     /// d_thresh, metres.
     pub d_thresh: f64,
-    /// Extra distance for predictive querying: v · expected answer time (0 = the paper's rule).
+    /// Predictive querying: the distance the robot covers while an answer
+    /// is awaited, v · (expected answer time); 0 is the paper's rule. The
+    /// path runs out within the larger of d_thresh and this lead: d_thresh
+    /// (≈ v_max · t_query) already allows for the configured latency, the
+    /// lead only for a VLM slower than that.
     pub lead: f64,
     /// Whether a query is in flight.
     pub query_in_flight: bool,
@@ -49,7 +59,8 @@ pub struct PolicyInput {
     pub retry_due: bool,
 }
 
-/// The paper's querying rule, with the predictive lead added to d_thresh.
+/// The paper's querying rule, with d_thresh raised to the predictive lead
+/// when the lead is the larger.
 pub fn decide(i: &PolicyInput) -> Decision {
     if i.query_in_flight || !i.retry_due {
         return Decision::Wait;
@@ -57,11 +68,17 @@ pub fn decide(i: &PolicyInput) -> Decision {
     if !i.has_path {
         return Decision::Query(QueryReason::NoPath);
     }
-    let running_out = i.last_point_distance < i.d_thresh + i.lead.max(0.0);
+    // Added to d_thresh (not its floor), the lead counted the latency
+    // twice: a two-row answer (5 m) ran out as it arrived, and predictive
+    // querying asked 1.6 times the queries per metre for hardly an earlier
+    // arrival (convoi eval --predictive, seed 1).
+    let running_out = i.last_point_distance < i.d_thresh.max(i.lead);
     match (running_out, i.same_context) {
         (false, _) => Decision::Keep,
         (true, false) => Decision::Query(QueryReason::ContextChanged),
-        (true, true) => Decision::Extrapolate,
+        (true, true) => Decision::Extrapolate {
+            early: i.last_point_distance >= i.d_thresh,
+        },
     }
 }
 
@@ -103,7 +120,7 @@ mod tests {
                 last_point_distance: 3.0,
                 ..input()
             }),
-            Decision::Extrapolate
+            Decision::Extrapolate { early: false }
         );
         assert_eq!(
             decide(&PolicyInput {
@@ -129,13 +146,42 @@ mod tests {
             }),
             Decision::Wait
         );
-        // Predictive: a lead of v · t_query makes the same path "run out" earlier.
+        // Predictive: a lead under d_thresh changes nothing (d_thresh
+        // already allows for the configured latency)...
         assert_eq!(
             decide(&PolicyInput {
                 lead: 2.5,
                 ..input()
             }),
-            Decision::Extrapolate
+            Decision::Keep
+        );
+        // ...a longer one (a slower VLM) makes the path run out earlier,
+        // and says that it is early...
+        assert_eq!(
+            decide(&PolicyInput {
+                lead: 7.0,
+                ..input()
+            }),
+            Decision::Extrapolate { early: true }
+        );
+        // ...until the last point is within d_thresh itself.
+        assert_eq!(
+            decide(&PolicyInput {
+                lead: 7.0,
+                last_point_distance: 3.9,
+                ..input()
+            }),
+            Decision::Extrapolate { early: false }
+        );
+        // A context change in the lead is a query at once: its answer is
+        // what the robot needs next.
+        assert_eq!(
+            decide(&PolicyInput {
+                lead: 7.0,
+                same_context: false,
+                ..input()
+            }),
+            Decision::Query(QueryReason::ContextChanged)
         );
     }
 }

@@ -276,6 +276,11 @@ pub struct ReferenceSection {
     /// again although the context held (a fresh look at the scene every
     /// `max_extrapolations × marking.row_spacing` metres); 0 never extrapolates.
     pub max_extrapolations: u32,
+    /// Predictive querying (beyond the paper): the path also runs out
+    /// within v · t̂ (the speed times the measured answer time) when that
+    /// exceeds d_thresh, so a VLM slower than d_thresh allows for still
+    /// answers before the path ends. false: the paper's fixed d_thresh.
+    pub predictive: bool,
 }
 
 impl Default for ReferenceSection {
@@ -285,6 +290,7 @@ impl Default for ReferenceSection {
             t_query: 5.0,
             patch_size: 200,
             max_extrapolations: 8,
+            predictive: true,
         }
     }
 }

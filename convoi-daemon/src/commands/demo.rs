@@ -35,9 +35,10 @@ pub struct DemoArgs {
     /// Simulated VLM latency in seconds, 0 to 120 (default: reference.t_query).
     #[arg(long, value_parser = super::values::latency_s, allow_negative_numbers = true)]
     pub latency: Option<f64>,
-    /// Start queries early so that answers arrive before the path runs out.
+    /// The paper's fixed d_thresh only: no predictive querying, whatever
+    /// the platform's `reference.predictive` says.
     #[arg(long)]
-    pub predictive: bool,
+    pub no_predictive: bool,
     /// Use the ground-truth annotator (a stand-in) even when [vlm] providers are configured.
     #[arg(long)]
     pub annotator: bool,
@@ -117,7 +118,7 @@ pub fn clip_perception(
 /// Runs the demo.
 pub fn run(args: &DemoArgs) -> Result<ExitCode> {
     let scenario = find_scenario(args.scenario.as_deref().unwrap_or(DEFAULT_SCENARIO))?;
-    let (platform_name, platform, catalogue) = match &args.config {
+    let (platform_name, mut platform, catalogue) = match &args.config {
         Some(path) => {
             let loaded = config_file::load(path)?;
             (
@@ -135,6 +136,9 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
             )
         }
     };
+    if args.no_predictive {
+        platform.reference.predictive = false;
+    }
     let stand_in = || {
         let annotator = Annotator::new(args.latency.unwrap_or(platform.reference.t_query));
         match args.vlm_model {
@@ -205,7 +209,6 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
     }
     let options = RunOptions {
         seed: args.seed,
-        predictive: args.predictive,
         timeout: args.timeout,
         clip: clip.0,
         faults,

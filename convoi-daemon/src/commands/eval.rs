@@ -29,9 +29,10 @@ pub struct EvalArgs {
     /// Where to write eval.md, eval.json, eval.csv.
     #[arg(long, default_value = "convoi-eval")]
     pub out: PathBuf,
-    /// Start queries early so that answers arrive before the path runs out.
+    /// The paper's fixed d_thresh only: no predictive querying, whatever
+    /// the platform's `reference.predictive` says.
     #[arg(long)]
-    pub predictive: bool,
+    pub no_predictive: bool,
     /// Ask the [vlm] providers of this platform file instead of the ground-truth
     /// annotator (runs in real time while a query is in flight).
     #[arg(long)]
@@ -105,8 +106,8 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode> {
         scenarios.len(),
         methods.len(),
         args.seeds,
-        if args.predictive {
-            ", predictive queries"
+        if args.no_predictive {
+            ", no predictive queries"
         } else {
             ""
         },
@@ -121,7 +122,11 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode> {
     );
     let mut rows: Vec<RunMetrics> = Vec::new();
     for scenario in &scenarios {
-        let (_, platform) = simulation::platform_for(scenario.family()).map_err(|e| anyhow!(e))?;
+        let (_, mut platform) =
+            simulation::platform_for(scenario.family()).map_err(|e| anyhow!(e))?;
+        if args.no_predictive {
+            platform.reference.predictive = false;
+        }
         for &method in &methods {
             for seed in 1..=args.seeds {
                 bar.set_message(format!("{} / {method} / seed {seed}", scenario.name()));
@@ -136,7 +141,6 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode> {
                 };
                 let options = RunOptions {
                     seed,
-                    predictive: args.predictive,
                     record: recorder
                         .as_ref()
                         .and_then(|r| r.handle())

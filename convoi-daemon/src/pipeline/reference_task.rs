@@ -73,8 +73,6 @@ pub struct TaskOptions {
     pub mmvm: bool,
     /// Extrapolate while the context holds (false: query every time the path runs out).
     pub extrapolate: bool,
-    /// Start queries early by v · (expected answer time) so answers arrive in time.
-    pub predictive: bool,
     /// Seconds before a failed query is retried.
     pub retry_after: f64,
     /// Seconds without `stuck_distance` of progress after which the path is
@@ -97,13 +95,41 @@ impl Default for TaskOptions {
         Self {
             mmvm: true,
             extrapolate: true,
-            predictive: false,
             retry_after: 1.0,
             stuck_after: 6.0,
             stuck_distance: 0.25,
             image_max_age: 1.0,
             no_cbp: false,
             query_deadline: 60.0,
+        }
+    }
+}
+
+/// Why a path was not extrapolated, and whether coming closer can change it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Refusal {
+    /// The reason, as the decision stream says it.
+    why: &'static str,
+    /// The new point is not yet in view or not yet seen by the scan: from
+    /// nearer, the same point may pass.
+    lifts_closer: bool,
+}
+
+impl Refusal {
+    /// A refusal that holds wherever the robot is (the line leads away, an
+    /// obstacle, unpaved ground, enough points already).
+    fn firm(why: &'static str) -> Self {
+        Self {
+            why,
+            lifts_closer: false,
+        }
+    }
+
+    /// A refusal that may lift as the robot comes closer.
+    fn until_closer(why: &'static str) -> Self {
+        Self {
+            why,
+            lifts_closer: true,
         }
     }
 }
@@ -253,7 +279,7 @@ impl ReferenceTask {
             }
             _ => false,
         };
-        let lead = if self.options.predictive {
+        let lead = if self.platform.reference.predictive {
             odom.value.v.max(0.0) * self.expected_latency
         } else {
             0.0
@@ -269,18 +295,27 @@ impl ReferenceTask {
         });
         let reason = match decision {
             Decision::Wait | Decision::Keep => return None,
-            Decision::Extrapolate if path_reaches_goal => return None,
+            Decision::Extrapolate { .. } if path_reaches_goal => return None,
             Decision::Query(reason) => reason,
-            Decision::Extrapolate if !self.options.extrapolate => QueryReason::ExtrapolationFailed,
-            Decision::Extrapolate => {
+            Decision::Extrapolate { .. } if !self.options.extrapolate => {
+                QueryReason::ExtrapolationFailed
+            }
+            Decision::Extrapolate { early } => {
                 match self.try_extrapolate(now, pose, goal, &scan.value, &image.value, perception) {
                     Ok(()) => {
                         slots.put_reference(self.path.clone());
                         return None;
                     }
-                    Err(why) => {
-                        self.records
-                            .push(DecisionRecord::ExtrapolationRefused { t: now, why });
+                    // Early (by the predictive lead only), a point not yet
+                    // in view or seen may be by the time the path runs out:
+                    // querying now replaced paths that would have been
+                    // extrapolated (1.6 times the queries per metre).
+                    Err(refusal) if early && refusal.lifts_closer => return None,
+                    Err(refusal) => {
+                        self.records.push(DecisionRecord::ExtrapolationRefused {
+                            t: now,
+                            why: refusal.why,
+                        });
                         QueryReason::ExtrapolationFailed
                     }
                 }
@@ -297,20 +332,20 @@ impl ReferenceTask {
         scan: &convoi_core::scan::LaserScan,
         image: &RgbImage,
         perception: &mut dyn Perception,
-    ) -> Result<(), &'static str> {
-        let path = self.path.as_ref().ok_or("no path")?;
+    ) -> Result<(), Refusal> {
+        let path = self.path.as_ref().ok_or(Refusal::firm("no path"))?;
         if path.extrapolated >= self.platform.reference.max_extrapolations as usize {
-            return Err("extrapolated often enough: ask again");
+            return Err(Refusal::firm("extrapolated often enough: ask again"));
         }
         // A line that leads away from the goal is not the way there (the crossing,
         // the turn, the detour lie ahead), nor is one past the goal: ask the VLM instead.
         let extension = path
             .extrapolate_toward(self.platform.marking.row_spacing, goal)
-            .map_err(|e| e.describe())?;
+            .map_err(|e| Refusal::firm(e.describe()))?;
         let point = extension.point;
         self.builder
             .build(scan, &mut self.map)
-            .map_err(|_| "unusable scan")?;
+            .map_err(|_| Refusal::firm("unusable scan"))?;
         let p = pose.inverse_transform_point(Point2::new(point.0, point.1));
         // The stretch the robot will drive, from the path's last point to the
         // new one, must keep clear of the inflated obstacles of O_t and lie
@@ -328,10 +363,10 @@ impl ReferenceTask {
             .unwrap_or(Point2::origin());
         let tolerance = -0.5 * self.map.geometry().resolution();
         if self.map.clearance(p.x, p.y) <= tolerance {
-            return Err("on an obstacle of O_t");
+            return Err(Refusal::firm("on an obstacle of O_t"));
         }
         if self.map.segment_clearance((from.x, from.y), (p.x, p.y)) <= tolerance {
-            return Err("an obstacle of O_t is in the way");
+            return Err(Refusal::firm("an obstacle of O_t is in the way"));
         }
         let step = self.map.geometry().resolution();
         if !self.map.beams().segment_known_free_between(
@@ -340,7 +375,7 @@ impl ReferenceTask {
             step,
             self.map.inflation_radius(),
         ) {
-            return Err("not seen by the scan");
+            return Err(Refusal::until_closer("not seen by the scan"));
         }
         // The image may not be the size the platform file gives (a camera
         // at another resolution, the simulator's reduced render): the
@@ -349,17 +384,17 @@ impl ReferenceTask {
         let pixel = self
             .homography
             .for_image_size((cam.width, cam.height), image.dimensions())
-            .map_err(|_| "the camera image has no usable size")?
+            .map_err(|_| Refusal::firm("the camera image has no usable size"))?
             .to_pixel(p.x, p.y)
-            .ok_or("behind the camera")?;
+            .ok_or(Refusal::until_closer("behind the camera"))?;
         let (w, h) = image.dimensions();
         if !(pixel.0 >= 0.0 && pixel.1 >= 0.0 && pixel.0 < w as f64 && pixel.1 < h as f64) {
-            return Err("off the image");
+            return Err(Refusal::until_closer("off the image"));
         }
         match perception.is_paved(image, pixel, self.platform.reference.patch_size) {
             Some(true) => {}
-            Some(false) => return Err("unpaved"),
-            None => return Err("paved check unavailable"),
+            Some(false) => return Err(Refusal::firm("unpaved")),
+            None => return Err(Refusal::firm("paved check unavailable")),
         }
         if let Some(path) = self.path.as_mut() {
             path.points.push(point);
@@ -654,5 +689,49 @@ mod tests {
             image.width(),
             image.height()
         );
+    }
+
+    /// Says "paved" or "unpaved" everywhere.
+    struct PavedIs(bool);
+
+    impl Perception for PavedIs {
+        fn context(&mut self, _image: &RgbImage) -> Option<ContextEstimate> {
+            None
+        }
+        fn is_paved(&mut self, _image: &RgbImage, _pixel: (f64, f64), _size: u32) -> Option<bool> {
+            Some(self.0)
+        }
+    }
+
+    #[test]
+    fn refusals_that_coming_closer_can_lift_are_told_from_firm_ones() {
+        let platform =
+            convoi_core::config::parse_platform(include_str!("../../../config/turtlebot2.toml"))
+                .expect("the shipped TurtleBot 2 file parses");
+        let cam = platform.camera.clone();
+        let pose = Pose2::default();
+        let lidar = LidarModel::full_circle(720);
+        let scan = scan(&corridor(2.0), pose, &lidar);
+        let image = RgbImage::new(cam.width, cam.height);
+        let refusal = |points: &[(f64, f64)], paved: bool| {
+            let mut task =
+                ReferenceTask::new(&platform, &Catalogue::default(), TaskOptions::default())
+                    .expect("the shipped camera has a homography");
+            task.path = Some(ReferencePath::from_robot_frame(points, pose, "corridor"));
+            task.try_extrapolate(0.0, pose, None, &scan, &image, &mut PavedIs(paved))
+                .expect_err("refused")
+        };
+        // Beyond what the scan saw (the lidar's range, or the grid): from
+        // nearer it may be seen, so an early (predictive) check waits.
+        let far = refusal(&[(0.5, 0.0), (40.0, 0.0)], true);
+        assert_eq!(far.why, "not seen by the scan");
+        assert!(far.lifts_closer);
+        // Unpaved ground ahead stays unpaved: the VLM is asked at once.
+        let unpaved = refusal(&[(0.5, 0.0), (1.0, 0.0)], false);
+        assert_eq!(unpaved.why, "unpaved");
+        assert!(!unpaved.lifts_closer);
+        // So does a line into the corridor's wall.
+        let wall = refusal(&[(0.5, 0.0), (1.0, 1.0)], true);
+        assert!(!wall.lifts_closer, "{wall:?}");
     }
 }

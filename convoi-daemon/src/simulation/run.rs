@@ -30,8 +30,6 @@ pub struct RunOptions {
     pub seed: u64,
     /// Give up after this much sim time, seconds.
     pub timeout: f64,
-    /// Start queries early so answers arrive before the path runs out.
-    pub predictive: bool,
     /// Seconds between reference-task ticks (and camera frames).
     pub tick_period: f64,
     /// Seconds between scans.
@@ -59,7 +57,6 @@ impl RunOptions {
         Self {
             seed: 1,
             timeout: 120.0,
-            predictive: false,
             tick_period: 0.5,
             scan_period: 0.1,
             render_scale: 0.5,
@@ -169,7 +166,6 @@ pub fn run(
         TaskOptions {
             mmvm: method != Method::NoMmvm,
             extrapolate: method != Method::NoExtrapolation,
-            predictive: options.predictive,
             no_cbp: method == Method::NoCbp || platform.vlm.no_cbp,
             query_deadline: crate::robot::reference_loop::query_deadline(&platform.vlm)
                 .as_secs_f64(),
