@@ -122,6 +122,39 @@ impl ReferencePath {
         Ok(extension)
     }
 
+    /// Ends a path that runs past the goal (odom frame) where a 45° cut to
+    /// the goal begins, as [`Self::extrapolate_toward`] ends its points: when
+    /// the goal's foot lies inside the last segment, the goal no farther
+    /// than `distance` beside it and the last point within 2 × `distance` of
+    /// the goal, the last point moves back along the segment to the foot
+    /// less the goal's distance beside it (at most to the segment's start).
+    /// The VLM picks from a lattice `distance` apart, so its last marker can
+    /// lie up to that far past the goal; followed to its end, the robot
+    /// overshoots and curls back. Returns the point it replaced.
+    pub fn stop_short_of_goal(&mut self, distance: f64, goal: (f64, f64)) -> Option<(f64, f64)> {
+        let last = *self.points.last()?;
+        let start = match self.points.len() {
+            1 => (self.capture_pose.x, self.capture_pose.y),
+            n => self.points[n - 2],
+        };
+        let length = (last.0 - start.0).hypot(last.1 - start.1);
+        let dir = unit((last.0 - start.0, last.1 - start.1))?;
+        let (gx, gy) = (goal.0 - start.0, goal.1 - start.1);
+        let along = gx * dir.0 + gy * dir.1;
+        let beside = (gx * dir.1 - gy * dir.0).abs();
+        let to_goal = (goal.0 - last.0).hypot(goal.1 - last.1);
+        let past_the_goal = along > 0.0 && along < length;
+        if !past_the_goal || beside > distance || to_goal > 2.0 * distance {
+            return None;
+        }
+        let cut = (along - beside).max(0.0);
+        let end = (start.0 + cut * dir.0, start.1 + cut * dir.1);
+        if let Some(p) = self.points.last_mut() {
+            *p = end;
+        }
+        Some(last)
+    }
+
     /// The fitted line: its unit direction and the last point's projection on it.
     fn fitted_line(&self) -> Option<((f64, f64), (f64, f64))> {
         let last = *self.points.last()?;
@@ -319,5 +352,61 @@ mod tests {
             empty.extrapolate_toward(2.5, Some((1.0, 1.0))),
             Err(ExtrapolationRefusal::EmptyPath)
         );
+    }
+
+    #[test]
+    fn an_answer_past_the_goal_ends_where_the_45_degree_cut_begins() {
+        // detour_left's last answer: over the barricade, then down to a
+        // marker 1.6 m past the goal (11, 0) in x and 1.2 m beside it.
+        let mut path = ReferencePath {
+            points: vec![(8.52, 3.53), (12.63, 1.22)],
+            capture_pose: Pose2::new(8.0, 3.0, 0.0),
+            context: "detour".into(),
+            extrapolated: 0,
+        };
+        let replaced = path.stop_short_of_goal(2.5, (11.0, 0.0));
+        assert_eq!(replaced, Some((12.63, 1.22)));
+        let end = path.points[1];
+        // On the segment, as far from the goal's foot as the goal is beside it.
+        let (dx, dy): (f64, f64) = (12.63 - 8.52, 1.22 - 3.53);
+        let len = dx.hypot(dy);
+        let (ux, uy) = (dx / len, dy / len);
+        let along = (11.0 - 8.52) * ux + (0.0 - 3.53) * uy;
+        let beside = ((11.0 - 8.52) * uy - (0.0 - 3.53) * ux).abs();
+        let foot = (8.52 + along * ux, 3.53 + along * uy);
+        assert!(((end.0 - foot.0).hypot(end.1 - foot.1) - beside).abs() < 1e-9);
+        assert!(
+            ((end.0 - 8.52) * uy - (end.1 - 3.53) * ux).abs() < 1e-9,
+            "on the segment"
+        );
+        assert!(end.0 < 11.0, "no longer past the goal: {end:?}");
+        // The first point stays.
+        assert_eq!(path.points[0], (8.52, 3.53));
+    }
+
+    #[test]
+    fn a_path_that_stops_before_the_goal_or_passes_it_far_away_is_left_alone() {
+        let path = |points: Vec<(f64, f64)>| ReferencePath {
+            points,
+            capture_pose: Pose2::new(0.0, 0.0, 0.0),
+            context: "corridor".into(),
+            extrapolated: 0,
+        };
+        // Stops short of the goal: its foot lies beyond the last point.
+        let mut short = path(vec![(2.5, 0.0), (5.0, 0.0)]);
+        assert_eq!(short.stop_short_of_goal(2.5, (8.0, 0.5)), None);
+        assert_eq!(short.points, vec![(2.5, 0.0), (5.0, 0.0)]);
+        // Passes the goal more than d_row beside it: a turn the VLM chose.
+        let mut wide = path(vec![(2.5, 0.0), (7.5, 0.0)]);
+        assert_eq!(wide.stop_short_of_goal(2.5, (5.0, 3.0)), None);
+        // Runs far past it: the last point is not on the last stretch.
+        let mut long = path(vec![(2.5, 0.0), (12.5, 0.0)]);
+        assert_eq!(long.stop_short_of_goal(2.5, (5.0, 0.5)), None);
+        // One point past the goal: the segment runs from the capture pose.
+        let mut one = path(vec![(5.0, 0.0)]);
+        assert_eq!(one.stop_short_of_goal(2.5, (4.0, 0.5)), Some((5.0, 0.0)));
+        assert!((one.points[0].0 - 3.5).abs() < 1e-9 && one.points[0].1.abs() < 1e-9);
+        // No points: nothing to do.
+        assert_eq!(path(vec![]).stop_short_of_goal(2.5, (1.0, 0.0)), None);
     }
 }

@@ -218,6 +218,44 @@ fn convoi_does_not_loop_at_the_goal() {
 }
 
 #[test]
+fn convoi_does_not_overshoot_the_goal_behind_the_detour() {
+    // detour_left's last answer ends at a marker 1.6 m past the goal: the
+    // robot followed it out to x = 12.4 for a goal at x = 11 and curled back
+    // (turns 0.93). The answer now ends where the 45° cut to the goal begins.
+    let goal = convoi_sim::builtin_scenarios()
+        .into_iter()
+        .find(|(n, _)| n == "detour_left")
+        .map(|(_, s)| s.goal())
+        .expect("the built-in detour_left");
+    let (run, m) = drive("detour_left", Method::Convoi, annotator());
+    let farthest = run
+        .trajectory
+        .iter()
+        .map(|p| p.0)
+        .fold(f64::NEG_INFINITY, f64::max);
+    eprintln!(
+        "detour_left: farthest x {farthest:.2}, goal x {:.2}, {:.2} turns",
+        goal.0, m.turns
+    );
+    assert!(m.reached_goal);
+    assert!(
+        farthest <= goal.0 + 0.3,
+        "out to x = {farthest:.2}, the goal is at {:.2}",
+        goal.0
+    );
+    assert!(
+        run.records.iter().any(|r| matches!(
+            r,
+            convoi_daemon::pipeline::reference_task::DecisionRecord::Answer {
+                ends_short_of_goal_at: Some(_),
+                ..
+            }
+        )),
+        "the decision stream says which answer was cut short"
+    );
+}
+
+#[test]
 fn a_vlm_that_always_fails_still_gets_the_robot_there_on_q1() {
     let (run, _) = drive(
         "corridor_right",

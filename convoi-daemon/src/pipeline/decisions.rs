@@ -139,8 +139,12 @@ pub enum DecisionRecord {
         id: u64,
         /// The marker numbers.
         numbers: Vec<u32>,
-        /// The path, odom frame.
+        /// The path, odom frame, as the markers gave it.
         path: Vec<(f64, f64)>,
+        /// Where the followed path ends instead, when its last point lay past
+        /// the goal (`ReferencePath::stop_short_of_goal`).
+        #[serde(skip_serializing_if = "Option::is_none")]
+        ends_short_of_goal_at: Option<(f64, f64)>,
         /// Seconds from send to answer.
         #[serde(serialize_with = "to_the_microsecond")]
         latency: f64,
@@ -241,6 +245,7 @@ mod tests {
                 id: 1,
                 numbers: vec![2],
                 path: vec![(1.23456789012345, 0.5)],
+                ends_short_of_goal_at: None,
                 latency: 4.99999999999999,
                 source: AnswerSource::stand_in("annotator (stand-in)"),
             },

@@ -538,12 +538,21 @@ impl ReferenceTask {
                 return None;
             }
         };
-        let path = ReferencePath::from_robot_frame(&points, flight.capture_pose, flight.context);
+        let mut path =
+            ReferencePath::from_robot_frame(&points, flight.capture_pose, flight.context);
+        let as_given = path.points.clone();
+        // A last marker past the goal (the lattice is d_row apart) would
+        // have the robot overshoot and curl back to it.
+        let goal = slots.goal.load().as_deref().map(|g| g.value);
+        let ends_short_of_goal_at = goal
+            .and_then(|g| path.stop_short_of_goal(self.platform.marking.row_spacing, g))
+            .and_then(|_| path.points.last().copied());
         self.records.push(DecisionRecord::Answer {
             t: now,
             id,
             numbers,
-            path: path.points.clone(),
+            path: as_given,
+            ends_short_of_goal_at,
             latency,
             source,
         });
