@@ -652,11 +652,15 @@ mod tests {
         }
     }
 
+    /// The shipped TurtleBot 2 platform file.
+    fn shipped_turtlebot() -> PlatformConfig {
+        convoi_core::config::parse_platform(include_str!("../../../config/turtlebot2.toml"))
+            .expect("the shipped TurtleBot 2 file parses")
+    }
+
     #[test]
     fn the_paved_check_projects_with_the_homography_of_the_image_received() {
-        let platform =
-            convoi_core::config::parse_platform(include_str!("../../../config/turtlebot2.toml"))
-                .expect("the shipped TurtleBot 2 file parses");
+        let platform = shipped_turtlebot();
         let cam = platform.camera.clone();
         let mut task = ReferenceTask::new(&platform, &Catalogue::default(), TaskOptions::default())
             .expect("the shipped camera has a homography");
@@ -714,9 +718,7 @@ mod tests {
 
     #[test]
     fn refusals_that_coming_closer_can_lift_are_told_from_firm_ones() {
-        let platform =
-            convoi_core::config::parse_platform(include_str!("../../../config/turtlebot2.toml"))
-                .expect("the shipped TurtleBot 2 file parses");
+        let platform = shipped_turtlebot();
         let cam = platform.camera.clone();
         let pose = Pose2::default();
         let lidar = LidarModel::full_circle(720);
