@@ -71,7 +71,7 @@ pub fn decide(i: &PolicyInput) -> Decision {
     // Added to d_thresh (not its floor), the lead counted the latency
     // twice: a two-row answer (5 m) ran out as it arrived, and predictive
     // querying asked 1.6 times the queries per metre for hardly an earlier
-    // arrival (convoi eval --predictive, seed 1).
+    // arrival (convoi eval with predictive querying, seed 1).
     let running_out = i.last_point_distance < i.d_thresh.max(i.lead);
     match (running_out, i.same_context) {
         (false, _) => Decision::Keep,
