@@ -88,9 +88,7 @@ impl ReferencePath {
             });
         };
         let last = self.points.last().copied().unwrap_or(anchor);
-        let (gx, gy) = (goal.0 - anchor.0, goal.1 - anchor.1);
-        let along = gx * dir.0 + gy * dir.1;
-        let beside = (gx * dir.1 - gy * dir.0).abs();
+        let (along, beside) = along_and_beside(anchor, dir, goal);
         let to_goal = (goal.0 - last.0).hypot(goal.1 - last.1);
         // Far from the goal, no farther than abreast of it; on the last
         // stretch, no farther than where the 45° cut to it begins.
@@ -139,9 +137,7 @@ impl ReferencePath {
         };
         let length = (last.0 - start.0).hypot(last.1 - start.1);
         let dir = unit((last.0 - start.0, last.1 - start.1))?;
-        let (gx, gy) = (goal.0 - start.0, goal.1 - start.1);
-        let along = gx * dir.0 + gy * dir.1;
-        let beside = (gx * dir.1 - gy * dir.0).abs();
+        let (along, beside) = along_and_beside(start, dir, goal);
         let to_goal = (goal.0 - last.0).hypot(goal.1 - last.1);
         let past_the_goal = along > 0.0 && along < length;
         if !past_the_goal || beside > distance || to_goal > 2.0 * distance {
@@ -221,6 +217,14 @@ impl ExtrapolationRefusal {
             Self::GoalBesideTheLine => "the goal is beside the line: a turn lies ahead",
         }
     }
+}
+
+/// Where `point` lies from the line through `origin` along the unit `dir`:
+/// its foot's distance along the line (negative behind `origin`) and its
+/// distance beside it. The 45° cut to a goal begins `along − beside` along.
+fn along_and_beside(origin: (f64, f64), dir: (f64, f64), point: (f64, f64)) -> (f64, f64) {
+    let (dx, dy) = (point.0 - origin.0, point.1 - origin.1);
+    (dx * dir.0 + dy * dir.1, (dx * dir.1 - dy * dir.0).abs())
 }
 
 fn unit(v: (f64, f64)) -> Option<(f64, f64)> {

@@ -309,7 +309,7 @@ impl ReferenceTask {
                     // Early (by the predictive lead only), a point not yet
                     // in view or seen may be by the time the path runs out:
                     // querying now replaced paths that would have been
-                    // extrapolated (1.6 times the queries per metre).
+                    // extrapolated (people_group_left: 4 queries, not 1).
                     Err(refusal) if early && refusal.lifts_closer => return None,
                     Err(refusal) => {
                         self.records.push(DecisionRecord::ExtrapolationRefused {
