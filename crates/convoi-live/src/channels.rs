@@ -1,10 +1,12 @@
-//! The server's channels, one per topic, created on a topic's first use.
+//! The server's channels, one per topic, created on a topic's first use,
+//! and who subscribed to each.
 
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, RwLock};
+use std::sync::{Arc, RwLock, RwLockReadGuard, RwLockWriteGuard};
 
-use foxglove::{Context, RawChannel, Schema};
+use crate::protocol::ChannelInfo;
+use crate::viewer::Viewer;
 
 /// What a topic carries: message encoding and schema. The first publish on a
 /// topic decides it for the life of the server.
@@ -20,67 +22,135 @@ pub(crate) struct ChannelSpec<'a> {
     pub schema_data: &'a str,
 }
 
-/// One topic's channel and the kind of data it was created for.
+/// A viewer's subscription to a channel.
+#[derive(Debug, Clone)]
+pub(crate) struct Subscriber {
+    pub viewer: Arc<Viewer>,
+    pub subscription_id: u32,
+}
+
+/// One topic's channel.
 #[derive(Debug)]
-struct TopicChannel {
-    channel: Arc<RawChannel>,
-    message_encoding: &'static str,
-    schema_name: String,
+pub(crate) struct Channel {
+    /// Stable for the life of the server; never reused.
+    pub id: u64,
+    pub topic: String,
+    pub message_encoding: &'static str,
+    pub schema_name: String,
+    pub schema_encoding: &'static str,
+    pub schema: String,
+    subscribers: RwLock<Vec<Subscriber>>,
     /// Set once a mismatched publish was reported, so the log is not flooded.
     mismatch_reported: AtomicBool,
 }
 
-/// The channels of one foxglove [`Context`], by topic.
-#[derive(Debug)]
+fn read<T>(lock: &RwLock<T>) -> RwLockReadGuard<'_, T> {
+    lock.read().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+fn write<T>(lock: &RwLock<T>) -> RwLockWriteGuard<'_, T> {
+    lock.write()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+impl Channel {
+    /// The channel as `advertise` describes it.
+    pub fn info(&self) -> ChannelInfo<'_> {
+        ChannelInfo {
+            id: self.id,
+            topic: &self.topic,
+            encoding: self.message_encoding,
+            schema_name: &self.schema_name,
+            schema_encoding: self.schema_encoding,
+            schema: &self.schema,
+        }
+    }
+
+    /// Calls `each` for every subscriber, under a read lock; returns at once
+    /// (touching nothing else) when there is none.
+    pub fn for_each_subscriber(&self, mut each: impl FnMut(&Subscriber)) {
+        for subscriber in read(&self.subscribers).iter() {
+            each(subscriber);
+        }
+    }
+
+    /// Whether any viewer subscribed.
+    pub fn has_subscribers(&self) -> bool {
+        !read(&self.subscribers).is_empty()
+    }
+
+    pub fn subscribe(&self, viewer: Arc<Viewer>, subscription_id: u32) {
+        write(&self.subscribers).push(Subscriber {
+            viewer,
+            subscription_id,
+        });
+    }
+
+    pub fn unsubscribe(&self, viewer_id: u64, subscription_id: u32) {
+        write(&self.subscribers)
+            .retain(|s| !(s.viewer.id == viewer_id && s.subscription_id == subscription_id));
+    }
+}
+
+#[derive(Debug, Default)]
+struct Tables {
+    by_topic: HashMap<String, Arc<Channel>>,
+    by_id: HashMap<u64, Arc<Channel>>,
+    next_id: u64,
+}
+
+/// The channels of one server, by topic and by id.
+#[derive(Debug, Default)]
 pub(crate) struct ChannelTable {
-    context: Arc<Context>,
-    by_topic: RwLock<HashMap<String, Arc<TopicChannel>>>,
+    tables: RwLock<Tables>,
 }
 
 impl ChannelTable {
-    /// An empty table whose channels live in `context`.
-    pub(crate) fn new(context: Arc<Context>) -> Self {
-        ChannelTable {
-            context,
-            by_topic: RwLock::new(HashMap::new()),
-        }
-    }
-
     /// The number of topics that have a channel.
-    pub(crate) fn len(&self) -> usize {
-        self.by_topic
-            .read()
-            .unwrap_or_else(|poisoned| poisoned.into_inner())
-            .len()
+    pub fn len(&self) -> usize {
+        read(&self.tables).by_topic.len()
     }
 
-    /// The channel for `topic`, created (and so advertised to clients) on
-    /// first use. `None` when the topic already carries another encoding or
-    /// schema name (reported once per topic) or the SDK refused the channel.
-    pub(crate) fn get_or_create(
+    /// The channel with id `id`.
+    pub fn by_id(&self, id: u64) -> Option<Arc<Channel>> {
+        read(&self.tables).by_id.get(&id).cloned()
+    }
+
+    /// Calls `f` with every channel, in id order, while no channel can be
+    /// created: a viewer registered inside `f` is advertised every channel
+    /// exactly once (here, or by [`ChannelTable::get_or_create`]'s callback).
+    pub fn with_all<R>(&self, f: impl FnOnce(&[&Channel]) -> R) -> R {
+        let tables = read(&self.tables);
+        let mut all: Vec<&Channel> = tables.by_id.values().map(|c| &**c).collect();
+        all.sort_by_key(|c| c.id);
+        f(&all)
+    }
+
+    /// The channel for `topic`, created on first use, when `created` is
+    /// called with it before any other thread can see it. `None` when the
+    /// topic already carries another encoding or schema name (reported once
+    /// per topic).
+    pub fn get_or_create(
         &self,
         topic: &str,
         spec: ChannelSpec<'_>,
-    ) -> Option<Arc<RawChannel>> {
-        let existing = self
-            .by_topic
-            .read()
-            .unwrap_or_else(|poisoned| poisoned.into_inner())
-            .get(topic)
-            .cloned();
-        let entry = match existing {
-            Some(entry) => entry,
-            None => self.create(topic, spec)?,
+        created: impl FnOnce(&Channel),
+    ) -> Option<Arc<Channel>> {
+        let existing = read(&self.tables).by_topic.get(topic).cloned();
+        let channel = match existing {
+            Some(channel) => channel,
+            None => self.create(topic, spec, created),
         };
-        if entry.message_encoding == spec.message_encoding && entry.schema_name == spec.schema_name
+        if channel.message_encoding == spec.message_encoding
+            && channel.schema_name == spec.schema_name
         {
-            return Some(entry.channel.clone());
+            return Some(channel);
         }
-        if !entry.mismatch_reported.swap(true, Ordering::Relaxed) {
+        if !channel.mismatch_reported.swap(true, Ordering::Relaxed) {
             tracing::warn!(
                 topic,
-                channel_encoding = entry.message_encoding,
-                channel_schema = %entry.schema_name,
+                channel_encoding = channel.message_encoding,
+                channel_schema = %channel.schema_name,
                 message_encoding = spec.message_encoding,
                 message_schema = spec.schema_name,
                 "live: dropping messages whose encoding or schema differs from the topic's first message (reported once per topic)"
@@ -90,46 +160,37 @@ impl ChannelTable {
     }
 
     /// Creates the channel for `topic` unless another thread just did.
-    fn create(&self, topic: &str, spec: ChannelSpec<'_>) -> Option<Arc<TopicChannel>> {
-        let mut by_topic = self
-            .by_topic
-            .write()
-            .unwrap_or_else(|poisoned| poisoned.into_inner());
-        if let Some(entry) = by_topic.get(topic) {
-            return Some(entry.clone());
+    fn create(
+        &self,
+        topic: &str,
+        spec: ChannelSpec<'_>,
+        created: impl FnOnce(&Channel),
+    ) -> Arc<Channel> {
+        let mut tables = write(&self.tables);
+        if let Some(channel) = tables.by_topic.get(topic) {
+            return channel.clone();
         }
-        let schema = Schema::new(
-            spec.schema_name,
-            spec.schema_encoding,
-            spec.schema_data.as_bytes().to_vec(),
-        );
-        let channel = match self
-            .context
-            .channel_builder(topic)
-            .message_encoding(spec.message_encoding)
-            .schema(schema)
-            .build_raw()
-        {
-            Ok(channel) => channel,
-            Err(e) => {
-                tracing::warn!(topic, error = %e, "live: cannot create a channel");
-                return None;
-            }
-        };
+        tables.next_id += 1;
+        let channel = Arc::new(Channel {
+            id: tables.next_id,
+            topic: topic.to_owned(),
+            message_encoding: spec.message_encoding,
+            schema_name: spec.schema_name.to_owned(),
+            schema_encoding: spec.schema_encoding,
+            schema: spec.schema_data.to_owned(),
+            subscribers: RwLock::new(Vec::new()),
+            mismatch_reported: AtomicBool::new(false),
+        });
+        tables.by_topic.insert(topic.to_owned(), channel.clone());
+        tables.by_id.insert(channel.id, channel.clone());
         tracing::debug!(
             topic,
             encoding = spec.message_encoding,
             schema = spec.schema_name,
-            channel_id = u64::from(channel.id()),
+            channel_id = channel.id,
             "live: channel created"
         );
-        let entry = Arc::new(TopicChannel {
-            channel,
-            message_encoding: spec.message_encoding,
-            schema_name: spec.schema_name.to_owned(),
-            mismatch_reported: AtomicBool::new(false),
-        });
-        by_topic.insert(topic.to_owned(), entry.clone());
-        Some(entry)
+        created(&channel);
+        channel
     }
 }

@@ -1,58 +1,69 @@
-//! The live server: a Foxglove WebSocket server with its own context and runtime.
+//! The live server: a Foxglove WebSocket server with its own runtime.
 
 use std::net::SocketAddr;
 use std::sync::mpsc;
-use std::time::Duration;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
-use foxglove::{Context, PartialMetadata, WebSocketServer, WebSocketServerHandle};
+use tokio::sync::watch;
 
-use crate::channels::{ChannelSpec, ChannelTable};
+use crate::channels::ChannelSpec;
+use crate::connection;
 use crate::error::LiveError;
+use crate::shared::Shared;
+use crate::viewer::ViewerStats;
 
-/// Messages queued per client before the oldest are dropped (the SDK's
-/// default, set here so that this crate's documentation stays true).
-pub const CLIENT_BACKLOG_MESSAGES: usize = 1024;
+/// Viewers served at once. Connection number `MAX_VIEWERS + 1` completes its
+/// handshake, is sent a `status` error saying why and a close frame (code
+/// 1013, "try again later"), and is counted in
+/// [`LiveServer::refused_connections`]; the slot frees when a viewer leaves.
+/// With [`VIEWER_QUEUE_BYTES`](crate::VIEWER_QUEUE_BYTES) each, stalled
+/// viewers hold at most 16 × 32 MiB = 512 MiB of message data.
+pub const MAX_VIEWERS: usize = 16;
 
-/// How long [`LiveServer::stop`] waits for clients to be sent their close
-/// frame before their tasks are aborted (a stalled client never takes it).
+/// How long [`LiveServer::stop`] waits for clients to take their close
+/// frame before their connections are cut (a stalled client never takes it).
 const STOP_GRACE: Duration = Duration::from_secs(2);
+
+/// How often a viewer that keeps losing messages is logged, at most.
+const DROP_LOG_INTERVAL: Duration = Duration::from_secs(10);
 
 /// A Foxglove WebSocket server for live data (plain `ws://`, no TLS).
 ///
 /// Channels are created on a topic's first publish and advertised to every
-/// client; a client receives a topic's messages once it subscribes to it.
+/// viewer; a viewer receives a topic's messages once it subscribes to it.
 ///
 /// ### A slow or vanished viewer never slows the caller
 ///
-/// Publishing does no I/O. For each client subscribed to the topic the SDK
-/// copies the message into that client's own bounded queue of
-/// [`CLIENT_BACKLOG_MESSAGES`] messages with a non-blocking `try_send`, and a
-/// task on the server's runtime writes the queue to the socket. When a
-/// client's queue is full (it reads slower than we publish, or its TCP
-/// connection stalled), the SDK drops that client's *oldest* queued messages
-/// to make room for the new one (up to 10 per publish; should the queue
-/// still be full, the new message is dropped for that client). The client
-/// therefore sees a gap and then the newest data; other clients and the
-/// caller are unaffected. The SDK logs `outbox for client … full` at info
-/// level, at most once every 30 s. (foxglove 0.30.3,
-/// `src/websocket/connected_client/send_lossy.rs` `send_lossy`, called from
-/// `ConnectedClient::log` in `src/websocket/connected_client.rs`.)
+/// Publishing does no I/O and never waits on a viewer. A topic nobody
+/// subscribes to costs a read lock, a hash look-up, two string compares and
+/// a second read lock: the payload is not touched. Otherwise the payload is
+/// copied once into a shared buffer, and each subscribed viewer's queue gets
+/// a reference to it; a task per viewer on the server's runtime writes that
+/// queue to the socket.
 ///
-/// Protocol messages (`serverInfo`, `advertise`, status) use a second queue
-/// of the same size; if that one fills, the SDK disconnects the client
-/// rather than block. A stalled client holds at most
-/// [`CLIENT_BACKLOG_MESSAGES`] messages of memory (for 100 kB messages,
-/// about 100 MB) until it reads or goes.
+/// Each viewer's queue holds at most
+/// [`VIEWER_QUEUE_BYTES`](crate::VIEWER_QUEUE_BYTES) (32 MiB) of message
+/// data, counted as the frames it will send. When a new message does not
+/// fit (the viewer reads slower than we publish, or its TCP connection
+/// stalled), that viewer's *oldest* messages are dropped to make room; a
+/// message larger than the whole budget is dropped for it. The viewer sees a
+/// gap, then the newest data; other viewers and the caller are unaffected.
+/// [`LiveServer::viewers`] counts each viewer's drops (messages and bytes),
+/// and a warning names a viewer that drops, at most every 10 s.
 ///
-/// Publishing on a topic no client subscribes to costs a read lock, a hash
-/// look-up, two string compares and an atomic load: the payload is not
-/// touched or copied.
+/// Protocol messages (`serverInfo`, `advertise`, `status`) have a queue of
+/// their own of [`VIEWER_CONTROL_MESSAGES`](crate::VIEWER_CONTROL_MESSAGES);
+/// a viewer that lets it fill is disconnected rather than waited for. At
+/// most [`MAX_VIEWERS`] viewers are served at once.
 pub struct LiveServer {
-    /// The SDK's handle; `None` once stopped.
-    handle: Option<WebSocketServerHandle>,
+    shared: Arc<Shared>,
+    /// Tells the tasks to stop; `None` once stopped.
+    stop: Option<watch::Sender<bool>>,
+    /// Says when the accept loop has closed every connection and the listener.
+    accept_done: Option<Mutex<mpsc::Receiver<()>>>,
     /// The runtime the server's tasks run on; `None` once stopped.
     runtime: Option<tokio::runtime::Runtime>,
-    channels: ChannelTable,
     local_addr: SocketAddr,
 }
 
@@ -60,7 +71,7 @@ impl std::fmt::Debug for LiveServer {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("LiveServer")
             .field("local_addr", &self.local_addr)
-            .field("topics", &self.channels.len())
+            .field("topics", &self.shared.channels.len())
             .field("clients", &self.clients())
             .finish()
     }
@@ -70,8 +81,7 @@ impl LiveServer {
     /// Starts the server on `addr` (e.g. 127.0.0.1:8765; port 0 = pick one). `name` is shown in Foxglove.
     ///
     /// The server runs on a one-worker tokio runtime of its own, so this may be
-    /// called from any thread, inside an async runtime too (it then blocks
-    /// that thread for the bind).
+    /// called from any thread, inside an async runtime too.
     pub fn start(addr: SocketAddr, name: &str) -> Result<LiveServer, LiveError> {
         let runtime = tokio::runtime::Builder::new_multi_thread()
             .worker_threads(1)
@@ -79,33 +89,39 @@ impl LiveServer {
             .enable_all()
             .build()
             .map_err(LiveError::Runtime)?;
-        let context = Context::new();
-        // The SDK formats "{host}:{port}", so an IPv6 host needs its brackets.
-        let host = match addr {
-            SocketAddr::V4(v4) => v4.ip().to_string(),
-            SocketAddr::V6(v6) => format!("[{}]", v6.ip()),
+        let start_error = |source| LiveError::Start { addr, source };
+        let std_listener = std::net::TcpListener::bind(addr).map_err(start_error)?;
+        std_listener.set_nonblocking(true).map_err(start_error)?;
+        let local_addr = std_listener.local_addr().map_err(start_error)?;
+        let listener = {
+            let _entered = runtime.enter();
+            tokio::net::TcpListener::from_std(std_listener).map_err(start_error)?
         };
-        let builder = WebSocketServer::new()
-            .name(name)
-            .bind(host, addr.port())
-            .message_backlog_size(CLIENT_BACKLOG_MESSAGES)
-            .context(&context);
-        // Started inside our runtime, the SDK puts its tasks on it.
-        let (tx, rx) = mpsc::sync_channel(1);
-        runtime.spawn(async move {
-            // The receiver only goes if start gave up; nothing to tell then.
-            let _ = tx.send(builder.start().await);
+        let session_id = SystemTime::now()
+            .duration_since(UNIX_EPOCH)
+            .map_or(0, |d| d.as_millis())
+            .to_string();
+        let shared = Arc::new(Shared::new(name, session_id));
+        let (stop, stopped) = watch::channel(false);
+        let (done_tx, done_rx) = mpsc::sync_channel(1);
+        runtime.spawn(connection::reporter(
+            shared.clone(),
+            stopped.clone(),
+            DROP_LOG_INTERVAL,
+        ));
+        runtime.spawn({
+            let shared = shared.clone();
+            async move {
+                connection::accept_loop(listener, shared, stopped, STOP_GRACE).await;
+                let _ = done_tx.send(());
+            }
         });
-        let handle = rx
-            .recv()
-            .map_err(|_| LiveError::StartAborted(addr))?
-            .map_err(|source| LiveError::Start { addr, source })?;
-        let local_addr = SocketAddr::new(addr.ip(), handle.port());
         tracing::info!(%local_addr, name, "live: Foxglove WebSocket server started");
         Ok(LiveServer {
-            handle: Some(handle),
+            shared,
+            stop: Some(stop),
+            accept_done: Some(Mutex::new(done_rx)),
             runtime: Some(runtime),
-            channels: ChannelTable::new(context),
             local_addr,
         })
     }
@@ -137,7 +153,7 @@ impl LiveServer {
             schema_encoding: "ros2msg",
             schema_data: definition,
         };
-        self.publish(topic, spec, log_time_ns, cdr);
+        self.shared.publish(topic, spec, log_time_ns, cdr);
     }
 
     /// Publishes JSON on `topic` with message encoding "json" and a JSON Schema (schema encoding "jsonschema").
@@ -160,59 +176,50 @@ impl LiveServer {
             schema_encoding: "jsonschema",
             schema_data: json_schema,
         };
-        self.publish(topic, spec, log_time_ns, json);
+        self.shared.publish(topic, spec, log_time_ns, json);
     }
 
-    /// Logs `payload` on the topic's channel, which hands it to each
-    /// subscribed client's queue (or does nothing if none is subscribed).
-    fn publish(&self, topic: &str, spec: ChannelSpec<'_>, log_time_ns: u64, payload: &[u8]) {
-        if let Some(channel) = self.channels.get_or_create(topic, spec) {
-            channel.log_with_meta(
-                payload,
-                PartialMetadata {
-                    log_time: Some(log_time_ns),
-                },
-            );
-        }
-    }
-
-    /// Number of connected clients.
+    /// Number of connected viewers (at most [`MAX_VIEWERS`]).
     pub fn clients(&self) -> usize {
-        self.handle
-            .as_ref()
-            .map_or(0, WebSocketServerHandle::client_count)
+        self.shared.viewer_count()
+    }
+
+    /// Each connected viewer's queue, sends and drops, in order of arrival.
+    pub fn viewers(&self) -> Vec<ViewerStats> {
+        self.shared.viewer_stats()
+    }
+
+    /// Connections turned away so far: over [`MAX_VIEWERS`], or more
+    /// connections open at once than twice that (handshakes included).
+    pub fn refused_connections(&self) -> u64 {
+        self.shared.refused_count()
     }
 
     /// Stops the server.
     ///
     /// Clients are sent a close frame; those that do not take it within two
-    /// seconds (a stalled client) are cut off. Dropping a [`LiveServer`] stops
-    /// it the same way.
+    /// seconds (a stalled client) are cut off. The port is free when this
+    /// returns. Dropping a [`LiveServer`] stops it the same way.
     pub fn stop(mut self) {
         self.shutdown();
     }
 
-    /// Stops the SDK server, then the runtime. Idempotent.
+    /// Stops the tasks, then the runtime. Idempotent.
     fn shutdown(&mut self) {
-        let (Some(handle), Some(runtime)) = (self.handle.take(), self.runtime.take()) else {
+        let (Some(stop), Some(runtime)) = (self.stop.take(), self.runtime.take()) else {
             return;
         };
-        let shutdown = handle.stop();
-        let (tx, rx) = mpsc::sync_channel(1);
-        runtime.spawn(async move {
-            // Timing out drops the SDK's shutdown handle, which aborts the client tasks.
-            let graceful = tokio::time::timeout(STOP_GRACE, shutdown.wait())
-                .await
-                .is_ok();
-            let _ = tx.send(graceful);
-        });
-        match rx.recv_timeout(STOP_GRACE + Duration::from_secs(1)) {
-            Ok(true) => {}
-            Ok(false) | Err(_) => tracing::warn!(
-                local_addr = %self.local_addr,
-                "live: clients did not close in time; their connections were cut"
-            ),
+        let _ = stop.send(true);
+        if let Some(done) = self.accept_done.take()
+            && done
+                .into_inner()
+                .unwrap_or_else(|poisoned| poisoned.into_inner())
+                .recv_timeout(STOP_GRACE + Duration::from_secs(2))
+                .is_err()
+        {
+            tracing::warn!(local_addr = %self.local_addr, "live: the server's tasks did not end in time");
         }
+        // Drops whatever is left, the listener included.
         runtime.shutdown_timeout(Duration::from_secs(1));
         tracing::info!(local_addr = %self.local_addr, "live: Foxglove WebSocket server stopped");
     }

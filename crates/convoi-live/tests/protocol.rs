@@ -9,7 +9,10 @@ use std::sync::Arc;
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use convoi_live::{LiveError, LiveServer};
+use convoi_live::{
+    LiveError, LiveServer, MAX_VIEWERS, SUBPROTOCOL_SDK_V1, SUBPROTOCOL_WEBSOCKET_V1,
+    VIEWER_QUEUE_BYTES,
+};
 use foxglove_client::{Client, Frame, MessageData, channel_id};
 
 const WAIT: Duration = Duration::from_secs(10);
@@ -346,22 +349,57 @@ fn a_topic_keeps_the_type_of_its_first_message() {
 }
 
 #[test]
-fn the_legacy_subprotocol_alone_is_refused_by_the_sdk() {
+fn the_legacy_subprotocol_is_accepted_and_unknown_ones_refused() {
     let server = LiveServer::start(loopback(), "legacy").expect("start");
-    match Client::connect(server.local_addr(), &["foxglove.websocket.v1"]) {
-        Err(tokio_tungstenite::tungstenite::Error::Http(response)) => {
-            assert_eq!(response.status(), 400);
-        }
-        Err(e) => panic!("expected HTTP 400, got {e}"),
-        Ok(_) => panic!("the SDK accepted foxglove.websocket.v1"),
-    }
-    // Offering both, as the Foxglove app may, works.
+    server.publish_cdr(
+        "/chatter",
+        STRING_TYPE,
+        STRING_DEFINITION,
+        1,
+        &cdr_string("legacy"),
+    );
+    // What Lichtblick and @foxglove/ws-protocol's FoxgloveClient offer.
+    let mut legacy =
+        Client::connect(server.local_addr(), &[SUBPROTOCOL_WEBSOCKET_V1]).expect("connect");
+    assert_eq!(
+        legacy.subprotocol.as_deref(),
+        Some(SUBPROTOCOL_WEBSOCKET_V1)
+    );
+    let info = legacy.expect_op("serverInfo", WAIT);
+    assert_eq!(info["name"], "legacy");
+    let channel = legacy.expect_channel("/chatter", WAIT, |_| {});
+    assert_eq!(channel["schema"], STRING_DEFINITION, "schemas inline");
+    legacy.subscribe(0, channel_id(&channel));
+    let got = publish_until_received(&mut legacy, |_| {
+        server.publish_cdr(
+            "/chatter",
+            STRING_TYPE,
+            STRING_DEFINITION,
+            2,
+            &cdr_string("legacy"),
+        );
+    });
+    assert_eq!((got.subscription_id, got.log_time), (0, 2));
+    assert_eq!(decode_cdr_string(&got.payload), "legacy");
+
+    // Offering both, as the Foxglove app may: the SDK's is chosen.
     let client = Client::connect(
         server.local_addr(),
-        &["foxglove.websocket.v1", "foxglove.sdk.v1"],
+        &[SUBPROTOCOL_WEBSOCKET_V1, SUBPROTOCOL_SDK_V1],
     )
     .expect("connect");
-    assert_eq!(client.subprotocol.as_deref(), Some("foxglove.sdk.v1"));
+    assert_eq!(client.subprotocol.as_deref(), Some(SUBPROTOCOL_SDK_V1));
+
+    // Anything else is refused at the handshake.
+    for offered in [&["foxglove.sdk.v1.1"][..], &["chat"], &[]] {
+        match Client::connect(server.local_addr(), offered) {
+            Err(tokio_tungstenite::tungstenite::Error::Http(response)) => {
+                assert_eq!(response.status(), 400, "{offered:?}");
+            }
+            Err(e) => panic!("{offered:?}: expected HTTP 400, got {e}"),
+            Ok(_) => panic!("{offered:?} was accepted"),
+        }
+    }
 }
 
 #[test]
@@ -401,4 +439,182 @@ fn starting_on_a_taken_port_is_an_error() {
         Err(e) => panic!("expected a Start error, got {e}"),
         Ok(_) => panic!("two servers bound one port"),
     }
+}
+
+/// A 1 MiB message `n` of [`BLOB_TYPE`] (same layout as [`blob`]).
+fn big_blob(n: u64, bytes: usize) -> Vec<u8> {
+    let mut out = vec![0x00, 0x01, 0x00, 0x00];
+    out.extend_from_slice(&u32::try_from(bytes).expect("fits").to_le_bytes());
+    let mut data = vec![n as u8; bytes];
+    data[..8].copy_from_slice(&n.to_le_bytes());
+    out.extend_from_slice(&data);
+    out
+}
+
+/// Connects, subscribes to `topic` as `subscription_id`, proves the
+/// subscription with one message and drains what the proof queued.
+fn subscribed(server: &LiveServer, topic: &str, subscription_id: u32, payload: &[u8]) -> Client {
+    let (mut client, _) = Client::connect_sdk_v1(server.local_addr());
+    let channel = client.expect_channel(topic, WAIT, |_| {});
+    client.subscribe(subscription_id, channel_id(&channel));
+    publish_until_received(&mut client, |_| {
+        server.publish_cdr(topic, BLOB_TYPE, BLOB_DEFINITION, BASE, payload);
+    });
+    for _ in 0..1000 {
+        if client
+            .next_message_data(Duration::from_millis(200))
+            .is_none()
+        {
+            break;
+        }
+    }
+    client
+}
+
+/// What a stalled viewer's counters add up to: every message handed to its
+/// queue was sent, is queued, or was dropped.
+fn handled(v: &convoi_live::ViewerStats) -> u64 {
+    v.sent_messages + v.queued_messages as u64 + v.dropped_messages
+}
+
+#[test]
+fn two_stalled_viewers_hold_at_most_their_byte_budget_and_count_their_drops() {
+    const MIB: usize = 1 << 20;
+    // Four budgets' worth of 1 MiB messages.
+    let flood = (4 * VIEWER_QUEUE_BYTES / MIB) as u64;
+    let server = LiveServer::start(loopback(), "convoi camera").expect("start");
+    let first = big_blob(0, MIB);
+    server.publish_cdr("/camera", BLOB_TYPE, BLOB_DEFINITION, BASE, &first);
+    // Two viewers that subscribe and never read again, and one that reads.
+    let stalled = [
+        subscribed(&server, "/camera", 1, &first),
+        subscribed(&server, "/camera", 2, &first),
+    ];
+    let mut reader = subscribed(&server, "/camera", 3, &first);
+    wait_for_clients(&server, 3);
+    let before = server.viewers();
+    assert_eq!(before.len(), 3);
+
+    // The reader reports every log time it receives, from its own thread.
+    let (seen_tx, seen_rx) = mpsc::channel();
+    let reading = std::thread::spawn(move || {
+        while let Some(m) = reader.next_message_data(Duration::from_secs(20)) {
+            let last = m.log_time == BASE + flood;
+            if seen_tx.send((m.log_time, m.payload.len())).is_err() || last {
+                break;
+            }
+        }
+        reader
+    });
+    // Lockstep with the reader (bounded waits), so it never falls behind.
+    for n in 1..=flood {
+        server.publish_cdr(
+            "/camera",
+            BLOB_TYPE,
+            BLOB_DEFINITION,
+            BASE + n,
+            &big_blob(n, MIB),
+        );
+        let (log_time, len) = seen_rx.recv_timeout(WAIT).unwrap_or_else(|_| {
+            panic!("the reading viewer did not get message {n} within {WAIT:?}")
+        });
+        assert_eq!((log_time, len), (BASE + n, 8 + MIB), "in order, none lost");
+    }
+    let _reader = reading.join().expect("reader thread");
+
+    let after = server.viewers();
+    for (i, v) in after.iter().enumerate().take(2) {
+        eprintln!("stalled viewer {}: {v:?}", i + 1);
+        assert!(
+            v.peak_queued_bytes <= VIEWER_QUEUE_BYTES,
+            "viewer {} held {} bytes, budget {VIEWER_QUEUE_BYTES}",
+            v.id,
+            v.peak_queued_bytes
+        );
+        assert!(v.queued_bytes <= VIEWER_QUEUE_BYTES);
+        assert!(
+            v.dropped_messages >= flood / 2,
+            "a stalled viewer lost most of {flood} MiB: {v:?}"
+        );
+        assert!(v.dropped_bytes >= v.dropped_messages * MIB as u64);
+        assert_eq!(
+            handled(v) - handled(&before[i]),
+            flood,
+            "every message is sent, queued or dropped"
+        );
+    }
+    let reader_stats = &after[2];
+    assert_eq!(reader_stats.dropped_messages, 0, "{reader_stats:?}");
+    assert_eq!(reader_stats.queued_messages, 0, "{reader_stats:?}");
+    drop(stalled);
+}
+
+#[test]
+fn a_message_larger_than_the_budget_is_dropped_for_the_viewer_and_counted() {
+    let server = LiveServer::start(loopback(), "convoi huge").expect("start");
+    let small = big_blob(1, 100);
+    server.publish_cdr("/camera", BLOB_TYPE, BLOB_DEFINITION, BASE, &small);
+    let mut client = subscribed(&server, "/camera", 1, &small);
+    let before = server.viewers()[0].clone();
+    // Its frame (payload + 13 bytes of header) is just over the budget.
+    let huge = big_blob(2, VIEWER_QUEUE_BYTES + 1 - 13 - 8);
+    assert_eq!(huge.len() + 13, VIEWER_QUEUE_BYTES + 1);
+    server.publish_cdr("/camera", BLOB_TYPE, BLOB_DEFINITION, BASE + 2, &huge);
+    server.publish_cdr("/camera", BLOB_TYPE, BLOB_DEFINITION, BASE + 3, &small);
+    let got = client.next_message_data(WAIT).expect("the next message");
+    assert_eq!(
+        got.log_time,
+        BASE + 3,
+        "the huge one was dropped, the next one sent"
+    );
+    let after = server.viewers()[0].clone();
+    assert_eq!(after.dropped_messages - before.dropped_messages, 1);
+    assert_eq!(
+        after.dropped_bytes - before.dropped_bytes,
+        VIEWER_QUEUE_BYTES as u64 + 1
+    );
+    assert_eq!(server.clients(), 1, "the viewer stays");
+}
+
+#[test]
+fn the_viewer_after_the_last_allowed_is_refused_until_one_leaves() {
+    let server = LiveServer::start(loopback(), "convoi cap").expect("start");
+    let mut viewers: Vec<Client> = (0..MAX_VIEWERS)
+        .map(|_| Client::connect_sdk_v1(server.local_addr()).0)
+        .collect();
+    wait_for_clients(&server, MAX_VIEWERS);
+    assert_eq!(server.refused_connections(), 0);
+
+    // One too many: told why, then closed.
+    let mut extra = Client::connect(server.local_addr(), &[SUBPROTOCOL_SDK_V1]).expect("handshake");
+    let status = extra.expect_op("status", WAIT);
+    assert_eq!(status["level"], 2, "{status}");
+    let message = status["message"].as_str().unwrap_or_default();
+    assert!(
+        message.contains(&format!("{MAX_VIEWERS} viewers")),
+        "{status}"
+    );
+    let mut closed = false;
+    for _ in 0..100 {
+        match extra.next_frame(WAIT) {
+            Some(Frame::Closed) => {
+                closed = true;
+                break;
+            }
+            Some(Frame::Json(v)) => assert_ne!(v["op"], "serverInfo", "not served: {v}"),
+            other => panic!("expected a close, got {other:?}"),
+        }
+    }
+    assert!(closed, "the extra connection was closed");
+    assert_eq!(server.refused_connections(), 1);
+    assert_eq!(server.clients(), MAX_VIEWERS);
+
+    // One leaves: the slot frees.
+    drop(viewers.pop());
+    wait_for_clients(&server, MAX_VIEWERS - 1);
+    let (again, info) = Client::connect_sdk_v1(server.local_addr());
+    assert_eq!(info["name"], "convoi cap");
+    wait_for_clients(&server, MAX_VIEWERS);
+    assert_eq!(server.refused_connections(), 1);
+    drop((again, viewers));
 }

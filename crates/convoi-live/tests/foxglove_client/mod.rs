@@ -52,17 +52,20 @@ pub struct Client {
 }
 
 impl Client {
-    /// Connects to `ws://addr` offering `subprotocols`; fails as the handshake does.
+    /// Connects to `ws://addr` offering `subprotocols` (no header when none);
+    /// fails as the handshake does.
     pub fn connect(addr: SocketAddr, subprotocols: &[&str]) -> Result<Client, tungstenite::Error> {
         let rt = tokio::runtime::Builder::new_current_thread()
             .enable_all()
             .build()
             .expect("test runtime");
         let mut request = format!("ws://{addr}").into_client_request()?;
-        let offered = HeaderValue::from_str(&subprotocols.join(", ")).expect("header value");
-        request
-            .headers_mut()
-            .insert("Sec-WebSocket-Protocol", offered);
+        if !subprotocols.is_empty() {
+            let offered = HeaderValue::from_str(&subprotocols.join(", ")).expect("header value");
+            request
+                .headers_mut()
+                .insert("Sec-WebSocket-Protocol", offered);
+        }
         let (ws, response) = rt.block_on(async {
             tokio::time::timeout(
                 Duration::from_secs(10),
