@@ -335,11 +335,14 @@ fn handle(request: ClientRequest, viewer: &Arc<Viewer>, shared: &Shared) {
         }
         ClientRequest::Unsubscribe { subscription_ids } => {
             for id in subscription_ids {
-                match viewer.remove_subscription(id) {
+                match viewer.channel_of(id) {
                     Some(channel_id) => {
+                        // The channel stops queueing for it first, then what
+                        // it queued goes: nothing more is sent for it.
                         if let Some(channel) = shared.channels.by_id(channel_id) {
                             channel.unsubscribe(viewer.id, id);
                         }
+                        viewer.remove_subscription(id);
                     }
                     None => viewer.send_control(protocol::status(
                         Level::Warning,

@@ -95,6 +95,15 @@ impl ByteQueue {
         Some(message)
     }
 
+    /// Forgets the messages of a subscription the viewer ended (not counted
+    /// as dropped: it asked not to get them).
+    pub fn forget_subscription(&mut self, subscription_id: u32) {
+        let before = self.bytes;
+        self.items.retain(|m| m.subscription_id != subscription_id);
+        self.bytes = self.items.iter().map(Queued::cost).sum();
+        debug_assert!(self.bytes <= before);
+    }
+
     /// Empties the queue, counting nothing as dropped (the viewer went).
     pub fn clear(&mut self) {
         self.items.clear();
@@ -151,6 +160,23 @@ mod tests {
         let kept: Vec<u64> = std::iter::from_fn(|| q.pop()).map(|m| m.log_time).collect();
         assert_eq!(kept, vec![7, 8, 9], "the newest are kept, in order");
         assert_eq!((q.len(), q.bytes(), q.counts().taken), (0, 0, 3));
+    }
+
+    #[test]
+    fn an_ended_subscription_takes_its_queued_messages_with_it() {
+        let mut q = ByteQueue::new(1000);
+        for (n, subscription_id) in [(1, 1), (2, 2), (3, 1)] {
+            q.push(Queued {
+                subscription_id,
+                ..message(n, 87)
+            });
+        }
+        q.forget_subscription(1);
+        assert_eq!(
+            (q.len(), q.bytes(), q.counts().dropped_messages),
+            (1, 100, 0)
+        );
+        assert_eq!(q.pop().map(|m| m.log_time), Some(2));
     }
 
     #[test]

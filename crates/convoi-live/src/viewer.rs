@@ -155,9 +155,17 @@ impl Viewer {
         true
     }
 
-    /// Forgets a subscription, returning its channel.
+    /// The channel of a subscription.
+    pub fn channel_of(&self, subscription_id: u32) -> Option<u64> {
+        locked(&self.subscriptions).get(&subscription_id).copied()
+    }
+
+    /// Forgets a subscription and its queued messages, returning its channel.
+    /// (Call after the channel no longer queues for it.)
     pub fn remove_subscription(&self, subscription_id: u32) -> Option<u64> {
-        locked(&self.subscriptions).remove(&subscription_id)
+        let channel = locked(&self.subscriptions).remove(&subscription_id)?;
+        locked(&self.data).forget_subscription(subscription_id);
+        Some(channel)
     }
 
     /// Every subscription, emptied (the viewer went), and its queues freed.

@@ -618,3 +618,135 @@ fn the_viewer_after_the_last_allowed_is_refused_until_one_leaves() {
     assert_eq!(server.refused_connections(), 1);
     drop((again, viewers));
 }
+
+/// Floods `/blob` with 1 MiB messages until the stalled viewer's socket and
+/// queue are full (drops counted), so nothing more it is sent gets out.
+fn stall(server: &LiveServer, viewer_index: usize) {
+    let deadline = Instant::now() + WAIT;
+    for n in 0..10_000u64 {
+        server.publish_cdr(
+            "/blob",
+            BLOB_TYPE,
+            BLOB_DEFINITION,
+            BASE + n,
+            &big_blob(n, 1 << 20),
+        );
+        if server.viewers()[viewer_index].dropped_messages > 0 {
+            return;
+        }
+        assert!(Instant::now() < deadline, "no drops within {WAIT:?}");
+    }
+    panic!("no drops after 10,000 MiB");
+}
+
+#[test]
+fn a_viewer_whose_protocol_messages_pile_up_is_disconnected() {
+    let server = LiveServer::start(loopback(), "convoi kick").expect("start");
+    let first = big_blob(0, 100);
+    server.publish_cdr("/blob", BLOB_TYPE, BLOB_DEFINITION, BASE, &first);
+    let mut client = subscribed(&server, "/blob", 1, &first);
+    stall(&server, 0);
+    // Each bad request is answered with a status, which queues behind the
+    // full socket; the queue's bound is reached and the viewer cut.
+    for _ in 0..=convoi_live::VIEWER_CONTROL_MESSAGES {
+        client.send_text(r#"{"op":"getParameters","parameterNames":[]}"#);
+    }
+    wait_for_clients(&server, 0);
+    assert!(server.viewers().is_empty());
+}
+
+#[test]
+fn stop_cuts_a_stalled_viewer_and_frees_the_port() {
+    let server = LiveServer::start(loopback(), "convoi stop").expect("start");
+    let addr = server.local_addr();
+    let first = big_blob(0, 100);
+    server.publish_cdr("/blob", BLOB_TYPE, BLOB_DEFINITION, BASE, &first);
+    let stalled = subscribed(&server, "/blob", 1, &first);
+    stall(&server, 0);
+    let (done_tx, done_rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        server.stop();
+        let _ = done_tx.send(());
+    });
+    done_rx
+        .recv_timeout(Duration::from_secs(20))
+        .expect("stop returns although the viewer never takes its close frame");
+    let again = LiveServer::start(addr, "again").expect("the port is free after stop");
+    assert_eq!(again.local_addr(), addr);
+    drop(stalled);
+}
+
+#[test]
+fn bad_requests_are_answered_with_a_status_and_unsubscribe_stops_the_data() {
+    let server = LiveServer::start(loopback(), "convoi requests").expect("start");
+    server.publish_cdr("/t", STRING_TYPE, STRING_DEFINITION, 1, &cdr_string("x"));
+    let (mut client, _) = Client::connect_sdk_v1(server.local_addr());
+    let channel = client.expect_channel("/t", WAIT, |_| {});
+    let id = channel_id(&channel);
+    let status_for = |client: &mut Client, request: &str| {
+        client.send_text(request);
+        let status = client.expect_op("status", WAIT);
+        status["message"].as_str().unwrap_or_default().to_owned()
+    };
+    assert!(status_for(&mut client, "not json").contains("not a JSON object"));
+    assert!(
+        status_for(&mut client, r#"{"op":"advertise","channels":[]}"#)
+            .contains("\"advertise\" is not supported")
+    );
+    assert!(
+        status_for(
+            &mut client,
+            r#"{"op":"subscribe","subscriptions":[{"id":1,"channelId":999}]}"#
+        )
+        .contains("no channel 999")
+    );
+    assert!(
+        status_for(&mut client, r#"{"op":"unsubscribe","subscriptionIds":[5]}"#)
+            .contains("no subscription 5")
+    );
+    client.subscribe(1, id);
+    publish_until_received(&mut client, |_| {
+        server.publish_cdr("/t", STRING_TYPE, STRING_DEFINITION, 2, &cdr_string("x"));
+    });
+    // The same channel twice, or the id again: refused.
+    client.subscribe(2, id);
+    let status = client.expect_op("status", WAIT);
+    assert!(
+        status["message"]
+            .as_str()
+            .unwrap_or_default()
+            .contains("already subscribed"),
+        "{status}"
+    );
+
+    client.send_text(r#"{"op":"unsubscribe","subscriptionIds":[1]}"#);
+    // Once the server counts no subscription, nothing more arrives.
+    let deadline = Instant::now() + WAIT;
+    while server.viewers()[0].subscriptions != 0 {
+        assert!(Instant::now() < deadline, "unsubscribe not applied");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    for _ in 0..1000 {
+        if client
+            .next_message_data(Duration::from_millis(300))
+            .is_none()
+        {
+            break;
+        }
+    }
+    for n in 0..5 {
+        server.publish_cdr(
+            "/t",
+            STRING_TYPE,
+            STRING_DEFINITION,
+            10 + n,
+            &cdr_string("x"),
+        );
+    }
+    assert_eq!(client.next_message_data(Duration::from_millis(500)), None);
+    assert_eq!(
+        server.clients(),
+        1,
+        "bad requests do not cost the connection"
+    );
+}

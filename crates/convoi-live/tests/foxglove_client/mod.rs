@@ -173,16 +173,17 @@ impl Client {
             "op": "subscribe",
             "subscriptions": [{ "id": subscription_id, "channelId": channel_id }],
         });
+        self.send_text(&msg.to_string());
+    }
+
+    /// Sends a text frame as it is (requests the server may refuse).
+    pub fn send_text(&mut self, text: &str) {
         let Client { rt, ws, .. } = self;
         rt.block_on(async {
-            tokio::time::timeout(
-                Duration::from_secs(10),
-                ws.send(Message::text(msg.to_string())),
-            )
-            .await
+            tokio::time::timeout(Duration::from_secs(10), ws.send(Message::text(text))).await
         })
-        .expect("subscribe sent in time")
-        .expect("subscribe sent");
+        .expect("text frame sent in time")
+        .expect("text frame sent");
     }
 
     /// The next `Message Data` frame within `timeout`, skipping text frames;
