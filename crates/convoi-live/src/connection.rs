@@ -98,8 +98,11 @@ pub(crate) async fn reporter(
         let viewers = shared.viewer_stats();
         logged.retain(|id, _| viewers.iter().any(|v| v.id == *id));
         for v in viewers {
-            let (before, at) = logged.get(&v.id).copied().unwrap_or((0, now - interval));
-            if v.dropped_messages > before && now.duration_since(at) >= interval {
+            let (before, due) = match logged.get(&v.id) {
+                Some(&(before, at)) => (before, now.duration_since(at) >= interval),
+                None => (0, true),
+            };
+            if v.dropped_messages > before && due {
                 tracing::warn!(
                     viewer = v.id,
                     peer = %v.peer,

@@ -14,9 +14,10 @@ use crate::queue::{ByteQueue, Queued};
 /// Bytes of message data queued per viewer, at most (frames as sent:
 /// payload plus 13 bytes of header). A newer message that does not fit
 /// pushes out the oldest; a message larger than this alone is dropped for
-/// the viewer. Payloads are shared between viewers, so this bounds what
-/// each stalled viewer can hold, 32 MiB: about 11 raw 720p RGB frames, or
-/// 300 JPEG frames of 100 kB.
+/// the viewer. 32 MiB: about 11 raw 720p RGB frames, or 300 JPEG frames of
+/// 100 kB. Payloads are shared between viewers (counted in full for each),
+/// so stalled viewers hold at most this much each; beyond it a viewer holds
+/// only the one frame being written and what its socket's buffers take.
 pub const VIEWER_QUEUE_BYTES: usize = 32 * 1024 * 1024;
 
 /// Protocol messages (`advertise`, `status`, …) queued per viewer, at most.
