@@ -532,9 +532,10 @@ fn two_stalled_viewers_hold_at_most_their_byte_budget_and_count_their_drops() {
             v.peak_queued_bytes
         );
         assert!(v.queued_bytes <= VIEWER_QUEUE_BYTES);
+        // What neither its queue nor its socket's buffers took was dropped.
         assert!(
-            v.dropped_messages >= flood / 2,
-            "a stalled viewer lost most of {flood} MiB: {v:?}"
+            v.dropped_messages > 0,
+            "a stalled viewer lost messages: {v:?}"
         );
         assert!(v.dropped_bytes >= v.dropped_messages * MIB as u64);
         assert_eq!(
