@@ -3,7 +3,15 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::validate::{Checker, End::*};
+use super::validate::{Checker, End::*, number};
+
+/// The smallest `record.max_file_mb` other than 0: ten 1 MB chunks, a few
+/// seconds of a compressed camera.
+const MIN_FILE_MB: f64 = 10.0;
+
+/// The smallest `record.max_file_minutes` other than 0: at most one new file
+/// a minute (`0.00001` made 280 files in 5 s).
+const MIN_FILE_MINUTES: f64 = 1.0;
 
 /// `[record]`
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -13,9 +21,10 @@ pub struct RecordSection {
     /// empty: no recording (`convoi run --record DIR` turns it on).
     pub directory: String,
     /// Start a new file when the current one holds this many megabytes
-    /// (10⁶ bytes, before compression); 0: no limit.
+    /// (10⁶ bytes, before compression); 0: no limit, else at least 10.
     pub max_file_mb: f64,
-    /// Start a new file when the current one is this many minutes old; 0: no limit.
+    /// Start a new file when the current one is this many minutes old; 0: no
+    /// limit, else at least 1.
     pub max_file_minutes: f64,
     /// Topics not recorded (absolute names, e.g. `/convoi/status`); the
     /// live view still shows them.
@@ -59,12 +68,21 @@ pub(crate) fn check_record(r: &RecordSection, k: &mut Checker) {
         Incl(0.0),
         Incl(7.0 * 24.0 * 60.0),
     );
-    if r.max_file_mb > 0.0 && r.max_file_mb < 1.0 {
+    if r.max_file_mb > 0.0 && r.max_file_mb < MIN_FILE_MB {
         k.problem(
             "record.max_file_mb",
             format!(
-                "{} MB is smaller than one chunk: allowed 0 (no limit) or at least 1",
-                r.max_file_mb
+                "{} MB is too small: allowed 0 (no limit) or at least {MIN_FILE_MB}",
+                number(r.max_file_mb)
+            ),
+        );
+    }
+    if r.max_file_minutes > 0.0 && r.max_file_minutes < MIN_FILE_MINUTES {
+        k.problem(
+            "record.max_file_minutes",
+            format!(
+                "{} minutes is too short: allowed 0 (no limit) or at least {MIN_FILE_MINUTES}",
+                number(r.max_file_minutes)
             ),
         );
     }

@@ -265,6 +265,7 @@ pub(crate) fn check_ros(r: &RosSection, k: &mut Checker) {
     ] {
         check_topic(k, key, name);
     }
+    check_distinct_topics(r, k);
     for (key, name) in [
         ("ros.odom_frame", &r.odom_frame),
         ("ros.base_frame", &r.base_frame),
@@ -294,6 +295,55 @@ pub(crate) fn check_ros(r: &RosSection, k: &mut Checker) {
         Excl(0.0),
         Incl(60.0),
     );
+}
+
+/// `name` as the node resolves it: absolute as given, else under `namespace`.
+fn resolved(namespace: &str, name: &str) -> String {
+    if name.starts_with('/') {
+        name.to_string()
+    } else {
+        format!("{}/{name}", namespace.trim_end_matches('/'))
+    }
+}
+
+/// No two roles on one topic: with `odom_topic = cmd_vel_topic = "scan"` the
+/// daemon would read its own twists as scans. Names are compared as the node
+/// resolves them (`scan` and `/scan` are one topic in namespace `/`); the
+/// camera counts with the topic its transport subscribes.
+fn check_distinct_topics(r: &RosSection, k: &mut Checker) {
+    let image = match r.image_transport {
+        ImageTransport::Raw => Some(("ros.image_topic", r.image_topic.clone())),
+        ImageTransport::Compressed => Some((
+            "ros.image_topic (+ /compressed)",
+            r.compressed_image_topic(),
+        )),
+        ImageTransport::None => None,
+    };
+    let roles: Vec<(&str, String)> = [
+        ("ros.scan_topic", r.scan_topic.clone()),
+        ("ros.odom_topic", r.odom_topic.clone()),
+        ("ros.goal_topic", r.goal_topic.clone()),
+    ]
+    .into_iter()
+    .chain(image)
+    .chain([
+        ("ros.cmd_vel_topic", r.cmd_vel_topic.clone()),
+        ("ros.path_topic", r.path_topic.clone()),
+        ("ros.marked_image_topic", r.marked_image_topic.clone()),
+        ("ros.context_topic", r.context_topic.clone()),
+        ("ros.status_topic", r.status_topic.clone()),
+    ])
+    .map(|(key, name)| (key, resolved(&r.namespace, &name)))
+    .collect();
+    for (i, (key, topic)) in roles.iter().enumerate() {
+        if let Some((first, _)) = roles[..i].iter().find(|(_, t)| t == topic) {
+            let shown: String = topic.chars().take(200).collect();
+            k.problem(
+                *key,
+                format!("{shown:?} is also {first}: each role needs a topic of its own"),
+            );
+        }
+    }
 }
 
 /// Checks `[realtime]`.

@@ -388,10 +388,7 @@ fn record_rotation_and_exclusions_are_checked() {
     )
     .unwrap_err();
     let s = err.to_string();
-    assert!(
-        s.contains("record.max_file_mb: 0.5 MB is smaller than one chunk"),
-        "{s}"
-    );
+    assert!(s.contains("record.max_file_mb: 0.5 MB is too small"), "{s}");
     assert!(
         s.contains("record.max_file_minutes: -1 is out of range"),
         "{s}"
@@ -401,6 +398,58 @@ fn record_rotation_and_exclusions_are_checked() {
         "{s}"
     );
     assert!(s.contains("record.exclude[1]"), "{s}");
+}
+
+#[test]
+fn record_rotation_has_lower_bounds() {
+    // 0.00001 minutes made 280 files in 5 s; 2 MB is a second of camera.
+    let err =
+        parse_platform("[record]\nmax_file_mb = 2\nmax_file_minutes = 0.00001\n").unwrap_err();
+    let s = err.to_string();
+    assert!(
+        s.contains("record.max_file_minutes: 1e-5 minutes is too short")
+            && s.contains("allowed 0 (no limit) or at least 1"),
+        "{s}"
+    );
+    assert!(
+        s.contains("record.max_file_mb: 2 MB is too small")
+            && s.contains("allowed 0 (no limit) or at least 10"),
+        "{s}"
+    );
+    let ok = parse_platform("[record]\nmax_file_mb = 10\nmax_file_minutes = 1\n").unwrap();
+    assert_eq!(ok.record.max_file_seconds(), Some(60.0));
+}
+
+#[test]
+fn one_topic_for_two_roles_is_refused() {
+    // convoi would read its own twists as scans.
+    let err =
+        parse_platform("[ros]\nodom_topic = \"scan\"\ncmd_vel_topic = \"/scan\"\n").unwrap_err();
+    let s = err.to_string();
+    assert!(
+        s.contains(
+            "ros.odom_topic: \"/scan\" is also ros.scan_topic: each role needs a topic of its own"
+        ),
+        "{s}"
+    );
+    assert!(
+        s.contains("ros.cmd_vel_topic: \"/scan\" is also ros.scan_topic"),
+        "{s}"
+    );
+    // In a namespace, a relative name and its absolute form are one topic.
+    let err = parse_platform(
+        "[ros]\nnamespace = \"/r1\"\nimage_transport = \"compressed\"\nstatus_topic = \"/r1/camera/image_raw/compressed\"\n",
+    )
+    .unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("ros.status_topic: \"/r1/camera/image_raw/compressed\" is also ros.image_topic (+ /compressed)"),
+        "{err}"
+    );
+    // Without a camera its topic is free, and the defaults are all distinct.
+    parse_platform("[ros]\nimage_transport = \"none\"\nstatus_topic = \"camera/image_raw\"\n")
+        .unwrap();
+    parse_platform("").unwrap();
 }
 
 #[test]

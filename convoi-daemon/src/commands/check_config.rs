@@ -4,6 +4,7 @@ use convoi_core::config::{
     FileKind, PLATFORM_SECTIONS, file_kind, parse_catalogue, parse_platform,
 };
 use convoi_daemon::bounded_read;
+use convoi_daemon::robot::preflight;
 use convoi_sim::Scenario;
 use std::path::Path;
 use std::path::PathBuf;
@@ -136,7 +137,7 @@ fn check_platform(path: &Path, text: &str) -> Checked {
         .parent()
         .unwrap_or_else(|| Path::new("."))
         .join(&cfg.contexts.catalogue);
-    Checked::problems(
+    let mut problems =
         match bounded_read::read_text(&cat, bounded_read::CATALOGUE_BYTES, "context catalogue") {
             Ok(t) => match parse_catalogue(&t) {
                 Ok(_) => vec![],
@@ -147,6 +148,8 @@ fn check_platform(path: &Path, text: &str) -> Checked {
                     .collect(),
             },
             Err(e) => vec![format!("contexts.catalogue: {e}")],
-        },
-    )
+        };
+    // DDS pinned to an address this host does not have would run deaf.
+    problems.extend(preflight::interfaces_not_on_host(&cfg.ros));
+    Checked::problems(problems)
 }

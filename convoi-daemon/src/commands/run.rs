@@ -1,6 +1,7 @@
 //! `convoi run`: the daemon on the robot. Lifecycle, one log line per step:
-//! configure (config, catalogue, VLM keys, CLIP, topics — every failure
-//! reported before DDS opens, exit 78 so systemd does not restart-loop) →
+//! configure (config, catalogue, VLM keys, the interfaces, the recording
+//! directory, the live view's port — every failure reported before DDS
+//! opens, exit 78 so systemd does not restart-loop) →
 //! activate (DDS node, control thread, publishers, reference task) → run
 //! until SIGTERM/SIGINT → deactivate (zero twist, stop the tasks, exit 0).
 
@@ -18,6 +19,7 @@ use convoi_daemon::pipeline::slots::InputSlots;
 use convoi_daemon::robot::inputs::{InputCounters, subscribe_inputs};
 use convoi_daemon::robot::mounts::mount_transforms;
 use convoi_daemon::robot::outputs::{CmdVelStats, CmdVelThread, Outputs};
+use convoi_daemon::robot::preflight;
 use convoi_daemon::robot::reference_loop::{
     ReferenceLoop, ReferenceLoopConfig, ReferenceStats, query_deadline, record_decision,
 };
@@ -64,6 +66,8 @@ struct Configured {
     interfaces: Vec<std::net::IpAddr>,
     vlm: Option<convoi_vlm::VlmClient>,
     notes: Vec<String>,
+    record_dir: Option<PathBuf>,
+    live: Option<Arc<convoi_live::LiveServer>>,
 }
 
 /// Runs the daemon.
@@ -98,6 +102,11 @@ fn configure(args: &RunArgs) -> Result<Configured> {
         .to_path_buf();
     let (domain, from) = domain_from_env(platform.ros.domain_id)?;
     let interfaces = platform.ros.interface_addrs().map_err(|e| anyhow!(e))?;
+    let missing = preflight::interfaces_not_on_host(&platform.ros);
+    if !missing.is_empty() {
+        return Err(anyhow!("{}", missing.join("; ")));
+    }
+    let record_dir = record_directory(args, &platform.record)?;
     let mut notes = Vec::new();
     let vlm = if platform.vlm.provider.is_empty() {
         notes.push("no [[vlm.provider]] is configured".to_string());
@@ -125,6 +134,14 @@ fn configure(args: &RunArgs) -> Result<Configured> {
         .camera
         .homography()
         .map_err(|e| anyhow!("[camera]: {e}"))?;
+    // Last: the live view's port (a port taken is a configuration error too).
+    let live = match platform.live.address() {
+        Some(addr) => Some(
+            live_view::start(addr, &platform.ros.node_name)
+                .with_context(|| format!("[live] listen = {addr}"))?,
+        ),
+        None => None,
+    };
     tracing::info!(
         config = %args.config.display(),
         domain,
@@ -141,7 +158,24 @@ fn configure(args: &RunArgs) -> Result<Configured> {
         interfaces,
         vlm,
         notes,
+        record_dir,
+        live,
     })
+}
+
+/// Where to record (`--record` over `record.directory`), checked to be a
+/// directory files can be created in.
+fn record_directory(
+    args: &RunArgs,
+    section: &convoi_core::config::RecordSection,
+) -> Result<Option<PathBuf>> {
+    let (key, dir) = match (&args.record, section.directory.is_empty()) {
+        (Some(dir), _) => ("--record", dir.clone()),
+        (None, false) => ("record.directory", PathBuf::from(&section.directory)),
+        (None, true) => return Ok(None),
+    };
+    preflight::record_directory(key, &dir).map_err(|e| anyhow!(e))?;
+    Ok(Some(dir))
 }
 
 /// Locks memory when it cannot starve the process later: only with an
@@ -299,6 +333,8 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
         interfaces,
         vlm,
         mut notes,
+        record_dir,
+        live,
     } = c;
     let notifier = Arc::new(Notifier::from_env().context("NOTIFY_SOCKET")?);
     let runtime = Arc::new(
@@ -360,16 +396,6 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
     let slots = Arc::new(InputSlots::default());
     let counters = Arc::new(InputCounters::default());
     // Recording: every input as received, every output, every decision.
-    let record_dir = args.record.clone().or_else(|| {
-        (!platform.record.directory.is_empty()).then(|| PathBuf::from(&platform.record.directory))
-    });
-    let live = match platform.live.address() {
-        Some(addr) => Some(
-            live_view::start(addr, &platform.ros.node_name)
-                .with_context(|| format!("[live] listen = {addr}"))?,
-        ),
-        None => None,
-    };
     let camera_topics = [
         node.resolve(&platform.ros.image_topic),
         node.resolve(&platform.ros.compressed_image_topic()),

@@ -9,6 +9,7 @@ pub mod inputs;
 pub mod log_once;
 pub mod mounts;
 pub mod outputs;
+pub mod preflight;
 pub mod reference_loop;
 pub mod ros_inputs;
 pub mod status;
