@@ -3,7 +3,9 @@
 //! directory, the live view's port — every failure reported before DDS
 //! opens, exit 78 so systemd does not restart-loop) →
 //! activate (DDS node, control thread, publishers, reference task) → run
-//! until SIGTERM/SIGINT → deactivate (zero twist, stop the tasks, exit 0).
+//! until SIGTERM, SIGINT, SIGHUP or SIGQUIT (or a panic in any thread) →
+//! deactivate (zero twist, stop the tasks, close the files; exit 0, or 70
+//! after a panic).
 
 use crate::config_file;
 use anyhow::{Context, Result, anyhow};
@@ -23,9 +25,10 @@ use convoi_daemon::robot::preflight;
 use convoi_daemon::robot::reference_loop::{
     ReferenceLoop, ReferenceLoopConfig, ReferenceStats, query_deadline, record_decision,
 };
-use convoi_daemon::robot::ros_now;
+use convoi_daemon::robot::signals::StopSignals;
 use convoi_daemon::robot::status::{StatusSources, status_json, status_line};
 use convoi_daemon::robot::systemd::{Notifier, spawn_watchdog, watchdog_interval};
+use convoi_daemon::robot::{panic_stop, ros_now};
 use convoi_daemon::simulation::LiveVlm;
 use convoi_ros::node::{NodeConfig, Qos, RosNode, domain_from_env};
 use std::path::{Path, PathBuf};
@@ -37,6 +40,10 @@ use std::time::{Duration, Instant};
 /// Exit code of a configuration error (sysexits' EX_CONFIG): the unit's
 /// `RestartPreventExitStatus=78` keeps systemd from restarting into it.
 pub const EXIT_CONFIG: u8 = 78;
+
+/// Exit code after a panic in one of its threads (sysexits' EX_SOFTWARE),
+/// once the robot was stopped and the files closed: systemd restarts it.
+pub const EXIT_SOFTWARE: u8 = 70;
 
 /// Arguments of `convoi run`.
 #[derive(Debug, clap::Args)]
@@ -84,6 +91,7 @@ pub fn run(args: &RunArgs) -> ExitCode {
         }
     };
     match activate_and_run(args, configured) {
+        Ok(()) if panic_stop::panicked() => ExitCode::from(EXIT_SOFTWARE),
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {}", convoi_daemon::error_text::error_text(&e));
@@ -449,6 +457,10 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
         handle.clone(),
     )?);
 
+    // From here on the robot can move: a stop signal or a panic in any
+    // thread goes through deactivate (zero twists, files closed).
+    let mut signals = StopSignals::install(runtime.handle()).context("signal handlers")?;
+    panic_stop::install();
     let (mut writer, reader) = mailbox(StepOutput::default());
     let cmd_stats = Arc::new(CmdVelStats::default());
     let ready = notifier.clone();
@@ -476,7 +488,10 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
             cpus: rt.cpus.clone(),
             on_start: None,
         },
-        ros_now,
+        || {
+            panic_stop::inject("control");
+            ros_now()
+        },
         writer,
     )
     .context("cannot start the control thread")?;
@@ -570,15 +585,12 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
     let exit_after = args.exit_after.map(Duration::from_secs_f64);
     let started = Instant::now();
     let signal = runtime.block_on(async {
-        use tokio::signal::unix::{SignalKind, signal};
-        let mut term = signal(SignalKind::terminate()).context("SIGTERM handler")?;
-        let mut int = signal(SignalKind::interrupt()).context("SIGINT handler")?;
         let mut tick = tokio::time::interval(status_every);
         let mut missed_before = 0;
         loop {
             tokio::select! {
-                _ = term.recv() => return Ok::<_, anyhow::Error>("SIGTERM"),
-                _ = int.recv() => return Ok("SIGINT"),
+                name = signals.recv() => return Ok::<_, anyhow::Error>(name),
+                _ = panic_stop::wait() => return Ok("a panic"),
                 _ = tick.tick() => {
                     let json = status_json(&StatusSources {
                         mode,

@@ -3,15 +3,20 @@
 //! reference task's decisions go out on their topics ([`outputs`]); the
 //! reference task runs on its own thread with the VLM over HTTP
 //! ([`reference_loop`]); systemd learns how it goes ([`systemd`]); the
-//! status topic and STATUS= line say it in words ([`status`]).
+//! status topic and STATUS= line say it in words ([`status`]). What the host
+//! must provide is checked at configure time ([`preflight`]); a stop signal
+//! ([`signals`]) or a panic in any thread ([`panic_stop`]) ends in zero
+//! twists and closed files.
 
 pub mod inputs;
 pub mod log_once;
 pub mod mounts;
 pub mod outputs;
+pub mod panic_stop;
 pub mod preflight;
 pub mod reference_loop;
 pub mod ros_inputs;
+pub mod signals;
 pub mod status;
 pub mod systemd;
 

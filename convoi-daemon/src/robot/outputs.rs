@@ -6,6 +6,7 @@
 use crate::pipeline::histogram::Histogram;
 use crate::pipeline::mailbox::MailboxReader;
 use crate::pipeline::realtime::StepOutput;
+use crate::robot::panic_stop;
 use arc_swap::ArcSwapOption;
 use convoi_bag::RecorderHandle;
 use convoi_core::config::{CmdVelType, RosSection};
@@ -63,7 +64,10 @@ pub struct CmdVelThread {
 
 impl CmdVelThread {
     /// Advertises cmd_vel (reliable, bounded blocking) and starts the thread.
-    /// The control thread's mailbox writer must then wake [`Self::thread`].
+    /// The control thread's mailbox writer must then wake the returned
+    /// thread. However the thread ends (stopped, a panic in it, or a panic
+    /// anywhere once [`panic_stop::install`] woke it), it publishes a zero
+    /// twist three times.
     pub fn start(
         node: &mut RosNode,
         ros: &RosSection,
@@ -92,39 +96,47 @@ impl CmdVelThread {
                 let mut first = Some(on_first_plan);
                 let mut last_stamp = Stamp::ZERO;
                 let mut last_scan = None;
-                while !flag.load(Ordering::Relaxed) {
-                    let Some(out) = mailbox.wait(Duration::from_millis(100)).copied() else {
-                        continue;
-                    };
-                    let ok = publisher.publish(out.stamp, out.output.command);
-                    last_stamp = out.stamp;
-                    if let Some(r) = &recorder {
-                        let t = super::ros_now().0.max(0) as u64;
-                        publisher.record(r, &topic, qos, t, out.stamp, out.output.command);
+                // A panic here still ends in the zero twists below; a panic
+                // elsewhere (the hook sets `panicked` and wakes this thread)
+                // ends the loop.
+                let _ = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    while !flag.load(Ordering::Relaxed) && !panic_stop::panicked() {
+                        panic_stop::inject("cmd_vel");
+                        let Some(out) = mailbox.wait(Duration::from_millis(100)).copied() else {
+                            continue;
+                        };
+                        let ok = publisher.publish(out.stamp, out.output.command);
+                        last_stamp = out.stamp;
+                        if let Some(r) = &recorder {
+                            let t = super::ros_now().0.max(0) as u64;
+                            publisher.record(r, &topic, qos, t, out.stamp, out.output.command);
+                        }
+                        if ok {
+                            stats.published.fetch_add(1, Ordering::Relaxed);
+                        } else {
+                            stats.failed.fetch_add(1, Ordering::Relaxed);
+                        }
+                        // Latency from a scan's arrival to the first twist planned on it.
+                        if let Some(t) = out.scan_received
+                            && last_scan != Some(t)
+                        {
+                            last_scan = Some(t);
+                            stats.latency.record(t.elapsed().as_nanos() as u64);
+                        }
+                        use crate::pipeline::control::ControlStatus::{NoGoal, Planned};
+                        if matches!(out.output.status, Planned(_) | NoGoal)
+                            && let Some(f) = first.take()
+                        {
+                            f();
+                        }
+                        stats.last.store(Some(Arc::new(out)));
                     }
-                    if ok {
-                        stats.published.fetch_add(1, Ordering::Relaxed);
-                    } else {
-                        stats.failed.fetch_add(1, Ordering::Relaxed);
-                    }
-                    // Latency from a scan's arrival to the first twist planned on it.
-                    if let Some(t) = out.scan_received
-                        && last_scan != Some(t)
-                    {
-                        last_scan = Some(t);
-                        stats.latency.record(t.elapsed().as_nanos() as u64);
-                    }
-                    use crate::pipeline::control::ControlStatus::{NoGoal, Planned};
-                    if matches!(out.output.status, Planned(_) | NoGoal)
-                        && let Some(f) = first.take()
-                    {
-                        f();
-                    }
-                    stats.last.store(Some(Arc::new(out)));
-                }
+                }));
                 // Stopping: the robot is left standing.
                 for _ in 0..3 {
-                    publisher.publish(last_stamp, Command::default());
+                    let _ = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                        publisher.publish(last_stamp, Command::default())
+                    }));
                     std::thread::sleep(Duration::from_millis(20));
                 }
             })
@@ -133,6 +145,7 @@ impl CmdVelThread {
                 message: e.to_string(),
             })?;
         let thread = handle.thread().clone();
+        panic_stop::wake_on_panic(thread.clone());
         Ok((
             Self {
                 handle: Some(handle),
