@@ -2,6 +2,11 @@
 //! the simulated lidar, odometry, camera, goal and `/tf` over DDS in real
 //! time and drives its robot with the cmd_vel it receives — so `convoi run`
 //! (or RViz, Foxglove, any ROS 2 node) can be tried without a robot.
+//!
+//! It ends at `--duration`, at the goal (`--exit-at-goal`) or on SIGTERM,
+//! SIGINT, SIGHUP or SIGQUIT, and in each case prints its summary and
+//! writes `--report`. With `--exit-at-goal` the exit code says whether the
+//! robot stopped at the goal: 0 if it did, 1 if it did not.
 
 use crate::config_file;
 use anyhow::{Context, Result, anyhow};
@@ -9,6 +14,7 @@ use convoi_core::config::{ImageTransport, PlatformConfig};
 use convoi_core::planner::Command;
 use convoi_daemon::robot::mounts::mount_transforms;
 use convoi_daemon::robot::ros_now;
+use convoi_daemon::robot::signals::StopSignals;
 use convoi_daemon::simulation;
 use convoi_daemon::simulation::faults::{CameraMsg, SensorFaults};
 use convoi_ros::convert;
@@ -17,6 +23,7 @@ use convoi_ros::node::{NodeConfig, Qos, RosNode, domain_from_env};
 use convoi_sim::{SimOptions, World};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 
 /// Arguments of `convoi sim serve`.
@@ -35,7 +42,8 @@ pub struct SimServeArgs {
     /// Stop after this many seconds of simulation.
     #[arg(long, default_value_t = 300.0)]
     pub duration: f64,
-    /// Stop once the robot is at the goal and standing still.
+    /// Stop once the robot is at the goal and standing still; exit 1 when
+    /// it ends otherwise (`--duration` ran out, or a signal came first).
     #[arg(long)]
     pub exit_at_goal: bool,
     /// Write the outcome (goal reached, collisions, time, path) as JSON here.
@@ -95,6 +103,13 @@ pub fn run(args: &SimServeArgs) -> Result<ExitCode> {
     let spinner = node.spinner()?;
     runtime.spawn(async move {
         let _ = spinner.spin().await;
+    });
+    // A stop signal ends the loop; the summary and the report are written.
+    let mut signals = StopSignals::install(runtime.handle()).context("signal handlers")?;
+    let stopped_by: Arc<OnceLock<&'static str>> = Arc::default();
+    let by = stopped_by.clone();
+    runtime.spawn(async move {
+        let _ = by.set(signals.recv().await);
     });
     let scan_pub = node.publisher::<msgs::LaserScan>(&ros.scan_topic, Qos::SensorData)?;
     let odom_pub = node.publisher::<msgs::Odometry>(
@@ -166,7 +181,12 @@ pub fn run(args: &SimServeArgs) -> Result<ExitCode> {
     let mut at_goal_since: Option<f64> = None;
     let start = Instant::now();
     let mut received = 0u64;
+    let mut ended = "--duration";
     while world.time() < args.duration {
+        if let Some(signal) = stopped_by.get() {
+            ended = signal;
+            break;
+        }
         let t = world.time();
         let stamp = ros_now();
         while let Ok(Some((twist, _))) = cmd_sub.take() {
@@ -233,6 +253,7 @@ pub fn run(args: &SimServeArgs) -> Result<ExitCode> {
             reached = true;
             let since = *at_goal_since.get_or_insert(t);
             if args.exit_at_goal && c.v.abs() < 1e-3 && t - since > 0.5 {
+                ended = "goal";
                 break;
             }
         }
@@ -244,7 +265,7 @@ pub fn run(args: &SimServeArgs) -> Result<ExitCode> {
     }
     let pose = world.robot_pose();
     println!(
-        "convoi sim serve: {} after {:.1} s, {} collision(s), {} twists received, final pose ({:.2}, {:.2})",
+        "convoi sim serve: {} after {:.1} s (ended by {ended}), {} collision(s), {} twists received, final pose ({:.2}, {:.2})",
         if reached {
             "goal reached"
         } else {
@@ -260,6 +281,7 @@ pub fn run(args: &SimServeArgs) -> Result<ExitCode> {
         let json = serde_json::json!({
             "scenario": scenario.name(),
             "reached_goal": reached,
+            "ended": ended,
             "collisions": world.collisions(),
             "duration_s": world.time(),
             "twists_received": received,
@@ -269,6 +291,10 @@ pub fn run(args: &SimServeArgs) -> Result<ExitCode> {
         });
         std::fs::write(path, serde_json::to_string_pretty(&json)?)
             .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    if args.exit_at_goal && ended != "goal" {
+        eprintln!("error: --exit-at-goal: the robot did not stop at the goal (ended by {ended})");
+        return Ok(ExitCode::FAILURE);
     }
     Ok(ExitCode::SUCCESS)
 }
