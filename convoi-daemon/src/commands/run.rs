@@ -1,8 +1,11 @@
 //! `convoi run`: the daemon on the robot. Lifecycle, one log line per step:
-//! configure (config, catalogue, VLM keys, CLIP, topics — every failure
-//! reported before DDS opens, exit 78 so systemd does not restart-loop) →
+//! configure (config, catalogue, VLM keys, the interfaces, the recording
+//! directory, the live view's port — every failure reported before DDS
+//! opens, exit 78 so systemd does not restart-loop) →
 //! activate (DDS node, control thread, publishers, reference task) → run
-//! until SIGTERM/SIGINT → deactivate (zero twist, stop the tasks, exit 0).
+//! until SIGTERM, SIGINT, SIGHUP or SIGQUIT (or a panic in any thread) →
+//! deactivate (zero twist, stop the tasks, close the files; exit 0, or 70
+//! after a panic).
 
 use crate::config_file;
 use anyhow::{Context, Result, anyhow};
@@ -18,12 +21,14 @@ use convoi_daemon::pipeline::slots::InputSlots;
 use convoi_daemon::robot::inputs::{InputCounters, subscribe_inputs};
 use convoi_daemon::robot::mounts::mount_transforms;
 use convoi_daemon::robot::outputs::{CmdVelStats, CmdVelThread, Outputs};
+use convoi_daemon::robot::preflight;
 use convoi_daemon::robot::reference_loop::{
     ReferenceLoop, ReferenceLoopConfig, ReferenceStats, query_deadline, record_decision,
 };
-use convoi_daemon::robot::ros_now;
+use convoi_daemon::robot::signals::StopSignals;
 use convoi_daemon::robot::status::{StatusSources, status_json, status_line};
 use convoi_daemon::robot::systemd::{Notifier, spawn_watchdog, watchdog_interval};
+use convoi_daemon::robot::{panic_stop, ros_now};
 use convoi_daemon::simulation::LiveVlm;
 use convoi_ros::node::{NodeConfig, Qos, RosNode, domain_from_env};
 use std::path::{Path, PathBuf};
@@ -35,6 +40,10 @@ use std::time::{Duration, Instant};
 /// Exit code of a configuration error (sysexits' EX_CONFIG): the unit's
 /// `RestartPreventExitStatus=78` keeps systemd from restarting into it.
 pub const EXIT_CONFIG: u8 = 78;
+
+/// Exit code after a panic in one of its threads (sysexits' EX_SOFTWARE),
+/// once the robot was stopped and the files closed: systemd restarts it.
+pub const EXIT_SOFTWARE: u8 = 70;
 
 /// Arguments of `convoi run`.
 #[derive(Debug, clap::Args)]
@@ -64,6 +73,8 @@ struct Configured {
     interfaces: Vec<std::net::IpAddr>,
     vlm: Option<convoi_vlm::VlmClient>,
     notes: Vec<String>,
+    record_dir: Option<PathBuf>,
+    live: Option<Arc<convoi_live::LiveServer>>,
 }
 
 /// Runs the daemon.
@@ -80,6 +91,7 @@ pub fn run(args: &RunArgs) -> ExitCode {
         }
     };
     match activate_and_run(args, configured) {
+        Ok(()) if panic_stop::panicked() => ExitCode::from(EXIT_SOFTWARE),
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {}", convoi_daemon::error_text::error_text(&e));
@@ -98,6 +110,11 @@ fn configure(args: &RunArgs) -> Result<Configured> {
         .to_path_buf();
     let (domain, from) = domain_from_env(platform.ros.domain_id)?;
     let interfaces = platform.ros.interface_addrs().map_err(|e| anyhow!(e))?;
+    let missing = preflight::interfaces_not_on_host(&platform.ros);
+    if !missing.is_empty() {
+        return Err(anyhow!("{}", missing.join("; ")));
+    }
+    let record_dir = record_directory(args, &platform.record)?;
     let mut notes = Vec::new();
     let vlm = if platform.vlm.provider.is_empty() {
         notes.push("no [[vlm.provider]] is configured".to_string());
@@ -125,6 +142,14 @@ fn configure(args: &RunArgs) -> Result<Configured> {
         .camera
         .homography()
         .map_err(|e| anyhow!("[camera]: {e}"))?;
+    // Last: the live view's port (a port taken is a configuration error too).
+    let live = match platform.live.address() {
+        Some(addr) => Some(
+            live_view::start(addr, &platform.ros.node_name)
+                .with_context(|| format!("[live] listen = {addr}"))?,
+        ),
+        None => None,
+    };
     tracing::info!(
         config = %args.config.display(),
         domain,
@@ -141,7 +166,24 @@ fn configure(args: &RunArgs) -> Result<Configured> {
         interfaces,
         vlm,
         notes,
+        record_dir,
+        live,
     })
+}
+
+/// Where to record (`--record` over `record.directory`), checked to be a
+/// directory files can be created in.
+fn record_directory(
+    args: &RunArgs,
+    section: &convoi_core::config::RecordSection,
+) -> Result<Option<PathBuf>> {
+    let (key, dir) = match (&args.record, section.directory.is_empty()) {
+        (Some(dir), _) => ("--record", dir.clone()),
+        (None, false) => ("record.directory", PathBuf::from(&section.directory)),
+        (None, true) => return Ok(None),
+    };
+    preflight::record_directory(key, &dir).map_err(|e| anyhow!(e))?;
+    Ok(Some(dir))
 }
 
 /// Locks memory when it cannot starve the process later: only with an
@@ -299,6 +341,8 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
         interfaces,
         vlm,
         mut notes,
+        record_dir,
+        live,
     } = c;
     let notifier = Arc::new(Notifier::from_env().context("NOTIFY_SOCKET")?);
     let runtime = Arc::new(
@@ -360,16 +404,6 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
     let slots = Arc::new(InputSlots::default());
     let counters = Arc::new(InputCounters::default());
     // Recording: every input as received, every output, every decision.
-    let record_dir = args.record.clone().or_else(|| {
-        (!platform.record.directory.is_empty()).then(|| PathBuf::from(&platform.record.directory))
-    });
-    let live = match platform.live.address() {
-        Some(addr) => Some(
-            live_view::start(addr, &platform.ros.node_name)
-                .with_context(|| format!("[live] listen = {addr}"))?,
-        ),
-        None => None,
-    };
     let camera_topics = [
         node.resolve(&platform.ros.image_topic),
         node.resolve(&platform.ros.compressed_image_topic()),
@@ -423,6 +457,10 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
         handle.clone(),
     )?);
 
+    // From here on the robot can move: a stop signal or a panic in any
+    // thread goes through deactivate (zero twists, files closed).
+    let mut signals = StopSignals::install(runtime.handle()).context("signal handlers")?;
+    panic_stop::install();
     let (mut writer, reader) = mailbox(StepOutput::default());
     let cmd_stats = Arc::new(CmdVelStats::default());
     let ready = notifier.clone();
@@ -450,7 +488,10 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
             cpus: rt.cpus.clone(),
             on_start: None,
         },
-        ros_now,
+        || {
+            panic_stop::inject("control");
+            ros_now()
+        },
         writer,
     )
     .context("cannot start the control thread")?;
@@ -544,15 +585,12 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
     let exit_after = args.exit_after.map(Duration::from_secs_f64);
     let started = Instant::now();
     let signal = runtime.block_on(async {
-        use tokio::signal::unix::{SignalKind, signal};
-        let mut term = signal(SignalKind::terminate()).context("SIGTERM handler")?;
-        let mut int = signal(SignalKind::interrupt()).context("SIGINT handler")?;
         let mut tick = tokio::time::interval(status_every);
         let mut missed_before = 0;
         loop {
             tokio::select! {
-                _ = term.recv() => return Ok::<_, anyhow::Error>("SIGTERM"),
-                _ = int.recv() => return Ok("SIGINT"),
+                name = signals.recv() => return Ok::<_, anyhow::Error>(name),
+                _ = panic_stop::wait() => return Ok("a panic"),
                 _ = tick.tick() => {
                     let json = status_json(&StatusSources {
                         mode,
