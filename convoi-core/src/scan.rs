@@ -11,7 +11,11 @@ use thiserror::Error;
 pub struct LaserScan {
     /// Angle of the first beam, radians.
     pub angle_min: f32,
-    /// Angle of the last beam, radians (informative; beams are placed by `angle_increment`).
+    /// Angle of the last beam, radians. Beams are placed by `angle_increment`;
+    /// `ranges` must have as many beams as `angle_min`, `angle_max` and
+    /// `angle_increment` imply (see [`LaserScan::implied_beams`]). In JSON it
+    /// may be left out (it reads as 0): `convoi mark --scan` then takes it
+    /// from `ranges` ([`LaserScan::fill_angle_max`]); a ROS message always has it.
     #[serde(default)]
     pub angle_max: f32,
     /// Angle between beams, radians (negative for clockwise scanners).
@@ -158,12 +162,26 @@ pub fn classify(r: f32, range_min: f32, range_max: f32) -> Reading {
 /// Largest number of beams accepted in one scan.
 pub const MAX_BEAMS: usize = 1 << 17;
 
+/// Beams by which `ranges` may differ from the count its angles imply
+/// (drivers that round `angle_max` differently).
+pub const BEAM_COUNT_SLACK: usize = 1;
+
 /// Largest share of beams without information (NaN, below `range_min`, −inf,
-/// or missing from a `ranges` array shorter than the angles imply) a usable
+/// or the one beam of [`BEAM_COUNT_SLACK`] missing from `ranges`) a usable
 /// scan may have. A scan with more is no scan: it cannot tell free space from
 /// a blind sensor. (−inf, "too close to measure", counts here: a lidar whose
 /// beams mostly read −inf is covered or blinded.)
 pub const MAX_INVALID_SHARE: f64 = 0.5;
+
+fn implied_text(implied: Option<usize>) -> String {
+    match implied {
+        Some(n) => {
+            format!("{n} (round((angle_max - angle_min) / angle_increment) + 1, one beam of slack)")
+        }
+        None => "no beam count (angle_max not on angle_increment's side of angle_min, or too far)"
+            .into(),
+    }
+}
 
 /// A scan whose header fields or readings make it unusable.
 #[derive(Debug, Clone, Copy, PartialEq, Error)]
@@ -191,6 +209,40 @@ pub enum ScanError {
     /// `ranges` is empty.
     #[error("LaserScan.ranges is empty: no scan")]
     NoReadings,
+    /// `ranges` does not have the beam count the angles imply (more than
+    /// [`BEAM_COUNT_SLACK`] off, or the angles imply no count at all): its
+    /// beams would be placed at angles the scan does not mean.
+    #[error(
+        "LaserScan.ranges has {present} beams, but angle_min = {angle_min}, angle_max = {angle_max}, \
+         angle_increment = {angle_increment} imply {}: a scan whose ranges do not match its angles \
+         places its obstacles where they are not",
+        implied_text(*.implied)
+    )]
+    BeamCount {
+        /// Beams `ranges` has.
+        present: usize,
+        /// `round((angle_max − angle_min) / angle_increment) + 1`, when that is a count.
+        implied: Option<usize>,
+        /// The scan's `angle_min`.
+        angle_min: f32,
+        /// The scan's `angle_max`.
+        angle_max: f32,
+        /// The scan's `angle_increment`.
+        angle_increment: f32,
+    },
+    /// `range_max` is below the range the planner needs to stop before an
+    /// obstacle it sees ([`crate::planner::PlannerParams::stopping_range`]).
+    #[error(
+        "LaserScan.range_max = {range_max} m: below the {needed:.3} m this robot needs to stop \
+         (radius + stopping distance at max_linear_velocity + one control period's travel); \
+         every farther obstacle would read as no return"
+    )]
+    RangeMaxTooShort {
+        /// The scan's `range_max`.
+        range_max: f32,
+        /// The range needed, metres.
+        needed: f64,
+    },
     /// More than [`MAX_INVALID_SHARE`] of the beams carry no information.
     #[error(
         "LaserScan has {invalid} of {beams} beams without information (NaN, -inf, below range_min; \
@@ -234,12 +286,38 @@ impl LaserScan {
     }
 
     /// How many beams `angle_min`, `angle_max` and `angle_increment` imply,
-    /// when they are consistent (`angle_max` on the increment's side of
-    /// `angle_min`); `None` otherwise (e.g. `angle_max` left out of a JSON scan).
+    /// `round((angle_max − angle_min) / angle_increment) + 1`, when that is a
+    /// count (`angle_max` on the increment's side of `angle_min`, fewer than
+    /// [`MAX_BEAMS`]); `None` otherwise. A scan whose `ranges` is not this
+    /// long (within [`BEAM_COUNT_SLACK`]) is refused ([`Self::check_beam_count`]).
     pub fn implied_beams(&self) -> Option<usize> {
         let span = (self.angle_max as f64 - self.angle_min as f64) / self.angle_increment as f64;
         (span.is_finite() && span >= 0.0 && span < MAX_BEAMS as f64)
             .then(|| span.round() as usize + 1)
+    }
+
+    /// Sets `angle_max` to the angle of the last beam of `ranges`, for a
+    /// scan read from a file that left it out.
+    pub fn fill_angle_max(&mut self) {
+        self.angle_max = self.beam_angle(self.ranges.len().saturating_sub(1));
+    }
+
+    /// Checks that `ranges` has the beam count the angles imply, within
+    /// [`BEAM_COUNT_SLACK`] (an empty `ranges` is [`ScanError::NoReadings`]).
+    pub fn check_beam_count(&self) -> Result<(), ScanError> {
+        let present = self.ranges.len();
+        let implied = self.implied_beams();
+        match implied {
+            _ if present == 0 => Ok(()),
+            Some(n) if n.abs_diff(present) <= BEAM_COUNT_SLACK => Ok(()),
+            _ => Err(ScanError::BeamCount {
+                present,
+                implied,
+                angle_min: self.angle_min,
+                angle_max: self.angle_max,
+                angle_increment: self.angle_increment,
+            }),
+        }
     }
 
     /// Beams the angles imply but `ranges` lacks.
@@ -248,12 +326,14 @@ impl LaserScan {
             .map_or(0, |n| n.saturating_sub(self.ranges.len()))
     }
 
-    /// Checks the readings: a scan with no ranges, or with more than
+    /// Checks the readings: a scan with no ranges, with a beam count its
+    /// angles do not imply ([`Self::check_beam_count`]), or with more than
     /// [`MAX_INVALID_SHARE`] of its beams invalid or missing, is no scan.
     pub fn check_readings(&self) -> Result<(), ScanError> {
         if self.ranges.is_empty() {
             return Err(ScanError::NoReadings);
         }
+        self.check_beam_count()?;
         let missing = self.missing_beams();
         let present = self.ranges.len();
         let invalid = missing

@@ -19,6 +19,7 @@ pub fn point_map(points: &[(f64, f64)]) -> LocalMap {
         inflation_radius: 0.2,
         lidar_extrinsic: Pose2::default(),
         too_close_is_obstacle: false,
+        min_range_max: 0.0,
     });
     let mut m = b.new_map();
     b.build_from_points(points, &mut m);

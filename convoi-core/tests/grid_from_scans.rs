@@ -211,21 +211,24 @@ fn empty_all_nan_and_short_scans_are_no_scan() {
         ),
         "{err:?}"
     );
-    // 300 valid ranges where the angles imply 720: 420 beams are missing.
+    // 300 valid ranges where the angles imply 720: the beam count is a lie.
     let err = b.build(&full(vec![3.0; 300]), &mut map).unwrap_err();
     assert!(
         matches!(
             err,
-            ScanError::MostlyInvalid {
-                invalid: 420,
-                missing: 420,
-                beams: 720,
-                present: 300
+            ScanError::BeamCount {
+                present: 300,
+                implied: Some(720),
+                ..
             }
         ),
         "{err:?}"
     );
-    assert!(err.to_string().contains("420 of 720"), "{err}");
+    assert!(
+        err.to_string()
+            .contains("ranges has 300 beams, but angle_min = "),
+        "{err}"
+    );
     assert_eq!(map.occupied(), &before[..], "a rejected scan keeps the map");
 
     // Below the limit the scan is used, with its invalid beams counted.
@@ -233,8 +236,122 @@ fn empty_all_nan_and_short_scans_are_no_scan() {
     ranges[..300].fill(f32::NAN);
     let stats = b.build(&full(ranges), &mut map).unwrap();
     assert_eq!((stats.invalid, stats.missing), (300, 0));
-    let mut short = vec![3.0; 500];
+    // One beam short is the slack for drivers that round angle_max.
+    let mut short = vec![3.0; 719];
     short[..100].fill(0.01); // below range_min: invalid too
     let stats = b.build(&full(short), &mut map).unwrap();
-    assert_eq!((stats.invalid, stats.missing), (100, 220));
+    assert_eq!((stats.invalid, stats.missing), (100, 1));
+}
+
+/// Issue #21 item 1: angles that say 720 beams (well, 719) over 360 ranges.
+/// "Half missing" used to pass the mostly-invalid rule, and the obstacle
+/// ahead was drawn at −90°.
+#[test]
+fn ranges_that_do_not_match_the_angles_are_refused_by_name() {
+    use convoi_core::scan::ScanError;
+    use std::f32::consts::PI;
+    let mut b = GridBuilder::new(common::options(0.2));
+    let mut map = b.new_map();
+    let lie = LaserScan {
+        angle_min: -PI,
+        angle_max: PI - PI / 180.0,
+        angle_increment: PI / 360.0,
+        ..scan(-PI, PI / 360.0, vec![8.5; 360])
+    };
+    let err = b.build(&lie, &mut map).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            ScanError::BeamCount {
+                present: 360,
+                implied: Some(719),
+                ..
+            }
+        ),
+        "{err:?}"
+    );
+    let text = err.to_string();
+    assert!(
+        text.contains("ranges has 360 beams") && text.contains("imply 719"),
+        "{text}"
+    );
+    // More ranges than the angles give is the same lie the other way.
+    let long = LaserScan {
+        ranges: vec![3.0; 40],
+        ..scan(0.0, 0.1, vec![3.0; 20])
+    };
+    assert!(matches!(
+        b.build(&long, &mut map).unwrap_err(),
+        ScanError::BeamCount {
+            present: 40,
+            implied: Some(20),
+            ..
+        }
+    ));
+    // angle_max on the wrong side of angle_min (e.g. left at 0 by a driver)
+    // implies no count at all.
+    let backwards = LaserScan {
+        angle_max: -1.0,
+        ..scan(0.0, 0.1, vec![3.0; 20])
+    };
+    let err = b.build(&backwards, &mut map).unwrap_err();
+    assert!(
+        matches!(err, ScanError::BeamCount { implied: None, .. }),
+        "{err:?}"
+    );
+    assert!(err.to_string().contains("no beam count"), "{err}");
+    // One more than the angles give is within the slack, as one fewer is.
+    let one_more = LaserScan {
+        ranges: vec![3.0; 21],
+        ..scan(0.0, 0.1, vec![3.0; 20])
+    };
+    assert!(b.build(&one_more, &mut map).is_ok());
+}
+
+/// Issue #21 item 2: a range_max below what the robot needs to stop makes
+/// every real return "no return"; with the platform's bound it is refused.
+#[test]
+fn a_range_max_too_short_to_stop_is_refused_by_name() {
+    use convoi_core::scan::ScanError;
+    let mut b = GridBuilder::new(GridOptions {
+        min_range_max: 0.32,
+        ..common::options(0.2)
+    });
+    let mut map = b.new_map();
+    let short = LaserScan {
+        range_min: 0.0,
+        range_max: 0.01,
+        ..scan(-0.5, 0.1, vec![2.0; 11])
+    };
+    let err = b.build(&short, &mut map).unwrap_err();
+    assert_eq!(
+        err,
+        ScanError::RangeMaxTooShort {
+            range_max: 0.01,
+            needed: 0.32
+        }
+    );
+    let text = err.to_string();
+    assert!(
+        text.contains("range_max = 0.01") && text.contains("0.320 m"),
+        "{text}"
+    );
+    // At the bound it is used.
+    let enough = LaserScan {
+        range_max: 0.32,
+        ..short
+    };
+    assert!(b.build(&enough, &mut map).is_ok());
+}
+
+/// The platform's grid options carry the stopping range of its planner.
+#[test]
+fn the_platform_bound_is_its_stopping_range() {
+    let p = convoi_core::config::parse_platform("").expect("defaults are valid");
+    let o = p.grid_options();
+    assert_eq!(
+        o.min_range_max,
+        p.planner_params().stopping_range(p.robot.radius)
+    );
+    assert!(o.min_range_max > p.robot.radius, "{o:?}");
 }

@@ -47,6 +47,7 @@ fn grid_and_planning_steps_allocate_nothing_after_warm_up() {
         inflation_radius: 0.25,
         lidar_extrinsic: Pose2::new(0.1, 0.0, 0.0),
         too_close_is_obstacle: false,
+        min_range_max: 0.0,
     });
     let mut map = builder.new_map();
     let mut planner = Planner::new(PlannerParams::default());

@@ -20,6 +20,16 @@ fn drive(faults: &[&str], method: Method, tune: impl Fn(&mut PlatformConfig)) ->
         .find(|(n, _)| n == "corridor_right")
         .map(|(_, s)| s)
         .expect("the built-in corridor");
+    drive_in(&scenario, faults, method, 110.0, tune)
+}
+
+fn drive_in(
+    scenario: &convoi_sim::Scenario,
+    faults: &[&str],
+    method: Method,
+    timeout: f64,
+    tune: impl Fn(&mut PlatformConfig),
+) -> RunResult {
     let (_, mut platform) = simulation::platform_for(scenario.family()).unwrap();
     tune(&mut platform);
     let catalogue = simulation::catalogue().unwrap();
@@ -30,13 +40,13 @@ fn drive(faults: &[&str], method: Method, tune: impl Fn(&mut PlatformConfig)) ->
             .collect(),
     );
     let options = RunOptions {
-        timeout: 110.0,
+        timeout,
         render_scale: 0.25,
         faults: plan,
         ..RunOptions::new(Oracle::Annotator(Annotator::new(2.0)))
     };
     simulation::run(
-        &scenario,
+        scenario,
         &platform,
         &catalogue,
         method,
@@ -348,5 +358,72 @@ fn goal_and_odometry_faults_never_make_it_collide() {
         )),
         "{:#?}",
         run.records
+    );
+}
+
+/// Issue #21 items 1 and 2: the lidar driver lies in the scan's header, with
+/// a box on the centre line 3 m ahead. The angles saying twice the beams
+/// `ranges` has used to put the box at −90° (the robot hit it after 13 s),
+/// and a `range_max` of 0.01 m made every return "no return". Each lie is now
+/// refused by name while it lasts: the robot stands, the status says why,
+/// and it drives on when the scans are honest again. Plain DWA, so that the
+/// scan alone keeps it off the box: without either check it drives into it.
+#[test]
+fn a_lying_scan_header_stops_the_robot_before_the_obstacle_ahead() {
+    let text = format!(
+        "{}\n[[obstacle]]\nname = \"box ahead\"\npolygon = [[3.0, -0.3], [3.6, -0.3], [3.6, 0.3], [3.0, 0.3]]\nheight = 0.8\n",
+        include_str!("../../config/scenarios/corridor_right.toml")
+    );
+    let scenario = convoi_sim::Scenario::from_toml(&text).expect("the corridor with a box");
+    let run = drive_in(
+        &scenario,
+        &["lidar_angles_double@1-12", "lidar_range_max=0.01@14-28"],
+        Method::Dwa,
+        45.0,
+        |_| {},
+    );
+    assert_eq!(run.collisions, 0, "collided with a lying scan");
+    let beam_count = |s: &ControlStatus| {
+        matches!(
+            s,
+            ControlStatus::BadScan(ScanError::BeamCount {
+                implied: Some(_),
+                ..
+            })
+        )
+    };
+    let range_max = |s: &ControlStatus| {
+        matches!(
+            s,
+            ControlStatus::BadScan(ScanError::RangeMaxTooShort { range_max, .. }) if *range_max == 0.01
+        )
+    };
+    stopped_between(&run, 1.1, 12.0, "lidar_angles_double", beam_count);
+    stopped_between(&run, 14.1, 28.0, "lidar_range_max=0.01", range_max);
+    // The status names each lie in words and in full.
+    let (_, lie, _) = steps_in(&run, 5.0, 5.2)[0];
+    assert_eq!(
+        describe(lie),
+        "stopped: the scan's ranges do not match its angles"
+    );
+    let ControlStatus::BadScan(e) = lie else {
+        unreachable!()
+    };
+    assert!(e.to_string().contains("imply"), "{e}");
+    let (_, lie, _) = steps_in(&run, 20.0, 20.2)[0];
+    assert_eq!(
+        describe(lie),
+        "stopped: the scan's range_max is too short to stop within"
+    );
+    let ControlStatus::BadScan(e) = lie else {
+        unreachable!()
+    };
+    assert!(e.to_string().contains("range_max = 0.01 m"), "{e}");
+    // On honest scans again it drove up to the box and stopped short of it
+    // (plain DWA, lidar only, waits there: the lidar is what kept it off).
+    let farthest = run.trajectory.iter().map(|p| p.0).fold(f64::MIN, f64::max);
+    assert!(
+        (1.5..3.0 - 0.2).contains(&farthest),
+        "farthest x = {farthest:.2}"
     );
 }

@@ -112,7 +112,7 @@ fn marks_a_corridor_frame_and_writes_png_and_table() {
         ),
         (
             "[2.0, 2.0]",
-            "6 of 8 beams without information (NaN, -inf, below range_min; 6 of them missing",
+            "ranges has 2 beams, but angle_min = -0.35, angle_max = 0.35, angle_increment = 0.1 imply 8",
         ),
     ] {
         std::fs::write(
@@ -129,6 +129,23 @@ fn marks_a_corridor_frame_and_writes_png_and_table() {
             "{ranges}: {stderr}"
         );
     }
+    // A file may leave angle_max out: it is taken from ranges (issue #21
+    // item 1); a range_max too short for the robot to stop is refused (item 2).
+    std::fs::write(
+        &scan_path,
+        r#"{"angle_min": -0.35, "angle_increment": 0.1, "range_min": 0.1, "range_max": 8, "ranges": [2, 2, 2, 2, 2, 2, 2, 2]}"#,
+    )
+    .unwrap();
+    let (code, stdout, stderr) = mark(&image_path, &out);
+    assert_eq!(code, 0, "{stdout}\n{stderr}");
+    std::fs::write(
+        &scan_path,
+        r#"{"angle_min": -0.35, "angle_increment": 0.1, "range_min": 0.0, "range_max": 0.01, "ranges": [2, 2, 2, 2, 2, 2, 2, 2]}"#,
+    )
+    .unwrap();
+    let (code, _, stderr) = mark(&image_path, &out);
+    assert_eq!(code, 1);
+    assert!(stderr.contains("range_max = 0.01 m: below the"), "{stderr}");
     // An --out whose table (.json beside it) would be the scan is refused,
     // and the scan is left as it was (it used to be overwritten).
     let scan_text = std::fs::read_to_string(&scan_path).unwrap();

@@ -1,6 +1,7 @@
 //! What `convoi mark --scan FILE` does with the scan JSON
-//! (convoi-daemon/src/commands/mark.rs): `quote_non_finite_json`, then
-//! `serde_json::from_str::<LaserScan>`, then `GridBuilder::build` with the
+//! (convoi-daemon/src/commands/mark.rs, `scan_from_json`): `quote_non_finite_json`,
+//! then the JSON as a `LaserScan` (`angle_max` taken from `ranges` when the
+//! file leaves it out), then `GridBuilder::build` with the
 //! turtlebot2 platform's grid options; then the marker layout on that grid
 //! (`place_markers`, without drawing), as `mark` does next.
 //!
@@ -32,9 +33,16 @@ thread_local! {
 fuzz_target!(|data: &[u8]| {
     let text = String::from_utf8_lossy(data);
     let quoted = quote_non_finite_json(&text);
-    let Ok(scan) = serde_json::from_str::<LaserScan>(&quoted) else {
+    let Ok(value) = serde_json::from_str::<serde_json::Value>(&quoted) else {
         return;
     };
+    let given = value.get("angle_max").is_some();
+    let Ok(mut scan) = serde_json::from_value::<LaserScan>(value) else {
+        return;
+    };
+    if !given {
+        scan.fill_angle_max();
+    }
     let (platform, homography) = platform();
     // One builder for the run, as the daemon keeps one (it reuses its buffers).
     BUILDER.with(|b| {

@@ -519,6 +519,7 @@ impl PlatformConfig {
                 self.lidar.yaw_deg.to_radians(),
             ),
             too_close_is_obstacle: self.lidar.too_close_is_obstacle,
+            min_range_max: self.planner_params().stopping_range(self.robot.radius),
         }
     }
 }

@@ -17,6 +17,10 @@ pub struct GridOptions {
     pub lidar_extrinsic: Pose2,
     /// Treat −inf readings as an obstacle at `range_min`.
     pub too_close_is_obstacle: bool,
+    /// A scan whose `range_max` is below this (metres) is refused
+    /// ([`ScanError::RangeMaxTooShort`]): the platform's
+    /// [`crate::planner::PlannerParams::stopping_range`]; 0 checks nothing.
+    pub min_range_max: f64,
 }
 
 impl GridOptions {
@@ -29,6 +33,7 @@ impl GridOptions {
             inflation_radius,
             lidar_extrinsic: Pose2::default(),
             too_close_is_obstacle: false,
+            min_range_max: 0.0,
         }
     }
 }
@@ -66,11 +71,19 @@ impl GridBuilder {
     }
 
     /// Replaces `map` with the grid of `scan`, and its free space beam by
-    /// beam ([`LocalMap::beams`]). A scan with unusable header fields, no
-    /// ranges, or mostly invalid readings ([`LaserScan::check_readings`]) is
-    /// an error and leaves `map` untouched.
+    /// beam ([`LocalMap::beams`]). A scan with unusable header fields, a
+    /// `range_max` below [`GridOptions::min_range_max`], no ranges, a beam
+    /// count its angles do not imply, or mostly invalid readings
+    /// ([`LaserScan::check_readings`]) is an error and leaves `map` untouched.
     pub fn build(&mut self, scan: &LaserScan, map: &mut LocalMap) -> Result<ScanStats, ScanError> {
         scan.validate()?;
+        // In f32, the scan's precision: a range_max written as the bound passes.
+        if scan.range_max < self.options.min_range_max as f32 {
+            return Err(ScanError::RangeMaxTooShort {
+                range_max: scan.range_max,
+                needed: self.options.min_range_max,
+            });
+        }
         scan.check_readings()?;
         self.prepare(map);
         let mut stats = self

@@ -83,6 +83,22 @@ impl PlannerParams {
     pub fn steps(&self) -> usize {
         ((self.horizon / self.dt).round() as usize).max(1)
     }
+
+    /// The shortest sensing range with which a robot of `robot_radius`
+    /// (metres, from its centre) can still stop before an obstacle it sees:
+    /// `robot_radius + v_max² / (2·a_v) + v_max·control_period` (its radius,
+    /// its braking distance from `v_max`, and what it travels in the period
+    /// before the next scan is planned on). A scan whose `range_max` is below
+    /// this would report the obstacles the robot must brake for as "no return".
+    pub fn stopping_range(&self, robot_radius: f64) -> f64 {
+        let v = self.limits.v_max.max(-self.limits.v_min).max(0.0);
+        let braking = if self.limits.a_v > 0.0 {
+            v * v / (2.0 * self.limits.a_v)
+        } else {
+            f64::INFINITY
+        };
+        robot_radius + braking + v * self.control_period
+    }
 }
 
 impl Default for PlannerParams {
@@ -114,5 +130,26 @@ impl Default for PlannerParams {
             reference_tolerance: 0.2,
             no_admissible: NoAdmissiblePolicy::RotateInPlace,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stopping_range_is_radius_plus_braking_plus_one_period() {
+        let p = PlannerParams::default(); // v_max 0.3, a_v 0.5, period 0.1
+        let expected = 0.2 + 0.09 / 1.0 + 0.03;
+        assert!((p.stopping_range(0.2) - expected).abs() < 1e-12);
+        // Reversing fast counts as well.
+        let mut back = p;
+        back.limits.v_min = -0.6;
+        assert!((back.stopping_range(0.2) - (0.2 + 0.36 + 0.06)).abs() < 1e-12);
+        // Faster and slower-braking robots need farther.
+        let mut fast = p;
+        fast.limits.v_max = 1.0;
+        fast.limits.a_v = 0.25;
+        assert!((fast.stopping_range(0.3) - (0.3 + 2.0 + 0.1)).abs() < 1e-12);
     }
 }

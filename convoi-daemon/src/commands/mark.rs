@@ -77,7 +77,7 @@ pub fn run(args: &MarkArgs) -> Result<ExitCode> {
         })?;
 
     let text = bounded_read::read_text(&args.scan, bounded_read::SCAN_JSON_BYTES, "scan JSON")?;
-    let scan: LaserScan = serde_json::from_str(&quote_non_finite_json(&text)).with_context(|| {
+    let scan = scan_from_json(&text).with_context(|| {
         format!(
             "{} is not a LaserScan in JSON (fields angle_min, angle_increment, range_min, range_max, ranges)",
             args.scan.display()
@@ -186,4 +186,18 @@ pub fn run(args: &MarkArgs) -> Result<ExitCode> {
     }
     println!("marker table: {}", table_path.display());
     Ok(ExitCode::SUCCESS)
+}
+
+/// A LaserScan from `mark --scan`'s JSON (Python's NaN and Infinity allowed).
+/// A file may leave `angle_max` out: it is then the angle of the last beam of
+/// `ranges`. One that gives it must give one that matches `ranges`, as a ROS
+/// message must ([`LaserScan::check_beam_count`]).
+pub fn scan_from_json(text: &str) -> Result<LaserScan, serde_json::Error> {
+    let value: serde_json::Value = serde_json::from_str(&quote_non_finite_json(text))?;
+    let given = value.get("angle_max").is_some();
+    let mut scan: LaserScan = serde_json::from_value(value)?;
+    if !given {
+        scan.fill_angle_max();
+    }
+    Ok(scan)
 }

@@ -47,6 +47,12 @@ pub fn describe(status: ControlStatus) -> &'static str {
         ControlStatus::BadScan(ScanError::MostlyInvalid { .. } | ScanError::NoReadings) => {
             "stopped: no scan (its readings are mostly invalid or missing)"
         }
+        ControlStatus::BadScan(ScanError::BeamCount { .. }) => {
+            "stopped: the scan's ranges do not match its angles"
+        }
+        ControlStatus::BadScan(ScanError::RangeMaxTooShort { .. }) => {
+            "stopped: the scan's range_max is too short to stop within"
+        }
         ControlStatus::BadScan(_) => "stopped: unusable scan header",
     }
 }

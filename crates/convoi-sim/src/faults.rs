@@ -24,6 +24,14 @@ pub enum FaultKind {
     LidarFrozen,
     /// Scans arrive in a frame that is not the lidar's.
     LidarWrongFrame,
+    /// The scan's header lies about its beams: `angle_increment` is halved
+    /// (`angle_min` and `angle_max` kept), so the angles say twice the beams
+    /// `ranges` has (issue #21 item 1: 360 ranges under angles of 719).
+    LidarAnglesDouble,
+    /// The scan's `range_max` is VALUE metres (and `range_min` 0), whatever
+    /// the ranges: every return at or beyond it reads as "no return" (issue
+    /// #21 item 2, `lidar_range_max=0.01`).
+    LidarRangeMax(f64),
     /// The odometry jumps by VALUE metres sideways at START and stays offset.
     OdomJump(f64),
     /// Odometry stamps run VALUE seconds ahead of the clock.
@@ -63,6 +71,8 @@ pub const FAULT_KINDS: &[(&str, bool)] = &[
     ("lidar_storm", false),
     ("lidar_frozen", false),
     ("lidar_wrong_frame", false),
+    ("lidar_angles_double", false),
+    ("lidar_range_max", true),
     ("odom_jump", true),
     ("odom_future", true),
     ("camera_dropout", false),
@@ -89,6 +99,8 @@ impl FaultKind {
             FaultKind::LidarStorm => "lidar_storm",
             FaultKind::LidarFrozen => "lidar_frozen",
             FaultKind::LidarWrongFrame => "lidar_wrong_frame",
+            FaultKind::LidarAnglesDouble => "lidar_angles_double",
+            FaultKind::LidarRangeMax(_) => "lidar_range_max",
             FaultKind::OdomJump(_) => "odom_jump",
             FaultKind::OdomFuture(_) => "odom_future",
             FaultKind::CameraDropout => "camera_dropout",
@@ -142,6 +154,8 @@ impl FaultKind {
             "lidar_storm" => FaultKind::LidarStorm,
             "lidar_frozen" => FaultKind::LidarFrozen,
             "lidar_wrong_frame" => FaultKind::LidarWrongFrame,
+            "lidar_angles_double" => FaultKind::LidarAnglesDouble,
+            "lidar_range_max" => FaultKind::LidarRangeMax(value),
             "odom_jump" => FaultKind::OdomJump(value),
             "odom_future" => FaultKind::OdomFuture(value),
             "camera_dropout" => FaultKind::CameraDropout,
@@ -230,6 +244,7 @@ impl fmt::Display for Fault {
         write!(f, "{}", self.kind.name())?;
         match self.kind {
             FaultKind::OdomJump(v)
+            | FaultKind::LidarRangeMax(v)
             | FaultKind::OdomFuture(v)
             | FaultKind::GoalUnreachable(v)
             | FaultKind::VlmSlow(v) => write!(f, "={v}")?,
@@ -311,9 +326,9 @@ impl FaultPlan {
     }
 }
 
-/// Applies the NaN and storm faults active at `t` to a scan about to be
-/// published; `false` when nothing is to be published (a dropout). A frozen
-/// lidar is the caller's: it republishes the scan and stamp it froze on.
+/// Applies the NaN, storm and header-lie faults active at `t` to a scan about
+/// to be published; `false` when nothing is to be published (a dropout). A
+/// frozen lidar is the caller's: it republishes the scan and stamp it froze on.
 pub fn corrupt_scan(
     plan: &FaultPlan,
     t: f64,
@@ -338,6 +353,16 @@ pub fn corrupt_scan(
                 _ => {}
             }
         }
+    }
+    if plan.is_active(t, FaultKind::LidarAnglesDouble) {
+        scan.angle_increment *= 0.5;
+    }
+    if let Some(max) = plan.active(t, |k| match k {
+        FaultKind::LidarRangeMax(v) => Some(v),
+        _ => None,
+    }) {
+        scan.range_min = 0.0;
+        scan.range_max = max as f32;
     }
     true
 }
@@ -414,5 +439,48 @@ mod tests {
         assert!((700..900).contains(&spoilt), "{spoilt}");
         assert!(!corrupt_scan(&plan, 1.5, &mut scan, &mut rng));
         assert!(corrupt_scan(&plan, 2.5, &mut scan, &mut rng));
+    }
+
+    #[test]
+    fn every_fault_kind_is_in_the_faults_table() {
+        let doc = include_str!("../../../docs/faults.md");
+        for (name, _) in FAULT_KINDS {
+            assert!(
+                doc.contains(&format!("| `{name}")) || doc.contains(&format!(", `{name}`")),
+                "docs/faults.md has no row for `{name}`"
+            );
+        }
+    }
+
+    #[test]
+    fn header_lies_keep_the_ranges_and_change_the_header() {
+        let plan = FaultPlan::new(vec![
+            "lidar_angles_double@0-1".parse().unwrap(),
+            "lidar_range_max=0.01@1-2".parse().unwrap(),
+        ]);
+        let inc = std::f32::consts::TAU / 360.0;
+        let good = convoi_core::scan::LaserScan {
+            angle_min: -std::f32::consts::PI,
+            angle_max: -std::f32::consts::PI + inc * 359.0,
+            angle_increment: inc,
+            time_increment: 0.0,
+            scan_time: 0.1,
+            range_min: 0.1,
+            range_max: 10.0,
+            ranges: vec![2.0; 360],
+            intensities: vec![],
+        };
+        let mut rng = 1;
+        let mut lie = good.clone();
+        assert!(corrupt_scan(&plan, 0.5, &mut lie, &mut rng));
+        assert_eq!(lie.ranges, good.ranges);
+        assert_eq!(lie.angle_increment, inc / 2.0);
+        assert_eq!(lie.implied_beams(), Some(719));
+        let mut lie = good.clone();
+        assert!(corrupt_scan(&plan, 1.5, &mut lie, &mut rng));
+        assert_eq!((lie.range_min, lie.range_max), (0.0, 0.01));
+        assert_eq!(lie.ranges, good.ranges);
+        let f: Fault = "lidar_range_max=0.01@1-2".parse().unwrap();
+        assert_eq!(f.to_string(), "lidar_range_max=0.01@1-2");
     }
 }
