@@ -45,9 +45,21 @@ pub fn run(args: &BagArgs) -> Result<ExitCode> {
 }
 
 fn info(args: &BagInfoArgs) -> Result<ExitCode> {
-    let bag =
-        Bag::read(&args.file).with_context(|| format!("cannot read {}", args.file.display()))?;
-    let topics = bag.topics();
+    // Streamed: no message is held, however large the file or what its
+    // chunks decompress to (convoi_bag::reader's limits).
+    let mut decisions: BTreeMap<String, u64> = BTreeMap::new();
+    let bag = Bag::scan(&args.file, |m| {
+        if m.topic != DECISIONS_TOPIC {
+            return;
+        }
+        let kind = serde_json::from_slice::<serde_json::Value>(m.data)
+            .ok()
+            .and_then(|v| v["kind"].as_str().map(str::to_string))
+            .unwrap_or_else(|| "unreadable".into());
+        *decisions.entry(kind).or_default() += 1;
+    })
+    .with_context(|| format!("cannot read {}", args.file.display()))?;
+    let topics = &bag.topics;
     let (first, last) = topics
         .values()
         .fold((u64::MAX, 0), |(f, l), t| (f.min(t.first), l.max(t.last)));
@@ -56,14 +68,6 @@ fn info(args: &BagInfoArgs) -> Result<ExitCode> {
     } else {
         0.0
     };
-    let mut decisions: BTreeMap<String, u64> = BTreeMap::new();
-    for m in bag.on(DECISIONS_TOPIC) {
-        let kind = serde_json::from_slice::<serde_json::Value>(&m.data)
-            .ok()
-            .and_then(|v| v["kind"].as_str().map(str::to_string))
-            .unwrap_or_else(|| "unreadable".into());
-        *decisions.entry(kind).or_default() += 1;
-    }
     if args.json {
         let json = serde_json::json!({
             "file": bag.path,
@@ -71,7 +75,7 @@ fn info(args: &BagInfoArgs) -> Result<ExitCode> {
             "library": bag.library,
             "truncated": bag.truncated,
             "stopped": bag.stopped,
-            "messages": bag.messages.len(),
+            "messages": bag.messages,
             "duration_s": duration,
             "topics": topics,
             "decisions": decisions,
@@ -95,16 +99,13 @@ fn info(args: &BagInfoArgs) -> Result<ExitCode> {
                 .unwrap_or_default()
         );
     }
-    println!(
-        "duration:  {duration:.3} s, {} messages",
-        bag.messages.len()
-    );
+    println!("duration:  {duration:.3} s, {} messages", bag.messages);
     let width = topics.keys().map(|t| t.len()).max().unwrap_or(5).max(5);
     println!(
         "\n{:<width$}  {:<34} {:>8} {:>9} {:>12}",
         "topic", "type", "count", "rate Hz", "bytes"
     );
-    for (name, t) in &topics {
+    for (name, t) in topics {
         let rate = if t.last > t.first && t.count > 1 {
             (t.count - 1) as f64 / ((t.last - t.first) as f64 * 1e-9)
         } else {

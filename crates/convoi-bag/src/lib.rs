@@ -13,10 +13,12 @@ pub mod reader;
 pub mod recorder;
 pub mod schema;
 pub mod series;
+mod source;
+mod survey;
 pub mod writer;
 
 pub use error::BagError;
-pub use reader::{Bag, BagMessage, TopicInfo};
+pub use reader::{Bag, BagMessage, BagSummary, MessageRef, TopicInfo};
 pub use recorder::{Recorder, RecorderHandle, RecorderOptions, RecorderStats, Tap};
 pub use series::{Series, SeriesOptions, Target};
 pub use writer::{BagOptions, BagWriter};

@@ -1,8 +1,18 @@
 //! Reading MCAP files: convoi's own and other people's (`ros2 bag record -s
 //! mcap`, the Python `rosbags` and `mcap-ros2-support` writers). A file cut
 //! short (its writer killed) is read up to its last complete chunk.
+//!
+//! The file is read as a stream, never whole: [`Bag::scan`] (`convoi bag
+//! info`) holds one record at a time, at most [`MAX_RECORD_BYTES`] however
+//! large the file or its chunks claim to be; [`Bag::read`] (`convoi
+//! replay`) holds the messages, at most [`MAX_HELD_BYTES`] of them. A
+//! message over [`MAX_MESSAGE_BYTES`] and a chunk whose uncompressed size
+//! is over [`MAX_CHUNK_BYTES`] are refused by name.
 
 use crate::error::BagError;
+use crate::source::Source;
+use crate::survey::{Survey, field};
+use mcap::McapError;
 use mcap::read::ChannelAccumulator;
 use mcap::records::{Record, op};
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
@@ -11,19 +21,26 @@ use std::collections::BTreeMap;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 
-/// Largest bag read into memory, bytes (16 GiB).
-pub const MAX_BAG_BYTES: u64 = 16 << 30;
+/// Largest message, bytes (256 MiB): room for the largest raw image
+/// `convoi_ros::convert` accepts (8192 × 8192 `rgba8`). A longer one is an
+/// error that names it.
+pub const MAX_MESSAGE_BYTES: usize = 256 << 20;
 
-/// Largest record read from a compressed chunk when the file is smaller,
-/// bytes (256 MiB): room for the largest raw image `convoi_ros::convert`
-/// accepts (8192 × 8192 `rgba8`). A longer record is an error.
-pub const MAX_RECORD_BYTES: usize = 256 << 20;
+/// Largest record of any kind, bytes: a message of [`MAX_MESSAGE_BYTES`]
+/// and its record header, with room to spare (1 MiB). What the reader holds
+/// at most while reading one record.
+pub const MAX_RECORD_BYTES: usize = MAX_MESSAGE_BYTES + (1 << 20);
 
-/// The longest record a file of `file_len` bytes may hold: any record that
-/// fits in the file, and in a compressed chunk up to [`MAX_RECORD_BYTES`].
-fn record_length_limit(file_len: usize) -> usize {
-    file_len.max(MAX_RECORD_BYTES)
-}
+/// Largest chunk, uncompressed (its `uncompressed_size`), bytes (512 MiB):
+/// a writer closes a chunk at its chunk size (rosbag2 and convoi: 768 KiB
+/// to a few MiB) or after one larger message. A chunk claiming more is
+/// refused before anything in it is decompressed.
+pub const MAX_CHUNK_BYTES: u64 = 512 << 20;
+
+/// Most message bytes [`Bag::read`] holds (4 GiB): the messages of a bag
+/// replayed (`convoi replay` sorts them by log time). [`Bag::scan`] holds
+/// none of them and reads a bag of any size.
+pub const MAX_HELD_BYTES: u64 = 4 << 30;
 
 /// One message as stored.
 #[derive(Debug, Clone, PartialEq)]
@@ -40,6 +57,23 @@ pub struct BagMessage {
     pub publish_time: u64,
     /// The bytes.
     pub data: Vec<u8>,
+}
+
+/// One message as [`Bag::scan`] passes it: borrowed, gone after the call.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MessageRef<'a> {
+    /// Its topic.
+    pub topic: &'a str,
+    /// The schema name, empty without one.
+    pub schema: &'a str,
+    /// The message encoding.
+    pub encoding: &'a str,
+    /// When it was logged, ns.
+    pub log_time: u64,
+    /// When it was published, ns.
+    pub publish_time: u64,
+    /// The bytes.
+    pub data: &'a [u8],
 }
 
 /// A metadata record: its name and entries.
@@ -62,6 +96,29 @@ pub struct TopicInfo {
     pub bytes: u64,
 }
 
+impl TopicInfo {
+    /// Counts `m` into the figures of its topic in `topics`.
+    fn count(topics: &mut BTreeMap<String, TopicInfo>, m: MessageRef<'_>) {
+        if !topics.contains_key(m.topic) {
+            topics.insert(
+                m.topic.to_string(),
+                TopicInfo {
+                    schema: m.schema.to_string(),
+                    encoding: m.encoding.to_string(),
+                    first: m.log_time,
+                    ..TopicInfo::default()
+                },
+            );
+        }
+        if let Some(t) = topics.get_mut(m.topic) {
+            t.count += 1;
+            t.first = t.first.min(m.log_time);
+            t.last = t.last.max(m.log_time);
+            t.bytes += m.data.len() as u64;
+        }
+    }
+}
+
 /// A bag's contents.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Bag {
@@ -81,83 +138,131 @@ pub struct Bag {
     pub metadata: Vec<Metadata>,
 }
 
+/// What [`Bag::scan`] found: a [`Bag`] without its messages, with their
+/// figures.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BagSummary {
+    /// The file.
+    pub path: PathBuf,
+    /// Messages.
+    pub messages: u64,
+    /// Per-topic figures.
+    pub topics: BTreeMap<String, TopicInfo>,
+    /// The MCAP header's profile.
+    pub profile: String,
+    /// The MCAP header's library.
+    pub library: String,
+    /// Whether the file ended early (no footer).
+    pub truncated: bool,
+    /// Why reading stopped early, if it did.
+    pub stopped: Option<String>,
+    /// The metadata records, by name, in file order.
+    pub metadata: Vec<Metadata>,
+}
+
+/// What every read finds besides the messages.
+struct Head {
+    profile: String,
+    library: String,
+    metadata: Vec<Metadata>,
+    truncated: bool,
+    stopped: Option<String>,
+}
+
 impl Bag {
-    /// Reads `path` whole (a directory is a rosbag2 bag: its single `.mcap` file).
+    /// Reads `path` (a directory is a rosbag2 bag: its single `.mcap` file),
+    /// holding its messages, at most [`MAX_HELD_BYTES`] of them.
     pub fn read(path: &Path) -> Result<Self, BagError> {
-        let file = resolve(path)?;
-        let io = |e: std::io::Error| BagError::Io {
-            path: file.clone(),
-            message: e.to_string(),
-        };
-        let len = std::fs::metadata(&file).map_err(io)?.len();
-        if len > MAX_BAG_BYTES {
-            return Err(BagError::Io {
-                path: file,
-                message: format!("{len} bytes: larger than the {MAX_BAG_BYTES}-byte limit"),
-            });
-        }
-        let buf = std::fs::read(&file).map_err(io)?;
-        Self::from_bytes(&buf, file)
+        Self::read_holding(path, MAX_HELD_BYTES)
+    }
+
+    /// [`Bag::read`] holding at most `limit` message bytes: a bag whose
+    /// messages hold more is an error (a cut one is read up to there).
+    pub fn read_holding(path: &Path, limit: u64) -> Result<Self, BagError> {
+        let (file, f, len) = crate::source::open(path)?;
+        Self::collect(&Source::file(&f, len), file, limit)
+    }
+
+    /// Reads `path` as [`Bag::read`] does, but passes each message to `each`
+    /// (in file order) and holds none: memory stays within a few records
+    /// ([`MAX_RECORD_BYTES`]) however large the file or what its chunks
+    /// decompress to.
+    pub fn scan(path: &Path, mut each: impl FnMut(MessageRef<'_>)) -> Result<BagSummary, BagError> {
+        let (file, f, len) = crate::source::open(path)?;
+        let mut topics = BTreeMap::new();
+        let mut messages = 0;
+        let head = read_source(&Source::file(&f, len), &file, |m| {
+            TopicInfo::count(&mut topics, m);
+            messages += 1;
+            each(m);
+            ControlFlow::Continue(())
+        })?;
+        Ok(BagSummary {
+            path: file,
+            messages,
+            topics,
+            profile: head.profile,
+            library: head.library,
+            truncated: head.truncated,
+            stopped: head.stopped,
+            metadata: head.metadata,
+        })
     }
 
     /// Reads an MCAP file already in memory, exactly as [`Bag::read`] reads
-    /// the file (`read` is this after reading the file); `path` is only
-    /// what errors and [`Bag::path`] name. For the fuzz target `mcap_read`,
-    /// and for bytes that did not come from a file.
+    /// the file; `path` is only what errors and [`Bag::path`] name. For the
+    /// fuzz target `mcap_read`, and for bytes that did not come from a file.
     pub fn from_bytes(buf: &[u8], path: impl Into<PathBuf>) -> Result<Self, BagError> {
-        let file = path.into();
-        if !buf.starts_with(mcap::MAGIC) {
-            return Err(BagError::Mcap {
-                path: file,
-                message: "not an MCAP file (it does not start with the MCAP magic bytes)".into(),
-            });
-        }
-        let (profile, library, metadata) = header_and_metadata(buf);
-        let complete = buf.len() >= 8 && buf.ends_with(mcap::MAGIC);
-        // mcap does not check that the records of an uncompressed chunk fit
-        // in it (one longer than the chunk's rest underflowed its count, a
-        // panic with overflow checks, else a misreading of what follows):
-        // the messages are read up to the first such chunk, as from a file
-        // cut there.
-        let (mut messages, stopped) = match bad_uncompressed_chunk(buf) {
-            None => read_messages(buf, complete),
-            Some((at, why)) => {
-                let (messages, stopped) = read_messages(&buf[..at], false);
-                (messages, stopped.or(Some(why)))
+        Self::collect(&Source::bytes(buf), path.into(), MAX_HELD_BYTES)
+    }
+
+    fn collect(src: &Source<'_>, file: PathBuf, limit: u64) -> Result<Self, BagError> {
+        let mut messages = Vec::new();
+        let mut held = 0u64;
+        let head = read_source(src, &file, |m| {
+            held += m.data.len() as u64;
+            if held > limit {
+                return ControlFlow::Break(format!(
+                    "its messages hold more than {limit} bytes, the most read into memory to replay a bag (`convoi bag info` reads a bag of any size)"
+                ));
             }
-        };
-        if stopped.is_some() && complete {
-            return Err(BagError::Mcap {
-                path: file,
-                message: stopped.unwrap_or_default(),
+            messages.push(BagMessage {
+                topic: m.topic.to_string(),
+                schema: m.schema.to_string(),
+                encoding: m.encoding.to_string(),
+                log_time: m.log_time,
+                publish_time: m.publish_time,
+                data: m.data.to_vec(),
             });
-        }
+            ControlFlow::Continue(())
+        })?;
         messages.sort_by_key(|m| m.log_time);
         Ok(Self {
             path: file,
             messages,
-            profile,
-            library,
-            truncated: !complete,
-            stopped,
-            metadata,
+            profile: head.profile,
+            library: head.library,
+            truncated: head.truncated,
+            stopped: head.stopped,
+            metadata: head.metadata,
         })
     }
 
     /// Per-topic counts, times and sizes.
     pub fn topics(&self) -> BTreeMap<String, TopicInfo> {
-        let mut out: BTreeMap<String, TopicInfo> = BTreeMap::new();
+        let mut out = BTreeMap::new();
         for m in &self.messages {
-            let t = out.entry(m.topic.clone()).or_insert_with(|| TopicInfo {
-                schema: m.schema.clone(),
-                encoding: m.encoding.clone(),
-                first: m.log_time,
-                ..TopicInfo::default()
-            });
-            t.count += 1;
-            t.first = t.first.min(m.log_time);
-            t.last = t.last.max(m.log_time);
-            t.bytes += m.data.len() as u64;
+            TopicInfo::count(
+                &mut out,
+                MessageRef {
+                    topic: &m.topic,
+                    schema: &m.schema,
+                    encoding: &m.encoding,
+                    log_time: m.log_time,
+                    publish_time: m.publish_time,
+                    data: &m.data,
+                },
+            );
         }
         out
     }
@@ -166,81 +271,89 @@ impl Bag {
     pub fn on<'a>(&'a self, topic: &'a str) -> impl Iterator<Item = &'a BagMessage> + 'a {
         self.messages.iter().filter(move |m| m.topic == topic)
     }
+
+    /// The entries of the first metadata record named `name`.
+    pub fn metadata_named(&self, name: &str) -> Option<&BTreeMap<String, String>> {
+        self.metadata
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, m)| m)
+    }
 }
 
-/// The `.mcap` file of `path` (itself, or the only one in a rosbag2 directory).
-fn resolve(path: &Path) -> Result<PathBuf, BagError> {
-    if !path.is_dir() {
-        return Ok(path.to_path_buf());
-    }
+/// Reads `src`: its header, metadata and every message (passed to `each`,
+/// which may stop the reading with its reason). A complete file (one with
+/// its end magic) that stops early is an error; a cut one is read up to
+/// where it stops.
+fn read_source(
+    src: &Source<'_>,
+    file: &Path,
+    each: impl FnMut(MessageRef<'_>) -> ControlFlow<String>,
+) -> Result<Head, BagError> {
+    let mcap_err = |message: String| BagError::Mcap {
+        path: file.to_path_buf(),
+        message,
+    };
     let io = |e: std::io::Error| BagError::Io {
-        path: path.to_path_buf(),
+        path: file.to_path_buf(),
         message: e.to_string(),
     };
-    let mut files: Vec<PathBuf> = std::fs::read_dir(path)
-        .map_err(io)?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
-        .collect();
-    files.sort();
-    match files.len() {
-        1 => Ok(files.remove(0)),
-        0 => Err(BagError::Io {
-            path: path.to_path_buf(),
-            message: "a directory without an .mcap file (is it a rosbag2 bag in the sqlite3 format? convoi reads MCAP: `ros2 bag record -s mcap`)".into(),
-        }),
-        n => Err(BagError::Io {
-            path: path.to_path_buf(),
-            message: format!("{n} .mcap files (a split bag): give one file"),
-        }),
+    let magic = src.get(0, mcap::MAGIC.len() as u64).map_err(io)?;
+    if magic != mcap::MAGIC {
+        return Err(mcap_err(
+            "not an MCAP file (it does not start with the MCAP magic bytes)".into(),
+        ));
     }
+    let n = src.len();
+    let complete = n >= 8 && src.get(n - 8, 8).map_err(io)? == mcap::MAGIC;
+    let Survey {
+        profile,
+        library,
+        metadata,
+        bad,
+    } = crate::survey::survey(src);
+    // A chunk the survey refused (too large, or an uncompressed chunk whose
+    // records do not fit in it): the messages are read up to it, as from a
+    // file cut there.
+    let stopped = match bad {
+        None => read_messages(src, complete, each),
+        Some((at, why)) => read_messages(&src.cut(at), false, each).or(Some(why)),
+    };
+    if let (Some(why), true) = (&stopped, complete) {
+        return Err(mcap_err(why.clone()));
+    }
+    Ok(Head {
+        profile,
+        library,
+        metadata,
+        truncated: !complete,
+        stopped,
+    })
 }
 
-/// The header record's profile and library, and the metadata records (they
-/// lie between the chunks, which are passed over whole: neither decompressed
-/// nor parsed).
-fn header_and_metadata(buf: &[u8]) -> (String, String, Vec<Metadata>) {
-    let options = LinearReaderOptions::default()
-        .with_skip_end_magic(true)
-        .with_emit_chunks(true)
-        .with_record_length_limit(buf.len());
-    let (mut profile, mut library) = (String::new(), String::new());
-    let mut metadata = Vec::new();
-    // A cut file ends in a record cut short: what comes before it counts.
-    walk(buf, options, |opcode, data| {
-        if !matches!(opcode, op::HEADER | op::METADATA) {
-            return ControlFlow::Continue(());
-        }
-        match parse_checked(opcode, data) {
-            Ok(Record::Header(h)) => (profile, library) = (h.profile, h.library),
-            Ok(Record::Metadata(m)) => metadata.push((m.name, m.metadata)),
-            Ok(_) => {}
-            Err(_) => return ControlFlow::Break(None),
-        }
-        ControlFlow::Continue(())
-    });
-    (profile, library, metadata)
-}
-
-/// Every message of `buf` in file order, and why reading stopped early if
-/// it did. What `mcap::MessageStream` does (chunks decompressed, messages
-/// linked to their channel and schema, a redefinition that differs is an
-/// error; a file without its end magic ends at the data end record), with
-/// two bounds it lacks: no record may be longer than
-/// [`record_length_limit`] (a length of 2^64 - 1 overflowed, a panic; a
+/// Passes every message of `src` to `each` in file order, and says why
+/// reading stopped early if it did. What `mcap::MessageStream` does (chunks
+/// decompressed, messages linked to their channel and schema, a
+/// redefinition that differs is an error; a file without its end magic ends
+/// at the data end record), with bounds it lacks: no record may be longer
+/// than [`MAX_RECORD_BYTES`] (a length of 2^64 - 1 overflowed, a panic; a
 /// huge one in a compressed chunk was allocated and zeroed before anything
-/// was decompressed, an abort), and the length-prefixed fields of a record
-/// must fit in it ([`parse_checked`]). Only schemas, channels and messages
-/// are parsed (a data end record ends the data also inside a chunk, where
-/// the format allows none).
-fn read_messages(buf: &[u8], complete: bool) -> (Vec<BagMessage>, Option<String>) {
+/// was decompressed, an abort), no message longer than
+/// [`MAX_MESSAGE_BYTES`], and the length-prefixed fields of a record must
+/// fit in it ([`parse_checked`]). Only schemas, channels and messages are
+/// parsed (a data end record ends the data also inside a chunk, where the
+/// format allows none).
+fn read_messages(
+    src: &Source<'_>,
+    complete: bool,
+    mut each: impl FnMut(MessageRef<'_>) -> ControlFlow<String>,
+) -> Option<String> {
     let options = LinearReaderOptions::default()
         .with_skip_end_magic(!complete)
-        .with_record_length_limit(record_length_limit(buf.len()));
+        .with_record_length_limit(MAX_RECORD_BYTES);
     let mut channels = ChannelAccumulator::<'static>::default();
-    let mut messages = Vec::new();
     let mut past_data_end = false;
-    let stopped = walk(buf, options, |opcode, data| {
+    walk(src, options, |opcode, data| {
         if opcode == op::DATA_END {
             if !complete {
                 return ControlFlow::Break(None);
@@ -257,22 +370,29 @@ fn read_messages(buf: &[u8], complete: bool) -> (Vec<BagMessage>, Option<String>
             }
             Ok(Record::Channel(c)) => channels.add_channel(c),
             Ok(Record::Message { header, data }) => match channels.get(header.channel_id) {
+                Some(c) if data.len() > MAX_MESSAGE_BYTES => {
+                    return ControlFlow::Break(Some(format!(
+                        "a message on {} at log time {} ns: {} bytes, over the {MAX_MESSAGE_BYTES}-byte limit on a message",
+                        quoted(&c.topic),
+                        header.log_time,
+                        data.len()
+                    )));
+                }
                 Some(c) => {
-                    messages.push(BagMessage {
-                        topic: c.topic.clone(),
-                        schema: c
-                            .schema
-                            .as_ref()
-                            .map(|s| s.name.clone())
-                            .unwrap_or_default(),
-                        encoding: c.message_encoding.clone(),
+                    let m = MessageRef {
+                        topic: &c.topic,
+                        schema: c.schema.as_ref().map_or("", |s| s.name.as_str()),
+                        encoding: &c.message_encoding,
                         log_time: header.log_time,
                         publish_time: header.publish_time,
-                        data: data.into_owned(),
-                    });
+                        data: &data,
+                    };
+                    if let ControlFlow::Break(why) = each(m) {
+                        return ControlFlow::Break(Some(why));
+                    }
                     Ok(())
                 }
-                None => Err(mcap::McapError::UnknownChannel(
+                None => Err(McapError::UnknownChannel(
                     header.sequence,
                     header.channel_id,
                 )),
@@ -284,32 +404,48 @@ fn read_messages(buf: &[u8], complete: bool) -> (Vec<BagMessage>, Option<String>
             Ok(()) => ControlFlow::Continue(()),
             Err(e) => ControlFlow::Break(Some(e.to_string())),
         }
-    });
-    (messages, stopped)
+    })
 }
 
-/// Feeds `buf` to mcap's sans-io reader with `options` and calls `each` with
+/// `s` in quotes, cut to 200 characters (with its full length) when longer.
+pub(crate) fn quoted(s: &str) -> String {
+    let n = s.chars().count();
+    if n <= 200 {
+        return format!("{s:?}");
+    }
+    let cut: String = s.chars().take(200).collect();
+    format!("{cut:?}… ({n} characters)")
+}
+
+/// Feeds `src` to mcap's sans-io reader with `options` and calls `each` with
 /// every record (opcode, body) in file order until `each` breaks (with its
 /// reason), the reader fails (its error) or the file ends (`None`).
 fn walk(
-    buf: &[u8],
+    src: &Source<'_>,
     options: LinearReaderOptions,
     mut each: impl FnMut(u8, &[u8]) -> ControlFlow<Option<String>>,
 ) -> Option<String> {
     let mut reader = LinearReader::new_with_options(options);
-    let mut rest = buf;
+    let mut pos = 0u64;
     while let Some(event) = reader.next_event() {
         match event {
             Ok(LinearReadEvent::ReadRequest(need)) => {
-                let n = need.min(rest.len());
-                reader.insert(n).copy_from_slice(&rest[..n]);
+                let n = usize::try_from(src.len() - pos).map_or(need, |rest| need.min(rest));
+                if let Err(e) = src.read_exact_at(pos, reader.insert(n)) {
+                    return Some(e.to_string());
+                }
                 reader.notify_read(n);
-                rest = &rest[n..];
+                pos += n as u64;
             }
             Ok(LinearReadEvent::Record { opcode, data }) => {
                 if let ControlFlow::Break(why) = each(opcode, data) {
                     return why;
                 }
+            }
+            Err(McapError::RecordTooLarge { opcode, len }) if opcode == op::MESSAGE => {
+                return Some(format!(
+                    "a message record of {len} bytes, over the {MAX_MESSAGE_BYTES}-byte limit on a message (opcode 05 length exceeds limit: `{len}`)"
+                ));
             }
             Err(e) => return Some(e.to_string()),
         }
@@ -317,80 +453,12 @@ fn walk(
     None
 }
 
-/// Takes a `u32`-length-prefixed field off the front of `rest`; `None` if
-/// `rest` is shorter than the field.
-fn field<'a>(rest: &mut &'a [u8]) -> Option<&'a [u8]> {
-    let (len, tail) = rest.split_first_chunk::<4>()?;
-    let len = usize::try_from(u32::from_le_bytes(*len)).ok()?;
-    let value = tail.get(..len)?;
-    *rest = &tail[len..];
-    Some(value)
-}
-
-/// The byte offset of the first uncompressed chunk whose records do not
-/// tile it (one runs past the chunk's declared size), and what is wrong,
-/// walking the file's records up to the footer. A file cut short is not
-/// wrong here: mcap reports that, and every other problem.
-fn bad_uncompressed_chunk(buf: &[u8]) -> Option<(usize, String)> {
-    let mut rest = buf.get(mcap::MAGIC.len()..)?;
-    loop {
-        let at = buf.len() - rest.len();
-        let (head, tail) = rest.split_first_chunk::<9>()?;
-        let len = u64::from_le_bytes(head[1..].try_into().ok()?);
-        // The last record of a cut file: what there is of it.
-        let body = usize::try_from(len)
-            .ok()
-            .and_then(|n| tail.get(..n))
-            .unwrap_or(tail);
-        rest = &tail[body.len()..];
-        match head[0] {
-            op::FOOTER => return None,
-            op::CHUNK => {}
-            _ => continue,
-        }
-        // The chunk header: start and end time, uncompressed size and crc,
-        // compression, compressed size; then the records.
-        let mut header = body.get(28..)?;
-        let compression = field(&mut header)?;
-        let (size, data) = header.split_first_chunk::<8>()?;
-        if !compression.is_empty() {
-            continue;
-        }
-        let (size, have) = (u64::from_le_bytes(*size), data.len() as u64);
-        let mut pos = 0u64;
-        while pos < size {
-            let after_head = pos + 9;
-            if after_head > size {
-                return Some((at, record_past_chunk(at)));
-            }
-            let Some(len) = data
-                .get(pos as usize + 1..after_head as usize)
-                .and_then(|b| b.try_into().ok())
-                .map(u64::from_le_bytes)
-            else {
-                break; // the file ends in the chunk
-            };
-            match after_head.checked_add(len) {
-                Some(end) if end <= size => pos = end,
-                _ => return Some((at, record_past_chunk(at))),
-            }
-            if pos > have {
-                break; // the file ends in the record
-            }
-        }
-    }
-}
-
-fn record_past_chunk(at: usize) -> String {
-    format!("the uncompressed chunk at byte {at} holds a record longer than its rest")
-}
-
 /// `mcap::parse_record` after checking that the record's length-prefixed
 /// strings and maps fit in it: mcap reads them with binrw, which reserves a
 /// field's stated length (up to 4 GiB) before reading it, and a failed
 /// reservation aborts. For the records read here (header, schema, channel,
 /// metadata; a message has none); others are passed to mcap as they are.
-fn parse_checked(opcode: u8, data: &[u8]) -> Result<Record<'_>, String> {
+pub(crate) fn parse_checked(opcode: u8, data: &[u8]) -> Result<Record<'_>, String> {
     /// A string map: its length in bytes, then key and value strings.
     fn map(rest: &mut &[u8]) -> Option<()> {
         let mut entries = field(rest)?;
@@ -422,16 +490,6 @@ fn parse_checked(opcode: u8, data: &[u8]) -> Result<Record<'_>, String> {
         ));
     }
     mcap::parse_record(opcode, data).map_err(|e| e.to_string())
-}
-
-impl Bag {
-    /// The entries of the first metadata record named `name`.
-    pub fn metadata_named(&self, name: &str) -> Option<&BTreeMap<String, String>> {
-        self.metadata
-            .iter()
-            .find(|(n, _)| n == name)
-            .map(|(_, m)| m)
-    }
 }
 
 #[cfg(test)]
@@ -605,11 +663,5 @@ mod tests {
         cut.extend_from_slice(&[0; 120]);
         let bag = Bag::from_bytes(&cut, "cut.mcap").unwrap();
         assert!(bag.stopped.unwrap().ends_with("longer than its rest"));
-    }
-
-    #[test]
-    fn the_record_limit_is_the_file_or_max_record_bytes() {
-        assert_eq!(record_length_limit(10), MAX_RECORD_BYTES);
-        assert_eq!(record_length_limit(1 << 30), 1 << 30);
     }
 }

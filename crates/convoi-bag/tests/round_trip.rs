@@ -133,3 +133,28 @@ fn a_cut_file_reads_up_to_its_last_complete_chunk() {
     let err = Bag::read(&junk).unwrap_err().to_string();
     assert!(err.contains("junk.mcap"), "{err}");
 }
+
+#[test]
+fn reading_holds_at_most_its_limit_and_scanning_holds_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.mcap");
+    let mut w = BagWriter::create(&path, BagOptions::default()).unwrap();
+    w.json_channel("/convoi/decisions", "convoi.Decision", "{}")
+        .unwrap();
+    for i in 0..10u64 {
+        w.write("/convoi/decisions", i, i, &[b' '; 1000]).unwrap();
+    }
+    w.finish().unwrap();
+    // 10 000 message bytes: held within 10 000, refused by name within 9 999.
+    assert_eq!(Bag::read_holding(&path, 10_000).unwrap().messages.len(), 10);
+    let err = Bag::read_holding(&path, 9_999).unwrap_err().to_string();
+    assert!(
+        err.contains("its messages hold more than 9999 bytes, the most read into memory"),
+        "{err}"
+    );
+    // The scan sees every message and keeps only their figures.
+    let mut seen = 0;
+    let summary = Bag::scan(&path, |m| seen += m.data.len()).unwrap();
+    assert_eq!((seen, summary.messages), (10_000, 10));
+    assert_eq!(summary.topics["/convoi/decisions"].bytes, 10_000);
+}
