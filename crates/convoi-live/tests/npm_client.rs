@@ -63,9 +63,7 @@ fn the_npm_foxglove_client_reads_a_cdr_message_over_the_legacy_subprotocol() {
     let cdr = cdr_string("hello npm");
     server.publish_cdr("/chatter", STRING_TYPE, STRING_DEFINITION, 1, &cdr);
 
-    let mut words = node.split_whitespace();
-    let mut child = Command::new(words.next().expect("CONVOI_LIVE_NODE names node"))
-        .args(words)
+    let mut child = Command::new(&node)
         .arg(&script)
         .arg(format!("ws://{}", server.local_addr()))
         .arg("/chatter")

@@ -3,10 +3,12 @@
 // subprotocol (foxglove.websocket.v1), waits for serverInfo and the advertise
 // of TOPIC, subscribes, and prints the first message it decodes as one JSON
 // line on stdout, then exits 0. Anything else (a close, an error, 30 s without
-// a message) exits 1 saying why on stderr. Node 20 needs
-// --experimental-websocket for its WebSocket; Node 22 has it built in.
+// a message) exits 1 saying why on stderr. The WebSocket is the npm `ws`
+// package (as in Foxglove's own ws-protocol examples), so it runs on any Node
+// from 18 on, Debian 12's included.
 "use strict";
 const { FoxgloveClient } = require("@foxglove/ws-protocol");
+const WebSocket = require("ws");
 
 const [url, topic] = process.argv.slice(2);
 if (!url || !topic) {
