@@ -2,7 +2,8 @@
 //! zero: SIGHUP (a dropped ssh session) and SIGQUIT go through deactivate
 //! like SIGTERM (zero twist three times, the recording closed with its
 //! summary, exit 0), and a panic in the control thread or in the cmd_vel
-//! thread itself ends in zero twists too (exit 70). The robot is the Cyclone
+//! thread itself ends in zero twists too (exit 70), as does one in the main
+//! thread (exit 101). The robot is the Cyclone
 //! DDS peer (`tests/dds/peer.py`), on loopback; the panics are injected with
 //! the debug-build-only `CONVOI_DEBUG_PANIC=THREAD@SECONDS`
 //! (`robot/panic_stop.rs`).
@@ -149,8 +150,9 @@ fn sigquit_deactivates_like_sigterm() {
 }
 
 /// Panics `thread` (debug builds' `CONVOI_DEBUG_PANIC`) 8 s after
-/// activation, while the robot drives: zero twists, exit 70, the panic named.
-fn a_panic_stops_the_robot(name: &str, index: u16, thread: &str, thread_name: &str) {
+/// activation, while the robot drives: zero twists, exit `code`, the panic
+/// named.
+fn a_panic_stops_the_robot(name: &str, index: u16, thread: &str, thread_name: &str, code: i32) {
     if !cfg!(debug_assertions) {
         panic!("CONVOI_DEBUG_PANIC is read by debug builds only: run this test without --release");
     }
@@ -166,13 +168,18 @@ fn a_panic_stops_the_robot(name: &str, index: u16, thread: &str, thread_name: &s
     let context = convoi.log_tail(30);
     assert_eq!(
         status.and_then(|s| s.code()),
-        Some(70),
+        Some(code),
         "convoi run after a panic in {thread_name}: {status:?}\n{context}"
     );
     let log = convoi.log_text();
     assert!(
-        log.contains(&format!("thread {thread_name} panicked at "))
-            && log.contains("a panic: deactivating"),
+        log.contains(&format!("thread {thread_name} panicked at ")),
+        "{context}"
+    );
+    // The main thread unwinds instead of deactivating.
+    assert_eq!(
+        log.contains("a panic: deactivating"),
+        thread != "main",
         "{context}"
     );
     let twists = peer_twists(peer, &dir, &convoi);
@@ -182,10 +189,17 @@ fn a_panic_stops_the_robot(name: &str, index: u16, thread: &str, thread_name: &s
 
 #[test]
 fn a_panic_in_the_control_thread_leaves_the_robot_standing() {
-    a_panic_stops_the_robot("panic-control", 18, "control", "convoi-control");
+    a_panic_stops_the_robot("panic-control", 18, "control", "convoi-control", 70);
 }
 
 #[test]
 fn a_panic_in_the_cmd_vel_thread_leaves_the_robot_standing() {
-    a_panic_stops_the_robot("panic-cmd-vel", 19, "cmd_vel", "convoi-cmd-vel");
+    a_panic_stops_the_robot("panic-cmd-vel", 19, "cmd_vel", "convoi-cmd-vel", 70);
+}
+
+/// The main thread (status loop) unwinds: the hook stopped the cmd_vel
+/// thread first, Rust's exit code for a panic is 101.
+#[test]
+fn a_panic_in_the_main_thread_leaves_the_robot_standing() {
+    a_panic_stops_the_robot("panic-main", 15, "main", "main", 101);
 }

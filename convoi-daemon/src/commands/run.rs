@@ -592,6 +592,7 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
                 name = signals.recv() => return Ok::<_, anyhow::Error>(name),
                 _ = panic_stop::wait() => return Ok("a panic"),
                 _ = tick.tick() => {
+                    panic_stop::inject("main");
                     let json = status_json(&StatusSources {
                         mode,
                         notes: &notes,

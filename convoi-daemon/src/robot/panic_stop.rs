@@ -7,8 +7,11 @@
 //! exits 70 (EX_SOFTWARE). A panic in the cmd_vel thread itself is caught
 //! there and ends in the same zero twists.
 //!
-//! Debug builds only: `CONVOI_DEBUG_PANIC=THREAD@SECONDS` (THREAD `control`
-//! or `cmd_vel`) panics that thread once SECONDS have passed since
+//! A panic in the main thread unwinds it: the hook has already stopped the
+//! cmd_vel thread's loop (zero twists), and the process exits 101.
+//!
+//! Debug builds only: `CONVOI_DEBUG_PANIC=THREAD@SECONDS` (THREAD `control`,
+//! `cmd_vel` or `main`) panics that thread once SECONDS have passed since
 //! [`install`], for the tests (`dds_stop.rs`); release builds do not read it.
 
 use std::sync::atomic::{AtomicBool, Ordering};
