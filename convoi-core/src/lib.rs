@@ -16,6 +16,7 @@
 //! - [`metrics`]: the paper's evaluation metrics (Fréchet distance, path error, …).
 //! - [`config`]: the platform TOML, its validation and the context catalogue.
 //! - [`synthetic`]: analytic scans of simple worlds, for tests and benchmarks.
+//! - [`quoted`]: strings from outside, cut to a bound where errors and logs quote them.
 #![forbid(unsafe_code)]
 
 #[macro_use]
@@ -30,6 +31,7 @@ pub mod net;
 pub mod odometry;
 pub mod planner;
 pub mod policy;
+pub mod quoted;
 pub mod reference;
 pub mod scan;
 pub mod synthetic;

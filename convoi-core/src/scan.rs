@@ -79,7 +79,8 @@ fn lenient_floats<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<f32>, D:
                 "inf" | "+inf" | "infinity" | "+infinity" => Ok(f32::INFINITY),
                 "-inf" | "-infinity" => Ok(f32::NEG_INFINITY),
                 other => Err(serde::de::Error::custom(format!(
-                    "ranges[{i}] = \"{other}\": expected a number, null, \"nan\", \"inf\" or \"-inf\""
+                    "ranges[{i}] = {:?}: expected a number, null, \"nan\", \"inf\" or \"-inf\"",
+                    crate::quoted::cut(other)
                 ))),
             },
         })
@@ -423,6 +424,18 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(err.contains("ranges[0]"), "{err}");
+        // A long string is quoted cut, with its length (issue #21 item 11).
+        let long = format!(
+            r#"{{"angle_min": 0, "angle_increment": 0.1, "range_min": 0, "range_max": 1, "ranges": ["{}"]}}"#,
+            "far".repeat(30_000)
+        );
+        let err = serde_json::from_str::<LaserScan>(&long)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.len() < 400 && err.contains("(90000 bytes in all)"),
+            "{err}"
+        );
     }
 
     #[test]

@@ -194,7 +194,7 @@ fn extrinsics_from_tf(node: &mut RosNode, platform: &mut PlatformConfig) -> Resu
                     let (pose, z, roll, pitch) = match convoi_ros::convert::transform_pose(t) {
                         Ok(p) => p,
                         Err(e) => {
-                            tracing::warn!(child = %t.child_frame_id, "/tf_static: transform skipped: {e}");
+                            tracing::warn!(child = %convoi_core::quoted::cut(&t.child_frame_id), "/tf_static: transform skipped: {e}");
                             continue;
                         }
                     };

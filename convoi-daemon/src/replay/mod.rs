@@ -190,7 +190,8 @@ pub enum ReplayError {
 }
 
 fn decode<T: msgs::RosMessage>(m: &BagMessage) -> Result<T, String> {
-    cdr::decode::<T>(&m.data, T::NAME).map_err(|e| format!("{}: {e}", m.topic))
+    cdr::decode::<T>(&m.data, T::NAME)
+        .map_err(|e| format!("{}: {e}", convoi_core::quoted::cut(&m.topic)))
 }
 
 fn secs(ns: u64) -> f64 {

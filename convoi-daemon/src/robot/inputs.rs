@@ -248,7 +248,11 @@ fn pump<M: RosMessage + Clone + Send + Sync>(
                     }
                     handle(msg)
                 }
-                Err(e) => Err(format!("{} does not decode: {e:?}", M::type_name())),
+                Err(e) => Err(format!(
+                    "{} does not decode: {}",
+                    M::type_name(),
+                    convoi_core::quoted::cut(&format!("{e:?}"))
+                )),
             };
             if let Err(e) = result {
                 counters.dropped.fetch_add(1, Ordering::Relaxed);

@@ -6,6 +6,11 @@ use std::collections::HashSet;
 /// How many distinct messages one input remembers before it goes quiet.
 const REMEMBERED: usize = 32;
 
+/// Most characters of one logged message: the strings from outside in it
+/// are already cut ([`convoi_core::quoted`]); this bounds the line whatever
+/// was missed, and what is remembered.
+const MAX_LINE_CHARS: usize = 1000;
+
 /// Remembers which messages were logged.
 #[derive(Debug, Default)]
 pub struct LogOnce {
@@ -16,6 +21,8 @@ pub struct LogOnce {
 impl LogOnce {
     /// Logs `message` for `input` at warn level the first time it is seen.
     pub fn warn(&mut self, input: &str, message: &str) {
+        let message = convoi_core::quoted::cut_to(message, MAX_LINE_CHARS);
+        let message = message.as_ref();
         if self.seen.contains(message) {
             self.suppressed += 1;
             return;
@@ -105,5 +112,16 @@ mod tests {
             once.warn("scan", "frame laser_upside_down");
         }
         assert_eq!(once.suppressed(), 99);
+    }
+
+    #[test]
+    fn what_is_remembered_is_bounded_in_bytes() {
+        let mut once = LogOnce::default();
+        for i in 0..600 {
+            once.warn("scan", &format!("{i} {}", "f".repeat(200_000)));
+        }
+        assert_eq!(once.suppressed(), 600 - REMEMBERED as u64);
+        let kept: usize = once.seen.iter().map(String::len).sum();
+        assert!(kept <= REMEMBERED * (MAX_LINE_CHARS + 40), "{kept} bytes");
     }
 }

@@ -12,6 +12,7 @@ use convoi_core::camera::decode;
 use convoi_core::frames::{Pose2, quaternion_from_yaw, yaw_from_quaternion};
 use convoi_core::odometry;
 use convoi_core::planner::Command;
+use convoi_core::quoted;
 use convoi_core::scan;
 use convoi_core::time::Stamp;
 use image::RgbImage;
@@ -28,7 +29,8 @@ pub enum ConvertError {
     /// `header.stamp.nanosec` is not below 10⁹.
     #[error("header.stamp.nanosec = {0}: must be below 1000000000")]
     Nanosec(u32),
-    /// The message is in another frame than expected.
+    /// The message is in another frame than expected (the frame it named cut
+    /// to [`quoted::MAX_QUOTED_CHARS`] characters, as every outside string here).
     #[error("{field} = {got:?}, expected {expected:?}")]
     Frame {
         /// `header.frame_id` or `child_frame_id`.
@@ -114,7 +116,7 @@ pub fn expect_frame(field: &'static str, got: &str, expected: &str) -> Result<()
     } else {
         Err(ConvertError::Frame {
             field,
-            got: got.to_string(),
+            got: quoted::cut(got).into_owned(),
             expected: expected.to_string(),
         })
     }
@@ -264,7 +266,7 @@ pub fn goal_from_msg(
         }
         _ => Err(ConvertError::Frame {
             field: "header.frame_id",
-            got: frame.to_string(),
+            got: quoted::cut(frame).into_owned(),
             expected: odom_frame.to_string(),
         }),
     }
@@ -340,7 +342,7 @@ pub fn image_from_msg(msg: &Image) -> Result<RgbImage, ConvertError> {
         "rgb8" | "bgr8" => 3,
         "rgba8" | "bgra8" => 4,
         "mono8" | "8UC1" => 1,
-        other => return Err(ConvertError::Encoding(other.to_string())),
+        other => return Err(ConvertError::Encoding(quoted::cut(other).into_owned())),
     };
     if msg.is_bigendian > 1 {
         return Err(ConvertError::Endianness(msg.is_bigendian));
@@ -407,7 +409,7 @@ pub fn compressed_format(format: &str) -> Result<image::ImageFormat, ConvertErro
     } else if f.contains("png") {
         Ok(image::ImageFormat::Png)
     } else {
-        Err(ConvertError::Format(format.to_string()))
+        Err(ConvertError::Format(quoted::cut(format).into_owned()))
     }
 }
 

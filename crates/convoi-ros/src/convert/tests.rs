@@ -56,6 +56,49 @@ fn scans_in_another_frame_or_with_bad_headers_are_refused() {
     ));
 }
 
+/// Issue #21 item 11: a 200 KB frame_id, encoding or format is quoted cut to
+/// 200 characters with its full length, not whole.
+#[test]
+fn outside_strings_in_errors_are_cut_with_their_length() {
+    let huge = "x".repeat(200_000);
+    let cut = format!("{}… (200000 bytes in all)", "x".repeat(200));
+    let msg = LaserScan {
+        header: hdr(&huge),
+        angle_min: -1.0,
+        angle_max: 1.0,
+        angle_increment: 0.5,
+        range_min: 0.1,
+        range_max: 10.0,
+        ranges: vec![1.0; 5],
+        ..LaserScan::default()
+    };
+    let texts = [
+        scan_from_msg(msg, "laser").unwrap_err().to_string(),
+        image_from_msg(&Image {
+            encoding: huge.clone(),
+            ..Image::default()
+        })
+        .unwrap_err()
+        .to_string(),
+        compressed_format(&huge).unwrap_err().to_string(),
+        goal_from_msg(
+            &PoseStamped {
+                header: hdr(&huge),
+                pose: pose3(Pose2::new(1.0, 0.0, 0.0)),
+            },
+            "odom",
+            "base_link",
+            None,
+        )
+        .unwrap_err()
+        .to_string(),
+    ];
+    for text in texts {
+        assert!(text.len() < 400, "{} bytes: {}", text.len(), &text[..300]);
+        assert!(text.contains(&cut), "{}", &text[..300]);
+    }
+}
+
 #[test]
 fn odometry_yaw_and_frames() {
     let o = convoi_core::odometry::Odometry {
