@@ -207,5 +207,21 @@ fn a_recording_killed_with_sigkill_is_read_up_to_its_last_chunk() {
         bag.messages.len() as u64,
         report["messages_read"].as_u64().unwrap()
     );
+    // The status it published (and recorded) says what the recorder does.
+    let status = bag
+        .on("/convoi/status")
+        .filter_map(|m| {
+            let s: convoi_ros::msgs::StringMsg =
+                convoi_ros::cdr::decode(&m.data, "std_msgs/msg/String").ok()?;
+            serde_json::from_str::<Value>(&s.data).ok()
+        })
+        .last()
+        .expect("a status message");
+    let recording = &status["recording"];
+    assert_eq!(recording["state"], "recording", "{status}");
+    assert_eq!(recording["file"], file.display().to_string(), "{status}");
+    assert!(recording["written"].as_u64().unwrap_or(0) > 0, "{status}");
+    assert_eq!(recording["retries"], 0, "{status}");
+    assert!(recording["error"].is_null(), "{status}");
     let _ = std::fs::remove_dir_all(&dir);
 }

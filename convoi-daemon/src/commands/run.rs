@@ -540,6 +540,7 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
 
     // Status once per interval, until a signal or --exit-after.
     let stats = control.stats();
+    let recording = recorder.as_ref().map(convoi_bag::Recorder::stats);
     let status_every = Duration::from_secs_f64(platform.realtime.status_interval_s);
     let exit_after = args.exit_after.map(Duration::from_secs_f64);
     let started = Instant::now();
@@ -562,6 +563,7 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
                         control: &stats,
                         cmd_vel: &cmd_stats,
                         reference: reference.is_some().then_some(reference_stats.as_ref()),
+                        recording: recording.as_deref(),
                     }, ros_now());
                     let _ = notifier.send(&format!("STATUS={}", status_line(&json)));
                     outputs.status(ros_now(), json.to_string());

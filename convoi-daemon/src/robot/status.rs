@@ -28,6 +28,8 @@ pub struct StatusSources<'a> {
     pub cmd_vel: &'a CmdVelStats,
     /// The reference loop's counters, when it runs.
     pub reference: Option<&'a ReferenceStats>,
+    /// The recorder's counters and health, when it runs.
+    pub recording: Option<&'a convoi_bag::RecorderStats>,
 }
 
 /// The control status in words.
@@ -112,6 +114,8 @@ pub fn status_json(s: &StatusSources<'_>, now: Stamp) -> serde_json::Value {
             "answered": r.answers.load(Ordering::Relaxed),
             "failed": r.failures.load(Ordering::Relaxed),
         })),
+        // {state, file, error, retries, retry_in_s, written, dropped, failed, files}
+        "recording": s.recording.map(convoi_bag::RecorderStats::status),
     })
 }
 

@@ -34,7 +34,20 @@ pub enum BagError {
 }
 
 impl BagError {
+    /// Whether the file system refused (a full disk, a lost mount, …):
+    /// what a new file may get past, unlike a message that does not encode.
+    pub fn is_io(&self) -> bool {
+        matches!(self, BagError::Io { .. })
+    }
+
     pub(crate) fn mcap(path: &std::path::Path, e: mcap::McapError) -> Self {
+        // mcap's text for an I/O error does not say which: the cause's does.
+        if let mcap::McapError::Io(e) = &e {
+            return BagError::Io {
+                path: path.to_path_buf(),
+                message: format!("writing: {}", crate::sink::io_cause(e)),
+            };
+        }
         BagError::Mcap {
             path: path.to_path_buf(),
             message: e.to_string(),

@@ -6,18 +6,24 @@
 //! writes the summary and index. It writes one file, or a series that
 //! starts a new file at a size or an age ([`crate::Series`]); it can also hand
 //! every encoded message to a [`Tap`] (the live view).
+//!
+//! A failed write (a full disk) is named in the log and in
+//! [`RecorderStats::status`]; the file is given up as the failure left it
+//! and a series tries a new file after 1 s, doubling the wait up to 30 s
+//! ([`crate::recording`]); what comes meanwhile is counted, not written.
 
 use crate::error::BagError;
+use crate::recording::{Backoff, Health, RecordingState, RecordingStatus};
 use crate::series::Target;
 use crate::writer::BagWriter;
 use convoi_ros::msgs::RosMessage;
 use convoi_ros::node::Qos;
 use std::collections::{BTreeMap, HashSet};
-use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
+use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// One thing to record.
 enum Item {
@@ -67,10 +73,55 @@ pub struct RecorderStats {
     pub written: AtomicU64,
     /// Messages dropped because the queue was full.
     pub dropped: AtomicU64,
-    /// Messages that could not be written (their error is logged once).
+    /// Messages that could not be written: a failed write (named in the log
+    /// and the status), messages while the recorder waits to retry, and
+    /// other errors (logged once).
     pub failed: AtomicU64,
     /// Files started (a series starts a new one at its size or age limit).
     pub files: AtomicU64,
+    /// New files tried after failed writes.
+    pub retries: AtomicU64,
+    health: Mutex<Health>,
+}
+
+impl RecorderStats {
+    fn health(&self) -> MutexGuard<'_, Health> {
+        self.health.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// The recording as the status shows it.
+    pub fn status(&self) -> RecordingStatus {
+        let h = self.health().clone();
+        let now = Instant::now();
+        RecordingStatus {
+            state: h.state,
+            file: h.file,
+            error: h.error,
+            retries: self.retries.load(Ordering::Relaxed),
+            retry_in_s: h
+                .retry_at
+                .map(|t| (t.saturating_duration_since(now).as_secs_f64() * 10.0).round() / 10.0),
+            written: self.written.load(Ordering::Relaxed),
+            dropped: self.dropped.load(Ordering::Relaxed),
+            failed: self.failed.load(Ordering::Relaxed),
+            files: self.files.load(Ordering::Relaxed),
+        }
+    }
+
+    fn set(
+        &self,
+        state: RecordingState,
+        target: &Target,
+        error: Option<String>,
+        retry_at: Option<Instant>,
+    ) {
+        *self.health() = Health {
+            state,
+            file: target.path().map(std::path::Path::to_path_buf),
+            error,
+            retry_at,
+        };
+    }
 }
 
 /// Something that sees every encoded message as the recorder writes it (the
@@ -195,6 +246,7 @@ impl Recorder {
         let stats = Arc::new(RecorderStats::default());
         if !matches!(target, Target::None) {
             stats.files.store(1, Ordering::Relaxed);
+            stats.set(RecordingState::Recording, &target, None, None);
         }
         let s = stats.clone();
         let thread = std::thread::Builder::new()
@@ -251,19 +303,31 @@ fn run(
     }
     let mut logged = false;
     let mut definitions: std::collections::HashMap<String, String> = Default::default();
+    let mut health = Writing::new();
     loop {
         let item = match rx.recv_timeout(Duration::from_millis(200)) {
             Ok(item) => item,
             // Nothing for a while: close the chunk, so a killed process loses little.
             Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
-                target.flush()?;
+                health.try_again_if_due(&mut target, stats);
+                if health.writing()
+                    && let Err(e) = target.flush()
+                {
+                    health.failed(e, &mut target, stats);
+                }
                 continue;
             }
-            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => return Ok(target),
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => break,
         };
+        health.try_again_if_due(&mut target, stats);
+        let writing = health.writing();
         let result = match item {
-            Item::Finish => return Ok(target),
-            Item::Metadata { name, entries } => target.metadata(&name, entries),
+            Item::Finish => break,
+            Item::Metadata { name, entries } if writing || health.backoff.waiting() => {
+                // While waiting, a series keeps it for its next file.
+                target.metadata(&name, entries)
+            }
+            Item::Metadata { .. } => continue,
             Item::Ros {
                 topic,
                 type_name,
@@ -272,7 +336,11 @@ fn run(
                 publish_time,
                 encode,
             } => {
-                let to_file = !matches!(target, Target::None) && !options.exclude.contains(&topic);
+                let for_file = !matches!(target, Target::None) && !options.exclude.contains(&topic);
+                let to_file = for_file && writing;
+                if for_file && !writing {
+                    stats.failed.fetch_add(1, Ordering::Relaxed);
+                }
                 if !to_file && options.tap.is_none() {
                     continue;
                 }
@@ -317,6 +385,10 @@ fn run(
                 if matches!(target, Target::None) || options.exclude.contains(&topic) {
                     continue;
                 }
+                if !writing {
+                    stats.failed.fetch_add(1, Ordering::Relaxed);
+                    continue;
+                }
                 target.write_json(
                     &topic,
                     &schema_name,
@@ -331,6 +403,10 @@ fn run(
             Ok(()) => {
                 stats.written.fetch_add(1, Ordering::Relaxed);
             }
+            Err(e) if e.is_io() => {
+                stats.failed.fetch_add(1, Ordering::Relaxed);
+                health.failed(e, &mut target, stats);
+            }
             Err(e) => {
                 stats.failed.fetch_add(1, Ordering::Relaxed);
                 if !logged {
@@ -338,6 +414,107 @@ fn run(
                     tracing::warn!("recording: {e} (logged once; later failures are counted)");
                 }
             }
+        }
+    }
+    // One file given up: finishing it would write a summary after a chunk
+    // the failure cut; it stays as it is, and finish says why.
+    if let Some(e) = health.gave_up.take() {
+        if let Target::File(w) = std::mem::replace(&mut target, Target::None) {
+            w.abandon();
+        }
+        return Err(e);
+    }
+    Ok(target)
+}
+
+/// Whether the recorder writes, and when it tries again after a failure.
+struct Writing {
+    backoff: Backoff,
+    /// The failure that ended a one-file recording.
+    gave_up: Option<BagError>,
+    /// `failed` when the current outage began.
+    failed_before: u64,
+}
+
+impl Writing {
+    fn new() -> Self {
+        Self {
+            backoff: Backoff::new(),
+            gave_up: None,
+            failed_before: 0,
+        }
+    }
+
+    fn writing(&self) -> bool {
+        !self.backoff.waiting() && self.gave_up.is_none()
+    }
+
+    /// A write failed with `e` (the file system refused).
+    fn failed(&mut self, e: BagError, target: &mut Target, stats: &RecorderStats) {
+        let gave_up = target
+            .path()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default();
+        match target {
+            Target::Series(_) => {
+                target.abandon();
+                let at = self.backoff.failed(Instant::now());
+                self.failed_before = stats.failed.load(Ordering::Relaxed);
+                tracing::warn!(
+                    "recording: {e}; {gave_up} is given up as it is (readable up to its last complete chunk); a new file in {:.0} s, then at longer waits (up to {} s) until one can be written",
+                    at.saturating_duration_since(Instant::now())
+                        .as_secs_f64()
+                        .ceil(),
+                    crate::recording::MAX_RETRY.as_secs()
+                );
+                stats.set(
+                    RecordingState::Retrying,
+                    target,
+                    Some(e.to_string()),
+                    Some(at),
+                );
+            }
+            Target::File(_) => {
+                tracing::error!(
+                    "recording: {e}; {gave_up} is given up as it is (one file: not retried)"
+                );
+                stats.set(RecordingState::Failed, target, Some(e.to_string()), None);
+                self.gave_up = Some(e);
+            }
+            Target::None => {}
+        }
+    }
+
+    /// Starts a new file if a failure's wait is over.
+    fn try_again_if_due(&mut self, target: &mut Target, stats: &RecorderStats) {
+        if !self.backoff.due(Instant::now()) {
+            return;
+        }
+        let n = stats.retries.fetch_add(1, Ordering::Relaxed) + 1;
+        match target.restart(stats) {
+            Some(Ok(())) => {
+                self.backoff.recovered();
+                let lost = stats.failed.load(Ordering::Relaxed) - self.failed_before;
+                tracing::info!(
+                    "recording: resumed in {} after {n} retries; {lost} messages were not written meanwhile",
+                    target
+                        .path()
+                        .map(|p| p.display().to_string())
+                        .unwrap_or_default()
+                );
+                stats.set(RecordingState::Recording, target, None, None);
+            }
+            Some(Err(e)) => {
+                let at = self.backoff.failed(Instant::now());
+                tracing::debug!("recording: retry {n}: {e}");
+                stats.set(
+                    RecordingState::Retrying,
+                    target,
+                    Some(e.to_string()),
+                    Some(at),
+                );
+            }
+            None => {}
         }
     }
 }

@@ -31,7 +31,10 @@ pub struct SeriesOptions {
 #[derive(Debug)]
 pub struct Series {
     options: SeriesOptions,
-    current: BagWriter,
+    /// None after a failed write, until a new file is started.
+    current: Option<BagWriter>,
+    /// The file being written, or the last one.
+    current_path: PathBuf,
     opened: Instant,
     started_unix: u64,
     index: u32,
@@ -49,11 +52,12 @@ impl Series {
         let started_unix = SystemTime::now()
             .duration_since(UNIX_EPOCH)
             .map_or(0, |d| d.as_secs());
-        let current =
-            BagWriter::create(&file_name(&options, started_unix, 0), options.bag.clone())?;
+        let current_path = file_name(&options, started_unix, 0);
+        let current = BagWriter::create(&current_path, options.bag.clone())?;
         Ok(Self {
             options,
-            current,
+            current: Some(current),
+            current_path,
             opened: Instant::now(),
             started_unix,
             index: 0,
@@ -62,40 +66,81 @@ impl Series {
         })
     }
 
-    /// The file being written.
+    /// The file being written (after a failed write: the last one).
     pub fn current_path(&self) -> &std::path::Path {
-        self.current.path()
+        &self.current_path
+    }
+
+    /// Gives the current file up after a failed write (it stays as the
+    /// failure left it, readable up to its last complete chunk).
+    fn abandon(&mut self) {
+        if let Some(w) = self.current.take() {
+            self.done.push(w.abandon());
+        }
+    }
+
+    /// Starts the next file after a failed write, with the metadata
+    /// records, and flushes it: an error (the disk still full) removes it.
+    fn restart(&mut self, stats: &RecorderStats) -> Result<(), BagError> {
+        self.abandon();
+        self.index += 1;
+        let path = file_name(&self.options, self.started_unix, self.index);
+        let started = (|| {
+            let mut w = BagWriter::create(&path, self.options.bag.clone())?;
+            for (name, entries) in &self.metadata {
+                w.metadata(name, entries.clone())?;
+            }
+            w.flush()?;
+            Ok(w)
+        })();
+        match started {
+            Ok(w) => {
+                self.current = Some(w);
+                self.current_path = path;
+                self.opened = Instant::now();
+                stats.files.fetch_add(1, Ordering::Relaxed);
+                Ok(())
+            }
+            Err(e) => {
+                // It holds nothing: the disk is full, or the directory gone.
+                let _ = std::fs::remove_file(&path);
+                Err(e)
+            }
+        }
     }
 
     fn rotate_if_due(&mut self, stats: &RecorderStats) -> Result<(), BagError> {
-        let by_size = self
-            .options
-            .max_bytes
-            .is_some_and(|m| self.current.bytes() >= m);
+        let Some(current) = &self.current else {
+            return Ok(());
+        };
+        let by_size = self.options.max_bytes.is_some_and(|m| current.bytes() >= m);
         let by_age = self
             .options
             .max_duration
             .is_some_and(|d| self.opened.elapsed() >= d);
-        if !(by_size || by_age) || self.current.messages() == 0 {
+        if !(by_size || by_age) || current.messages() == 0 {
             return Ok(());
         }
         self.index += 1;
-        let next = BagWriter::create(
-            &file_name(&self.options, self.started_unix, self.index),
-            self.options.bag.clone(),
-        )?;
-        let old = std::mem::replace(&mut self.current, next);
+        let next_path = file_name(&self.options, self.started_unix, self.index);
+        let next = BagWriter::create(&next_path, self.options.bag.clone())?;
+        let old = self.current.replace(next);
+        self.current_path = next_path;
         self.opened = Instant::now();
         stats.files.fetch_add(1, Ordering::Relaxed);
-        let path = old.finish()?;
-        tracing::info!(
-            "recording: {} complete, continuing in {}",
-            path.display(),
-            self.current.path().display()
-        );
-        self.done.push(path);
+        if let Some(old) = old {
+            let path = old.finish()?;
+            tracing::info!(
+                "recording: {} complete, continuing in {}",
+                path.display(),
+                self.current_path.display()
+            );
+            self.done.push(path);
+        }
         for (name, entries) in &self.metadata {
-            self.current.metadata(name, entries.clone())?;
+            if let Some(w) = self.current.as_mut() {
+                w.metadata(name, entries.clone())?;
+            }
         }
         Ok(())
     }
@@ -108,6 +153,8 @@ fn file_name(o: &SeriesOptions, unix: u64, index: u32) -> PathBuf {
 
 /// Where the recorder writes.
 #[derive(Debug)]
+// One per recorder, moved once onto its thread: its size does not matter.
+#[allow(clippy::large_enum_variant)]
 pub enum Target {
     /// One file.
     File(BagWriter),
@@ -121,7 +168,7 @@ impl Target {
     fn writer(&mut self) -> Option<&mut BagWriter> {
         match self {
             Target::File(w) => Some(w),
-            Target::Series(s) => Some(&mut s.current),
+            Target::Series(s) => s.current.as_mut(),
             Target::None => None,
         }
     }
@@ -184,13 +231,40 @@ impl Target {
         w.write(topic, log_time, log_time, json)
     }
 
+    /// The file being written (or, after a failed write, the last one).
+    pub fn path(&self) -> Option<&std::path::Path> {
+        match self {
+            Target::File(w) => Some(w.path()),
+            Target::Series(s) => Some(s.current_path()),
+            Target::None => None,
+        }
+    }
+
+    /// After a failed write: gives the current file up (a series; one file
+    /// is finished or given up by the recorder).
+    pub(crate) fn abandon(&mut self) {
+        if let Target::Series(s) = self {
+            s.abandon();
+        }
+    }
+
+    /// After a failed write: starts a new file (a series), `None` where
+    /// there is none to start (one file, or no file).
+    pub(crate) fn restart(&mut self, stats: &RecorderStats) -> Option<Result<(), BagError>> {
+        match self {
+            Target::Series(s) => Some(s.restart(stats)),
+            _ => None,
+        }
+    }
+
     /// Finishes the file being written; returns every file of the target.
     pub fn finish(self) -> Result<Vec<PathBuf>, BagError> {
         match self {
             Target::File(w) => Ok(vec![w.finish()?]),
             Target::Series(mut s) => {
-                let last = s.current.finish()?;
-                s.done.push(last);
+                if let Some(w) = s.current.take() {
+                    s.done.push(w.finish()?);
+                }
                 Ok(s.done)
             }
             Target::None => Ok(Vec::new()),

@@ -9,11 +9,13 @@
 use crate::error::BagError;
 use crate::qos::offered_qos_yaml;
 use crate::schema::ros2msg;
+use crate::sink::{DiskFull, Sink, SinkState, io_cause};
 use convoi_ros::node::Qos;
 use std::collections::{BTreeMap, HashMap};
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// How the file is written.
@@ -25,6 +27,8 @@ pub struct BagOptions {
     pub chunk_size: u64,
     /// …or this long after its first message, whichever comes first.
     pub flush_interval: Duration,
+    /// A test's full disk: while on, writes fail with ENOSPC.
+    pub disk_full: Option<DiskFull>,
 }
 
 impl Default for BagOptions {
@@ -36,13 +40,16 @@ impl Default for BagOptions {
             // at once), and so is each write to the page cache.
             chunk_size: 1 << 20,
             flush_interval: Duration::from_secs(1),
+            disk_full: None,
         }
     }
 }
 
 /// An MCAP file being written.
 pub struct BagWriter {
-    writer: mcap::Writer<BufWriter<File>>,
+    writer: mcap::Writer<BufWriter<Sink>>,
+    /// Gives the file up; the last write error, named.
+    sink: Arc<SinkState>,
     path: PathBuf,
     channels: HashMap<String, (u16, u32)>,
     options: BagOptions,
@@ -72,9 +79,10 @@ impl BagWriter {
     pub fn create(path: &Path, options: BagOptions) -> Result<Self, BagError> {
         let io = |e: std::io::Error| BagError::Io {
             path: path.to_path_buf(),
-            message: e.to_string(),
+            message: io_cause(&e),
         };
         let file = File::create(path).map_err(io)?;
+        let (sink, state) = Sink::new(file, options.disk_full.clone());
         let writer = mcap::WriteOptions::new()
             .profile("ros2")
             .library(LIBRARY)
@@ -83,10 +91,11 @@ impl BagWriter {
             // worker per CPU, on the control thread's core too.
             .compression_threads(0)
             .chunk_size(Some(options.chunk_size))
-            .create(BufWriter::with_capacity(WRITE_BYTES, file))
+            .create(BufWriter::with_capacity(WRITE_BYTES, sink))
             .map_err(|e| BagError::mcap(path, e))?;
         Ok(Self {
             writer,
+            sink: state,
             path: path.to_path_buf(),
             channels: HashMap::new(),
             options,
@@ -106,13 +115,13 @@ impl BagWriter {
         let schema_id = self
             .writer
             .add_schema(type_name, "ros2msg", schema.as_bytes())
-            .map_err(|e| BagError::mcap(&self.path, e))?;
+            .map_err(|e| self.error(e))?;
         let metadata =
             BTreeMap::from([("offered_qos_profiles".to_string(), offered_qos_yaml(qos))]);
         let id = self
             .writer
             .add_channel(schema_id, topic, "cdr", &metadata)
-            .map_err(|e| BagError::mcap(&self.path, e))?;
+            .map_err(|e| self.error(e))?;
         self.channels.insert(topic.to_string(), (id, 0));
         Ok(())
     }
@@ -131,11 +140,11 @@ impl BagWriter {
         let schema_id = self
             .writer
             .add_schema(schema_name, "jsonschema", json_schema.as_bytes())
-            .map_err(|e| BagError::mcap(&self.path, e))?;
+            .map_err(|e| self.error(e))?;
         let id = self
             .writer
             .add_channel(schema_id, topic, "json", &BTreeMap::new())
-            .map_err(|e| BagError::mcap(&self.path, e))?;
+            .map_err(|e| self.error(e))?;
         self.channels.insert(topic.to_string(), (id, 0));
         Ok(())
     }
@@ -163,7 +172,7 @@ impl BagWriter {
         };
         self.writer
             .write_to_known_channel(&header, data)
-            .map_err(|e| BagError::mcap(&self.path, e))?;
+            .map_err(|e| self.error(e))?;
         self.bytes += data.len() as u64;
         self.messages += 1;
         let started = *self.chunk_started.get_or_insert_with(Instant::now);
@@ -185,7 +194,7 @@ impl BagWriter {
                 name: name.to_string(),
                 metadata: entries,
             })
-            .map_err(|e| BagError::mcap(&self.path, e))
+            .map_err(|e| self.error(e))
     }
 
     /// The file.
@@ -196,9 +205,7 @@ impl BagWriter {
     /// Closes the current chunk and flushes it to the file.
     pub fn flush(&mut self) -> Result<(), BagError> {
         self.chunk_started = None;
-        self.writer
-            .flush()
-            .map_err(|e| BagError::mcap(&self.path, e))
+        self.writer.flush().map_err(|e| self.error(e))
     }
 
     /// Messages written.
@@ -211,11 +218,29 @@ impl BagWriter {
         self.bytes
     }
 
+    /// `e` as an error: a failed write named by its cause (a full disk is
+    /// ENOSPC), whatever mcap made of it.
+    fn error(&self, e: mcap::McapError) -> BagError {
+        match self.sink.take_failure() {
+            Some(cause) => BagError::Io {
+                path: self.path.clone(),
+                message: format!("writing: {cause}"),
+            },
+            None => BagError::mcap(&self.path, e),
+        }
+    }
+
+    /// Gives the file up after a failed write: nothing more is written to
+    /// it (it stays readable up to its last complete chunk, like the file
+    /// of a killed writer); returns its path.
+    pub fn abandon(self) -> PathBuf {
+        self.sink.give_up();
+        self.path.clone()
+    }
+
     /// Writes the summary and the index and closes the file.
     pub fn finish(mut self) -> Result<PathBuf, BagError> {
-        self.writer
-            .finish()
-            .map_err(|e| BagError::mcap(&self.path, e))?;
+        self.writer.finish().map_err(|e| self.error(e))?;
         Ok(self.path)
     }
 }
