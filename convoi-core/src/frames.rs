@@ -68,6 +68,18 @@ impl Pose2 {
     }
 }
 
+/// Largest |x| or |y| of a position convoi accepts from outside (an
+/// odometry pose, a goal), metres: 10⁶ m (1000 km) is beyond any run, yet
+/// small enough that an f64 there still resolves 10⁻⁹ m and every distance
+/// the planner squares stays finite. A position beyond it is refused where
+/// its message is converted, naming the field and the value.
+pub const MAX_POSITION: f64 = 1e6;
+
+/// Whether (x, y) is finite and within [`MAX_POSITION`] on both axes.
+pub fn position_in_bounds(x: f64, y: f64) -> bool {
+    x.abs() <= MAX_POSITION && y.abs() <= MAX_POSITION
+}
+
 /// Wraps an angle into (−π, π].
 pub fn wrap_angle(a: f64) -> f64 {
     use std::f64::consts::{PI, TAU};
@@ -119,6 +131,21 @@ mod tests {
 
     use super::*;
     use std::f64::consts::PI;
+
+    #[test]
+    fn positions_beyond_the_bound_or_not_finite_are_out_of_bounds() {
+        assert!(position_in_bounds(MAX_POSITION, -MAX_POSITION));
+        assert!(position_in_bounds(0.0, 0.0));
+        for (x, y) in [
+            (1e300, 0.0),
+            (0.0, -1e308),
+            (MAX_POSITION * (1.0 + 1e-12), 0.0),
+            (f64::NAN, 0.0),
+            (0.0, f64::INFINITY),
+        ] {
+            assert!(!position_in_bounds(x, y), "({x}, {y})");
+        }
+    }
 
     #[test]
     fn wrap_angle_stays_in_half_open_interval() {

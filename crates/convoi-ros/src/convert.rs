@@ -9,7 +9,9 @@ use crate::msgs::{
     Vector3,
 };
 use convoi_core::camera::decode;
-use convoi_core::frames::{Pose2, quaternion_from_yaw, yaw_from_quaternion};
+use convoi_core::frames::{
+    MAX_POSITION, Pose2, position_in_bounds, quaternion_from_yaw, yaw_from_quaternion,
+};
 use convoi_core::odometry;
 use convoi_core::planner::Command;
 use convoi_core::scan;
@@ -44,6 +46,18 @@ pub enum ConvertError {
     /// A pose or quaternion field is NaN, infinite or zero-length.
     #[error("{0} is not finite (or the quaternion has no length)")]
     NotFinite(&'static str),
+    /// A position beyond [`MAX_POSITION`] on either axis.
+    #[error(
+        "{field}: position ({x:e}, {y:e}) m is out of bounds: |x| and |y| must be at most {MAX_POSITION:e} m"
+    )]
+    OutOfBounds {
+        /// The pose field (or, for a goal given in the base frame, the goal in the odom frame).
+        field: &'static str,
+        /// Its x, metres.
+        x: f64,
+        /// Its y, metres.
+        y: f64,
+    },
     /// An image encoding convoi does not read.
     #[error("Image.encoding = {0:?} is not supported: use rgb8, bgr8, rgba8, bgra8 or mono8")]
     Encoding(String),
@@ -158,15 +172,25 @@ pub fn scan_to_msg(stamp: Stamp, frame: &str, scan: &scan::LaserScan) -> LaserSc
     }
 }
 
-/// The planar pose (x, y, yaw) of a 3-D pose.
+/// The planar pose (x, y, yaw) of a 3-D pose; a position beyond
+/// [`MAX_POSITION`] on either axis is refused ([`ConvertError::OutOfBounds`]).
 pub fn pose2(pose: &Pose, what: &'static str) -> Result<Pose2, ConvertError> {
     let q = pose.orientation;
     let yaw = yaw_from_quaternion(q.x, q.y, q.z, q.w).ok_or(ConvertError::NotFinite(what))?;
     let p = Pose2::new(pose.position.x, pose.position.y, yaw);
-    if p.is_finite() {
-        Ok(p)
+    if !p.is_finite() {
+        return Err(ConvertError::NotFinite(what));
+    }
+    in_bounds(what, p.x, p.y)?;
+    Ok(p)
+}
+
+/// (x, y) when it is within [`MAX_POSITION`], else the error naming `field`.
+fn in_bounds(field: &'static str, x: f64, y: f64) -> Result<(f64, f64), ConvertError> {
+    if position_in_bounds(x, y) {
+        Ok((x, y))
     } else {
-        Err(ConvertError::NotFinite(what))
+        Err(ConvertError::OutOfBounds { field, x, y })
     }
 }
 
@@ -244,7 +268,8 @@ pub fn tf_from_odometry(odom: &Odometry) -> TfMessage {
 
 /// A goal: a `geometry_msgs/PoseStamped` in `odom_frame`, or in `base_frame`
 /// (relative to the robot at `robot`, the odom pose) → the goal point in the
-/// odom frame.
+/// odom frame. The goal as given and the goal in the odom frame are each
+/// within [`MAX_POSITION`], or refused.
 pub fn goal_from_msg(
     msg: &PoseStamped,
     odom_frame: &str,
@@ -260,7 +285,8 @@ pub fn goal_from_msg(
     match robot {
         Some(robot) if frame == base_frame => {
             let g = robot.transform_point(nalgebra::Point2::new(p.x, p.y));
-            Ok((stamp, (g.x, g.y)))
+            let goal = in_bounds("PoseStamped.pose in the odom frame", g.x, g.y)?;
+            Ok((stamp, goal))
         }
         _ => Err(ConvertError::Frame {
             field: "header.frame_id",

@@ -115,6 +115,63 @@ fn goals_in_odom_or_base_frame_only() {
 }
 
 #[test]
+fn positions_beyond_the_bound_are_refused_naming_the_field() {
+    let o = convoi_core::odometry::Odometry {
+        pose: Pose2::new(1e300, 0.0, 0.0),
+        v: 0.0,
+        w: 0.0,
+    };
+    let msg = odometry_to_msg(Stamp(5), "odom", "base_link", &o);
+    let err = odometry_from_msg(&msg, "odom", "base_link").unwrap_err();
+    assert_eq!(
+        err,
+        ConvertError::OutOfBounds {
+            field: "Odometry.pose.pose",
+            x: 1e300,
+            y: 0.0
+        }
+    );
+    assert_eq!(
+        err.to_string(),
+        "Odometry.pose.pose: position (1e300, 0e0) m is out of bounds: \
+         |x| and |y| must be at most 1e6 m"
+    );
+    // At the bound: accepted.
+    let edge = convoi_core::odometry::Odometry {
+        pose: Pose2::new(-MAX_POSITION, MAX_POSITION, 0.0),
+        ..o
+    };
+    let msg = odometry_to_msg(Stamp(5), "odom", "base_link", &edge);
+    assert!(odometry_from_msg(&msg, "odom", "base_link").is_ok());
+
+    let mut g = PoseStamped {
+        header: hdr("odom"),
+        pose: pose3(Pose2::new(1.0, 1e308, 0.0)),
+    };
+    let err = goal_from_msg(&g, "odom", "base_link", None).unwrap_err();
+    assert!(
+        matches!(err, ConvertError::OutOfBounds { field: "PoseStamped.pose", y, .. } if y == 1e308),
+        "{err}"
+    );
+    assert!(err.to_string().contains("1e308"), "{err}");
+    // Relative to the robot, each part within the bound, the sum beyond it.
+    g.header.frame_id = "base_link".into();
+    g.pose = pose3(Pose2::new(0.6e6, 0.0, 0.0));
+    let robot = Some(Pose2::new(0.6e6, 0.0, 0.0));
+    let err = goal_from_msg(&g, "odom", "base_link", robot).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            ConvertError::OutOfBounds {
+                field: "PoseStamped.pose in the odom frame",
+                ..
+            }
+        ),
+        "{err}"
+    );
+}
+
+#[test]
 fn twists_are_never_nan() {
     let t = twist(Command { v: 0.2, w: -0.1 });
     assert_eq!((t.linear.x, t.angular.z), (0.2, -0.1));
