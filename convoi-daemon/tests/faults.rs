@@ -337,10 +337,19 @@ fn goal_and_odometry_faults_never_make_it_collide() {
         "kept driving to the previous goal"
     );
 
-    // Odometry jumps 1 m sideways at 10 s: the path in the odom frame is
-    // dropped and a new one asked for.
+    // Odometry jumps 1 m sideways at 10 s (0.3 m/s at most, odometry every
+    // 20 ms): the control step stops the robot from its first step after the
+    // jump until the odometry has been consistent for JUMP_SETTLE (1 s), then
+    // drives on; the path in the odom frame is dropped and a new one asked for.
     let run = drive(&["odom_jump=1@10"], Method::Convoi, |_| {});
     assert_eq!(run.collisions, 0, "odom_jump: collided");
+    stopped_between(
+        &run,
+        10.1,
+        10.9,
+        "odom_jump",
+        |s| matches!(s, ControlStatus::OdometryJump(j) if j.moved > 0.9 && j.moved > j.allowed),
+    );
     assert!(
         run.records.iter().any(|r| matches!(
             r,

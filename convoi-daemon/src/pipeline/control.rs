@@ -5,6 +5,7 @@
 use super::slots::InputSlots;
 use convoi_core::config::PlatformConfig;
 use convoi_core::grid::{GridBuilder, LocalMap};
+use convoi_core::odometry::{Jump, JumpGuard};
 use convoi_core::planner::{Command, PlanInput, PlanOutcome, Planner};
 use convoi_core::scan::ScanError;
 use convoi_core::time::Stamp;
@@ -26,6 +27,9 @@ pub enum ControlStatus {
     /// The newest scan is unusable (header fields, no ranges, or mostly
     /// invalid readings: no scan): zero velocity.
     BadScan(ScanError),
+    /// The odometry jumped farther than the robot can drive and has not been
+    /// consistent for [`convoi_core::odometry::JUMP_SETTLE`] since: zero velocity.
+    OdometryJump(Jump),
 }
 
 /// Which input is stale.
@@ -70,6 +74,7 @@ pub struct ControlLoop {
     last_scan_stamp: Option<Stamp>,
     last_scan_received: Option<Instant>,
     scan_problem: Option<ScanError>,
+    odometry: JumpGuard,
     reference_robot: Vec<(f64, f64)>,
     last_command: Command,
 }
@@ -126,6 +131,7 @@ impl ControlLoop {
             last_scan_stamp: None,
             last_scan_received: None,
             scan_problem: None,
+            odometry: JumpGuard::new(r.max_linear_velocity),
             reference_robot: Vec::with_capacity(64),
             last_command: Command::default(),
         }
@@ -175,8 +181,13 @@ impl ControlLoop {
         let Some(odom) = odom.as_deref() else {
             return stop(ControlStatus::Stale(StaleInput::Odometry));
         };
+        // Every sample the step sees is checked against the one before, fresh or not.
+        let jump = self.odometry.observe(odom.stamp, odom.value.pose);
         if !odom.stamp.is_fresh_at(now, self.stale_after) || !odom.value.pose.is_finite() {
             return stop(ControlStatus::Stale(StaleInput::Odometry));
+        }
+        if let Some(jump) = jump {
+            return stop(ControlStatus::OdometryJump(jump));
         }
         if self.last_scan_stamp != Some(scan.stamp) {
             self.last_scan_stamp = Some(scan.stamp);
@@ -345,6 +356,54 @@ mod tests {
         let out = c.step(Stamp::from_secs_f64(0.15), &slots);
         assert_eq!(out.status, ControlStatus::BadGoal);
         assert_eq!(out.command, Command::default());
+    }
+
+    #[test]
+    fn odometry_that_jumps_stops_the_robot_until_it_is_consistent_again() {
+        let (mut c, slots) = setup();
+        slots.put_goal(Stamp::from_secs_f64(0.0), (8.0, 0.0));
+        let odom = |x: f64, y: f64| Odometry {
+            pose: Pose2::new(x, y, 0.0),
+            v: 0.2,
+            w: 0.0,
+        };
+        let step = |c: &mut ControlLoop, t: f64| {
+            slots.put_scan(
+                Stamp::from_secs_f64(t),
+                scan(
+                    &corridor(1.5),
+                    Pose2::default(),
+                    &LidarModel::full_circle(720),
+                ),
+            );
+            c.step(Stamp::from_secs_f64(t), &slots)
+        };
+        assert!(step(&mut c, 0.1).command.v > 0.0);
+        // 1 m sideways 20 ms later (0.3 m/s at most): stopped in that step, naming it.
+        slots.put_odom(Stamp::from_secs_f64(0.02), odom(0.0, 1.0));
+        let out = step(&mut c, 0.12);
+        assert_eq!(out.command, Command::default());
+        let ControlStatus::OdometryJump(j) = out.status else {
+            panic!("{out:?}");
+        };
+        assert!(
+            (j.moved - 1.0).abs() < 1e-9 && (j.elapsed - 0.02).abs() < 1e-9,
+            "{j:?}"
+        );
+        // Consistent odometry from the new pose: stopped for a second of it, then driving.
+        for k in 1..10 {
+            let t = 0.02 + 0.1 * k as f64;
+            slots.put_odom(Stamp::from_secs_f64(t), odom(0.0, 1.0));
+            let out = step(&mut c, t);
+            assert!(
+                matches!(out.status, ControlStatus::OdometryJump(_)),
+                "{k}: {out:?}"
+            );
+            assert_eq!(out.command, Command::default());
+        }
+        slots.put_odom(Stamp::from_secs_f64(1.03), odom(0.0, 1.0));
+        let out = step(&mut c, 1.03);
+        assert!(matches!(out.status, ControlStatus::Planned(_)), "{out:?}");
     }
 
     #[test]

@@ -34,8 +34,8 @@ const SAME_TIME: f64 = 1e-6;
 const CAPTURE_POSE_TOLERANCE: f64 = 0.1;
 
 /// Metres odometry may move beyond what the robot can drive between two
-/// ticks before it counts as a jump.
-const ODOMETRY_JUMP_SLACK: f64 = 0.5;
+/// ticks before it counts as a jump: the control step's rule, which stops the robot.
+const ODOMETRY_JUMP_SLACK: f64 = convoi_core::odometry::JUMP_SLACK;
 
 /// A query for the large VLM: the marked image, its table and the context.
 #[derive(Debug, Clone)]

@@ -48,6 +48,9 @@ pub fn describe(status: ControlStatus) -> &'static str {
             "stopped: no scan (its readings are mostly invalid or missing)"
         }
         ControlStatus::BadScan(_) => "stopped: unusable scan header",
+        ControlStatus::OdometryJump(_) => {
+            "stopped: the odometry jumped farther than the robot can drive"
+        }
     }
 }
 
@@ -73,6 +76,11 @@ pub fn status_json(s: &StatusSources<'_>, now: Stamp) -> serde_json::Value {
         ControlStatus::BadScan(e) => Some(e.to_string()),
         _ => None,
     });
+    // How far the odometry jumped, while it stops the robot.
+    let odometry_problem = last.as_deref().and_then(|o| match o.output.status {
+        ControlStatus::OdometryJump(j) => Some(j.to_string()),
+        _ => None,
+    });
     let period = s.control.period_error.summary();
     let latency = s.cmd_vel.latency.summary();
     let context = s
@@ -84,6 +92,7 @@ pub fn status_json(s: &StatusSources<'_>, now: Stamp) -> serde_json::Value {
         "notes": s.notes,
         "state": state,
         "scan_problem": scan_problem,
+        "odometry_problem": odometry_problem,
         "cmd_vel": {"v": v, "w": w},
         "goal": s.slots.goal.load().as_deref().map(|g| [g.value.0, g.value.1]),
         "context": context,
