@@ -15,6 +15,7 @@ use convoi_daemon::pipeline::realtime::{ControlThread, RealtimeOptions, StepOutp
 use convoi_daemon::pipeline::reference_task::{DecisionRecord, ReferenceTask, TaskOptions};
 use convoi_daemon::pipeline::rt_sys;
 use convoi_daemon::pipeline::slots::InputSlots;
+use convoi_daemon::robot::conflicts;
 use convoi_daemon::robot::inputs::{InputCounters, subscribe_inputs};
 use convoi_daemon::robot::mounts::mount_transforms;
 use convoi_daemon::robot::outputs::{CmdVelStats, CmdVelThread, Outputs};
@@ -357,7 +358,7 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
     };
     tracing::info!(mode, notes = ?notes, "mode {mode}");
 
-    let slots = Arc::new(InputSlots::default());
+    let slots = Arc::new(InputSlots::new(platform.robot.max_linear_velocity));
     let counters = Arc::new(InputCounters::default());
     // Recording: every input as received, every output, every decision.
     let record_dir = args.record.clone().or_else(|| {
@@ -417,6 +418,14 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
         handle.as_ref(),
         platform.record.images || live.is_some(),
     )?;
+    // Other writers on the topics convoi reads and on its cmd_vel, from discovery.
+    let watched = conflicts::watched_topics(&node, &inputs, &counters.conflicts)?;
+    conflicts::watch(
+        runtime.handle(),
+        node.discovery(),
+        watched,
+        counters.clone(),
+    );
     let outputs = Arc::new(Outputs::advertise(
         &mut node,
         &platform.ros,

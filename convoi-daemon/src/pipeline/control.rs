@@ -5,7 +5,7 @@
 use super::slots::InputSlots;
 use convoi_core::config::PlatformConfig;
 use convoi_core::grid::{GridBuilder, LocalMap};
-use convoi_core::odometry::{Jump, JumpGuard};
+use convoi_core::odometry::Jump;
 use convoi_core::planner::{Command, PlanInput, PlanOutcome, Planner};
 use convoi_core::scan::ScanError;
 use convoi_core::time::Stamp;
@@ -28,7 +28,8 @@ pub enum ControlStatus {
     /// invalid readings: no scan): zero velocity.
     BadScan(ScanError),
     /// The odometry jumped farther than the robot can drive and has not been
-    /// consistent for [`convoi_core::odometry::JUMP_SETTLE`] since: zero velocity.
+    /// consistent for [`convoi_core::odometry::JUMP_SETTLE`] since (every
+    /// message is checked as it is put, [`InputSlots::put_odom`]): zero velocity.
     OdometryJump(Jump),
 }
 
@@ -74,7 +75,6 @@ pub struct ControlLoop {
     last_scan_stamp: Option<Stamp>,
     last_scan_received: Option<Instant>,
     scan_problem: Option<ScanError>,
-    odometry: JumpGuard,
     reference_robot: Vec<(f64, f64)>,
     last_command: Command,
 }
@@ -131,7 +131,6 @@ impl ControlLoop {
             last_scan_stamp: None,
             last_scan_received: None,
             scan_problem: None,
-            odometry: JumpGuard::new(r.max_linear_velocity),
             reference_robot: Vec::with_capacity(64),
             last_command: Command::default(),
         }
@@ -181,13 +180,12 @@ impl ControlLoop {
         let Some(odom) = odom.as_deref() else {
             return stop(ControlStatus::Stale(StaleInput::Odometry));
         };
-        // Every sample the step sees is checked against the one before, fresh or not.
-        let jump = self.odometry.observe(odom.stamp, odom.value.pose);
         if !odom.stamp.is_fresh_at(now, self.stale_after) || !odom.value.pose.is_finite() {
             return stop(ControlStatus::Stale(StaleInput::Odometry));
         }
-        if let Some(jump) = jump {
-            return stop(ControlStatus::OdometryJump(jump));
+        // Every odometry message was checked against the one before as it was put.
+        if let Some(jump) = inputs.odom_jump.load().as_deref() {
+            return stop(ControlStatus::OdometryJump(*jump));
         }
         if self.last_scan_stamp != Some(scan.stamp) {
             self.last_scan_stamp = Some(scan.stamp);

@@ -9,7 +9,7 @@
 use arc_swap::ArcSwapOption;
 use convoi_core::frames::Pose2;
 pub use convoi_core::odometry::Odometry;
-use convoi_core::odometry::{HistoryGap, OdometryHistory};
+use convoi_core::odometry::{HistoryGap, Jump, JumpGuard, OdometryHistory};
 use convoi_core::reference::ReferencePath;
 use convoi_core::scan::LaserScan;
 use convoi_core::time::Stamp;
@@ -47,22 +47,18 @@ pub struct InputSlots {
     pub goal: ArcSwapOption<Stamped<(f64, f64)>>,
     /// The reference path the planner follows (odom frame), if any.
     pub reference: ArcSwapOption<ReferencePath>,
-    /// Recent odometry poses (never touched by the control step).
-    history: Mutex<OdometryHistory>,
+    /// The odometry jump every odometry message so far has not settled
+    /// from, if any ([`JumpGuard`] on each message as it is put).
+    pub odom_jump: ArcSwapOption<Jump>,
+    /// Recent odometry poses and the jump rule (never touched by the control step).
+    history: Mutex<(OdometryHistory, JumpGuard)>,
     retired: Retired,
 }
 
 impl Default for InputSlots {
+    /// Slots for the default platform's `robot.max_linear_velocity`.
     fn default() -> Self {
-        Self {
-            scan: ArcSwapOption::empty(),
-            odom: ArcSwapOption::empty(),
-            image: ArcSwapOption::empty(),
-            goal: ArcSwapOption::empty(),
-            reference: ArcSwapOption::empty(),
-            history: Mutex::new(OdometryHistory::new(ODOMETRY_HISTORY)),
-            retired: Retired::default(),
-        }
+        Self::new(convoi_core::config::RobotSection::default().max_linear_velocity)
     }
 }
 
@@ -75,18 +71,42 @@ fn stamped<T>(stamp: Stamp, value: T) -> Arc<Stamped<T>> {
 }
 
 impl InputSlots {
+    /// Empty slots for a robot that drives at most `max_linear_velocity` m/s
+    /// (odometry that moves faster is a jump).
+    pub fn new(max_linear_velocity: f64) -> Self {
+        Self {
+            scan: ArcSwapOption::empty(),
+            odom: ArcSwapOption::empty(),
+            image: ArcSwapOption::empty(),
+            goal: ArcSwapOption::empty(),
+            reference: ArcSwapOption::empty(),
+            odom_jump: ArcSwapOption::empty(),
+            history: Mutex::new((
+                OdometryHistory::new(ODOMETRY_HISTORY),
+                JumpGuard::new(max_linear_velocity),
+            )),
+            retired: Retired::default(),
+        }
+    }
+
     /// Publishes a scan.
     pub fn put_scan(&self, stamp: Stamp, scan: LaserScan) {
         self.retired
             .keep(self.scan.swap(Some(stamped(stamp, scan))));
     }
 
-    /// Publishes odometry (and records its pose in the history).
+    /// Publishes odometry (and records its pose in the history); checks it
+    /// against the message before ([`JumpGuard`]) and publishes the verdict in
+    /// [`odom_jump`](Self::odom_jump) first, when it changed.
     pub fn put_odom(&self, stamp: Stamp, odom: Odometry) {
-        self.history
-            .lock()
-            .unwrap_or_else(PoisonError::into_inner)
-            .push(stamp, odom.pose);
+        let jump = {
+            let mut held = self.history.lock().unwrap_or_else(PoisonError::into_inner);
+            held.0.push(stamp, odom.pose);
+            held.1.observe(stamp, odom.pose)
+        };
+        if self.odom_jump.load().as_deref().copied() != jump {
+            self.retired.keep(self.odom_jump.swap(jump.map(Arc::new)));
+        }
         self.retired
             .keep(self.odom.swap(Some(stamped(stamp, odom))));
     }
@@ -119,6 +139,7 @@ impl InputSlots {
         self.history
             .lock()
             .unwrap_or_else(PoisonError::into_inner)
+            .0
             .pose_at(stamp, (tolerance * 1e9) as i64)
     }
 

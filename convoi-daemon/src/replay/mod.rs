@@ -289,7 +289,7 @@ pub fn replay(
     };
     let recorded_steps = bag.on(&topics.cmd_vel).next().is_some();
     let period = (1e9 / platform.planner.rate_hz) as u64;
-    let slots = InputSlots::default();
+    let slots = InputSlots::new(platform.robot.max_linear_velocity);
     let mut control = ControlLoop::new(platform);
     let mut summary = ReplaySummary {
         vlm: options.vlm.name().into(),

@@ -29,6 +29,8 @@ pub struct InputCounters {
     pub images: AtomicU64,
     /// Messages dropped (wrong frame, bad fields, undecodable, busy decoder).
     pub dropped: AtomicU64,
+    /// Writers on the inputs' topics and other writers on cmd_vel, from DDS discovery.
+    pub conflicts: super::conflicts::ConflictCounts,
 }
 
 /// Where an input is recorded.

@@ -3,8 +3,10 @@
 //! reference task's decisions go out on their topics ([`outputs`]); the
 //! reference task runs on its own thread with the VLM over HTTP
 //! ([`reference_loop`]); systemd learns how it goes ([`systemd`]); the
-//! status topic and STATUS= line say it in words ([`status`]).
+//! status topic and STATUS= line say it in words ([`status`]); DDS discovery
+//! tells of other writers on convoi's topics ([`conflicts`]).
 
+pub mod conflicts;
 pub mod inputs;
 pub mod log_once;
 pub mod mounts;

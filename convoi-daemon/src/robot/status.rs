@@ -108,6 +108,7 @@ pub fn status_json(s: &StatusSources<'_>, now: Stamp) -> serde_json::Value {
             "goals": s.inputs.goals.load(Ordering::Relaxed),
             "dropped": s.inputs.dropped.load(Ordering::Relaxed),
         },
+        "conflicts": s.inputs.conflicts.to_json(),
         "control": {
             "cycles": s.control.cycles.load(Ordering::Relaxed),
             "missed_periods": s.control.missed.load(Ordering::Relaxed),

@@ -158,7 +158,7 @@ pub fn run(
             ..SimOptions::default()
         },
     );
-    let slots = InputSlots::default();
+    let slots = InputSlots::new(platform.robot.max_linear_velocity);
     let mut control = ControlLoop::new(&platform);
     let mut task = ReferenceTask::new(
         &platform,

@@ -392,3 +392,17 @@ pub fn use_clip_test_models(config: &Path) {
         );
     }
 }
+
+/// `intruder.py --domain DOMAIN --report dir/intruder.json ARGS` (a second
+/// publisher on the robot's topics), logging to `dir/intruder.log`.
+pub fn start_intruder(env: &PeerEnv, dir: &Path, domain: u16, args: &[&str]) -> Reaped {
+    let mut cmd = Command::new(&env.python);
+    cmd.arg(env.dir.join("intruder.py"))
+        .args(["--domain", &domain.to_string()])
+        .arg("--report")
+        .arg(dir.join("intruder.json"))
+        .args(args)
+        .env("CYCLONEDDS_URI", env.cyclone_uri())
+        .env("ROS_DOMAIN_ID", domain.to_string());
+    spawn_logged("intruder.py", cmd, dir.join("intruder.log"))
+}

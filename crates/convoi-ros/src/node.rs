@@ -7,11 +7,12 @@
 use crate::msgs::RosMessage;
 use ros2_client::dds::rustdds::policy::ResourceLimits;
 use ros2_client::dds::rustdds::{
-    DomainParticipantBuilder, QosPolicies, QosPolicyBuilder, TopicKind,
+    DomainParticipant, DomainParticipantBuilder, GUID, QosPolicies, QosPolicyBuilder, RTPSEntity,
+    TopicKind,
 };
 use ros2_client::qos::{Durability, History, Reliability, WhenFull};
 use ros2_client::{MessageTypeName, Name, NodeName, NodeOptions, QosProfile};
-use std::net::IpAddr;
+use std::net::{IpAddr, SocketAddr};
 use std::time::Duration;
 use thiserror::Error;
 
@@ -226,6 +227,26 @@ impl RosNode {
         })
     }
 
+    /// The DDS topic of ROS topic `name` (`scan` → `rt/scan`), as
+    /// [`subscribe`](Self::subscribe) and [`publisher`](Self::publisher) name it.
+    pub fn dds_topic_name(&self, name: &str) -> Result<String, NodeError> {
+        let parsed = Name::parse(&self.resolve(name)).map_err(|e| NodeError::Topic {
+            topic: name.to_string(),
+            message: e.to_string(),
+        })?;
+        Ok(parsed.to_dds_name("rt", &self.node_name, ""))
+    }
+
+    /// What DDS discovery has found of other participants' endpoints (a
+    /// handle that outlives this borrow; for a task that watches it).
+    pub fn discovery(&self) -> Discovery {
+        let participant = self.context.domain_participant();
+        Discovery {
+            own: participant.guid(),
+            participant,
+        }
+    }
+
     fn topic<M: RosMessage>(
         &mut self,
         name: &str,
@@ -235,13 +256,13 @@ impl RosNode {
             topic: name.to_string(),
             message,
         };
-        let parsed = Name::parse(&self.resolve(name)).map_err(|e| topic_error(e.to_string()))?;
+        let dds_name = self.dds_topic_name(name)?;
         // As ros2-client's `Node::create_topic` names and types it, but with
         // the resource limits its QoS profiles cannot carry.
         self.context
             .domain_participant()
             .create_topic(
-                parsed.to_dds_name("rt", &self.node_name, ""),
+                dds_name,
                 MessageTypeName::new(M::PACKAGE, M::NAME).dds_msg_type(),
                 &qos.topic_policies(),
                 TopicKind::NoKey,
@@ -278,6 +299,66 @@ impl RosNode {
                 topic: name.to_string(),
                 message: format!("{e:?}"),
             })
+    }
+}
+
+/// A writer of another participant, as discovery announced it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RemoteWriter {
+    /// Its participant's GUID prefix (24 hex digits): one per process.
+    pub participant: String,
+    /// Where it receives (its first unicast locator), if it said.
+    pub address: Option<SocketAddr>,
+}
+
+impl std::fmt::Display for RemoteWriter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.address {
+            Some(a) => write!(f, "participant {} at {a}", self.participant),
+            None => write!(f, "participant {}", self.participant),
+        }
+    }
+}
+
+/// DDS discovery (SEDP) of the node's participant: the other participants'
+/// writers on a topic. A writer is known from its announcement until its
+/// participant says goodbye, deletes it, or misses its lease.
+#[derive(Clone)]
+pub struct Discovery {
+    participant: DomainParticipant,
+    /// The node's own participant (its GUID prefix is every own endpoint's).
+    own: GUID,
+}
+
+impl std::fmt::Debug for Discovery {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Discovery").finish_non_exhaustive()
+    }
+}
+
+impl Discovery {
+    /// The writers of other participants on each of `dds_topics` (DDS names,
+    /// [`RosNode::dds_topic_name`]), in that order: one snapshot of discovery.
+    pub fn writers_on(&self, dds_topics: &[String]) -> Vec<Vec<RemoteWriter>> {
+        let mut out = vec![Vec::new(); dds_topics.len()];
+        for w in self.participant.discovered_writers() {
+            let guid = w.writer_proxy.remote_writer_guid;
+            if guid.prefix == self.own.prefix {
+                continue;
+            }
+            let topic = &w.publication_topic_data.topic_name;
+            for (i, _) in dds_topics.iter().enumerate().filter(|(_, t)| *t == topic) {
+                out[i].push(RemoteWriter {
+                    participant: format!("{:?}", guid.prefix),
+                    address: w
+                        .writer_proxy
+                        .unicast_locator_list
+                        .first()
+                        .map(|l| SocketAddr::from(*l)),
+                });
+            }
+        }
+        out
     }
 }
 
