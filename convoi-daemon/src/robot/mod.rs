@@ -3,11 +3,13 @@
 //! reference task's decisions go out on their topics ([`outputs`]); the
 //! reference task runs on its own thread with the VLM over HTTP
 //! ([`reference_loop`]); systemd learns how it goes ([`systemd`]); the
-//! status topic and STATUS= line say it in words ([`status`]). What the host
+//! status topic and STATUS= line say it in words ([`status`]); DDS discovery
+//! tells of other writers on convoi's topics ([`conflicts`]). What the host
 //! must provide is checked at configure time ([`preflight`]); a stop signal
 //! ([`signals`]) or a panic in any thread ([`panic_stop`]) ends in zero
 //! twists and closed files.
 
+pub mod conflicts;
 pub mod inputs;
 pub mod log_once;
 pub mod mounts;
