@@ -1,6 +1,7 @@
 //! When to ask the large VLM (sections IV-D, IV-E): no path yet; the context
 //! changed and the path is running out; the path runs out in the same context
 //! and extrapolation failed; with an optional lead so the answer arrives in time.
+//! Beyond the paper: a path left behind the robot is asked again for.
 
 /// What the reference task should do this cycle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -34,6 +35,12 @@ pub enum QueryReason {
     /// The robot made no progress along its path for a while: the path is dropped
     /// (the planner falls back to Q1) and a new one is asked for.
     Stuck,
+    /// The path has lain behind the robot
+    /// ([`ReferencePath::lies_behind`](crate::reference::ReferencePath::lies_behind))
+    /// for `reference.behind_after` seconds: the planner has nothing on it
+    /// to follow, however far its last point, so it is dropped and a new
+    /// one asked for.
+    PathBehind,
 }
 
 /// What the decision looks at.
@@ -43,6 +50,9 @@ pub struct PolicyInput {
     pub has_path: bool,
     /// Whether the current context equals the path's.
     pub same_context: bool,
+    /// Whether the path has lain behind the robot for `reference.behind_after`
+    /// seconds (the caller keeps the time).
+    pub path_behind: bool,
     /// Distance from the robot to the path's last point, metres.
     pub last_point_distance: f64,
     /// d_thresh, metres.
@@ -68,6 +78,12 @@ pub fn decide(i: &PolicyInput) -> Decision {
     if !i.has_path {
         return Decision::Query(QueryReason::NoPath);
     }
+    // Before the paper's rule, which looks only at the last point's
+    // distance: a path behind the robot with its end more than d_thresh
+    // away was kept for the rest of the run, the robot on plain DWA.
+    if i.path_behind {
+        return Decision::Query(QueryReason::PathBehind);
+    }
     // Added to d_thresh (not its floor), the lead counted the latency
     // twice: a two-row answer (5 m) ran out as it arrived, and predictive
     // querying asked 1.6 times the queries per metre for hardly an earlier
@@ -90,6 +106,7 @@ mod tests {
         PolicyInput {
             has_path: true,
             same_context: true,
+            path_behind: false,
             last_point_distance: 6.0,
             d_thresh: 4.0,
             lead: 0.0,
@@ -182,6 +199,50 @@ mod tests {
                 ..input()
             }),
             Decision::Query(QueryReason::ContextChanged)
+        );
+    }
+
+    #[test]
+    fn a_path_behind_the_robot_is_asked_again_for_however_far_its_end() {
+        // Far from its last point (the paper's rule keeps it)...
+        assert_eq!(decide(&input()), Decision::Keep);
+        // ...a path behind the robot is a query with its own reason,
+        assert_eq!(
+            decide(&PolicyInput {
+                path_behind: true,
+                last_point_distance: 13.6,
+                ..input()
+            }),
+            Decision::Query(QueryReason::PathBehind)
+        );
+        // in a new context too, and before extrapolating it...
+        for (same_context, last_point_distance) in [(false, 3.0), (true, 3.0)] {
+            assert_eq!(
+                decide(&PolicyInput {
+                    path_behind: true,
+                    same_context,
+                    last_point_distance,
+                    ..input()
+                }),
+                Decision::Query(QueryReason::PathBehind)
+            );
+        }
+        // ...but not while a query is in flight or a retry is not due.
+        assert_eq!(
+            decide(&PolicyInput {
+                path_behind: true,
+                query_in_flight: true,
+                ..input()
+            }),
+            Decision::Wait
+        );
+        assert_eq!(
+            decide(&PolicyInput {
+                path_behind: true,
+                retry_due: false,
+                ..input()
+            }),
+            Decision::Wait
         );
     }
 }

@@ -55,6 +55,36 @@ impl ReferencePath {
             .map(|&(x, y)| (x - robot.x).hypot(y - robot.y))
     }
 
+    /// Whether the path lies behind the robot at odom pose `robot` on its
+    /// way to `goal` (odom frame): no point of its remaining part, from the
+    /// point nearest the robot to the last, lies ahead of the robot (x > 0
+    /// in the robot frame, the side it faces: the planner's reference term,
+    /// eq. 6, follows the nearest such point, so it has nothing to follow)
+    /// nor, with a goal, toward the goal from the robot ((p − robot) ·
+    /// (goal − robot) > 0: following it would lead away from the goal). The
+    /// segments between the points lie behind too. A robot that a path
+    /// turned round, the path still between it and the goal, is not behind
+    /// it. `false` for an empty path.
+    pub fn lies_behind(&self, robot: Pose2, goal: Option<(f64, f64)>) -> bool {
+        let nearest = self
+            .points
+            .iter()
+            .enumerate()
+            .map(|(i, &(x, y))| (i, (x - robot.x).hypot(y - robot.y)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(i, _)| i);
+        let Some(nearest) = nearest else {
+            return false;
+        };
+        // (A point that is not a number is not ahead either.)
+        !self.points[nearest..].iter().any(|&(x, y)| {
+            let toward_goal = goal.is_some_and(|(gx, gy)| {
+                (x - robot.x) * (gx - robot.x) + (y - robot.y) * (gy - robot.y) > 0.0
+            });
+            toward_goal || robot.inverse_transform_point(Point2::new(x, y)).x > 0.0
+        })
+    }
+
     /// The extrapolated point (odom frame): a least-squares line through the
     /// points (their principal axis, oriented from the capture position toward
     /// the last point), extended `distance` beyond the last point's projection on it.
@@ -250,6 +280,44 @@ mod tests {
                 .abs()
                 < 1e-12
         );
+    }
+
+    #[test]
+    fn a_path_lies_behind_when_nothing_from_its_nearest_point_on_is_ahead() {
+        use std::f64::consts::PI;
+        // Out along x to 7.5, back to 5 (a zig-zag answer); the goal on at x = 20.
+        let path = ReferencePath::from_robot_frame(
+            &[(2.5, 0.0), (7.5, 0.0), (5.0, 1.0)],
+            Pose2::default(),
+            "corridor",
+        );
+        let goal = Some((20.0, 0.0));
+        for g in [None, goal] {
+            // Ahead of a robot at its start, facing along it.
+            assert!(!path.lies_behind(Pose2::new(0.5, 0.0, 0.0), g));
+            // Past its last point (6.5 m from it), facing on: behind.
+            assert!(path.lies_behind(Pose2::new(11.5, 0.0, 0.0), g));
+            // Only the part from the nearest point on counts: at (5.5, 1)
+            // facing +x the far point (7.5, 0) is ahead, but what is left of
+            // the path, (5, 1), is behind.
+            assert!(path.lies_behind(Pose2::new(5.5, 1.0, 0.0), g));
+            assert!(!path.lies_behind(Pose2::new(4.5, 1.0, 0.0), g));
+        }
+        // Turned round toward it: ahead of the robot, so not behind...
+        assert!(!path.lies_behind(Pose2::new(11.5, 0.0, PI), None));
+        assert!(!path.lies_behind(Pose2::new(11.5, 0.0, PI), goal));
+        // ...and a robot the path turned round, the path still between it
+        // and the goal, has not left it behind.
+        assert!(!path.lies_behind(Pose2::new(0.5, 0.0, PI), goal));
+        assert!(path.lies_behind(Pose2::new(0.5, 0.0, PI), None));
+        // A point beside the robot (x = 0, abreast on the way to the goal) is not ahead.
+        let single = ReferencePath::from_robot_frame(&[(5.0, 0.0)], Pose2::default(), "c");
+        assert!(single.lies_behind(Pose2::new(5.0, -3.0, 0.0), Some((5.0, -20.0))));
+        assert!(!single.lies_behind(Pose2::new(4.9, -3.0, 0.0), Some((5.0, -20.0))));
+        let empty = ReferencePath::from_robot_frame(&[], Pose2::default(), "corridor");
+        assert!(!empty.lies_behind(Pose2::default(), goal));
+        let nan = ReferencePath::from_robot_frame(&[(f64::NAN, 0.0)], Pose2::default(), "c");
+        assert!(nan.lies_behind(Pose2::default(), goal));
     }
 
     #[test]

@@ -6,6 +6,7 @@
 //! ground truth (a stand-in), faulted as a failed model.
 
 use convoi_core::config::PlatformConfig;
+use convoi_core::policy::QueryReason;
 use convoi_core::scan::ScanError;
 use convoi_daemon::pipeline::control::{ControlStatus, StaleInput};
 use convoi_daemon::pipeline::reference_task::DecisionRecord;
@@ -348,5 +349,47 @@ fn goal_and_odometry_faults_never_make_it_collide() {
         )),
         "{:#?}",
         run.records
+    );
+}
+
+#[test]
+fn a_path_left_behind_the_robot_is_asked_again_for() {
+    // The first answer comes 40 s late: the robot has driven on (Q1) some
+    // 12 m, and the path, at 2.5 to 5 m from where the image was taken,
+    // lies behind it with its end more than d_thresh away. The paper's rule
+    // kept it for the rest of the run (issue #21: no query or decision in
+    // the last 33 s of 45, CoNVOI silently plain DWA); now, once it has lain
+    // behind for reference.behind_after (3 s), it is dropped and asked again for.
+    let run = drive(&["vlm_slow=40@0-1"], Method::Convoi, |_| {});
+    assert_safe_arrival(&run, "a path left behind");
+    let late = run
+        .records
+        .iter()
+        .find_map(|r| match r {
+            DecisionRecord::Answer { t, .. } => Some(*t),
+            _ => None,
+        })
+        .expect("the slow answer came");
+    assert!(late > 39.9, "{late}");
+    let asked_again = run.records.iter().find_map(|r| match r {
+        DecisionRecord::Query { t, reason, .. } if *t > late => Some((*t, *reason)),
+        _ => None,
+    });
+    // Bounded: behind_after and a tick or two, not the rest of the run.
+    assert!(
+        asked_again.is_some_and(|(t, reason)| reason == QueryReason::PathBehind && t < late + 6.0),
+        "after the answer at {late:.1} s the next query is {asked_again:?}: {:#?}",
+        run.records
+    );
+    assert!(run.records.iter().any(|r| matches!(
+        r,
+        DecisionRecord::ExtrapolationRefused { why, .. } if why.contains("behind the robot")
+    )));
+    // The new answer is followed again (Q2) on the way to the goal.
+    assert!(
+        run.records
+            .iter()
+            .any(|r| matches!(r, DecisionRecord::Answer { t, .. } if *t > late + 1.0)),
+        "no answer after the path was dropped"
     );
 }

@@ -281,6 +281,11 @@ pub struct ReferenceSection {
     /// exceeds d_thresh, so a VLM slower than d_thresh allows for still
     /// answers before the path ends. false: the paper's fixed d_thresh.
     pub predictive: bool,
+    /// Seconds the reference path may lie behind the robot (nothing from
+    /// its point nearest the robot on is ahead of it) before it is dropped
+    /// and a new one asked for, however far its last point (beyond the
+    /// paper, whose rule kept such a path for ever).
+    pub behind_after: f64,
 }
 
 impl Default for ReferenceSection {
@@ -291,6 +296,7 @@ impl Default for ReferenceSection {
             patch_size: 200,
             max_extrapolations: 8,
             predictive: true,
+            behind_after: 3.0,
         }
     }
 }

@@ -180,6 +180,12 @@ pub fn validate_platform(c: &PlatformConfig) -> Vec<Problem> {
     k.range("reference.d_thresh", f.d_thresh, Excl(0.0), Incl(50.0));
     k.range("reference.t_query", f.t_query, Excl(0.0), Incl(120.0));
     k.count("reference.patch_size", f.patch_size as usize, 8, 2048);
+    k.range(
+        "reference.behind_after",
+        f.behind_after,
+        Excl(0.0),
+        Incl(60.0),
+    );
     k.count(
         "reference.max_extrapolations",
         f.max_extrapolations as usize,

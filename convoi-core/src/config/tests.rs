@@ -76,6 +76,22 @@ fn value_problems_name_key_value_and_range() {
 }
 
 #[test]
+fn behind_after_is_checked() {
+    assert_eq!(
+        parse_platform("").map(|c| c.reference.behind_after),
+        Ok(3.0)
+    );
+    for bad in ["0.0", "-1.0", "61.0", "nan"] {
+        let err = parse_platform(&format!("[reference]\nbehind_after = {bad}\n")).unwrap_err();
+        assert!(
+            err.to_string().contains("reference.behind_after: ")
+                && err.to_string().contains("allowed (0, 60]"),
+            "{bad}: {err}"
+        );
+    }
+}
+
+#[test]
 fn cross_key_rules() {
     let err = parse_platform("[robot]\nmax_linear_velocity = 3.0\n[planner]\nhorizon = 2.0\n")
         .unwrap_err();

@@ -163,7 +163,19 @@ pub struct ReferenceTask {
     last_context: Option<String>,
     /// The odometry pose and time of the previous tick (to see it jump).
     last_pose: Option<(f64, Pose2)>,
+    /// Since when the path has lain behind the robot
+    /// ([`ReferencePath::lies_behind`]), without a break.
+    behind_since: Option<f64>,
+    /// Why there is no path (for the status): no answer yet, the last
+    /// failure, or why the last one was dropped.
+    why_no_path: String,
 }
+
+/// What the status says while there is no path and nothing went wrong.
+const NO_ANSWER_YET: &str = "no answer yet";
+
+/// Characters of an error the status quotes.
+const STATUS_ERROR_CHARS: usize = 200;
 
 impl ReferenceTask {
     /// A task for `platform`, with `catalogue`'s behaviours. Fails when the
@@ -192,6 +204,8 @@ impl ReferenceTask {
             progress_mark: None,
             last_context: None,
             last_pose: None,
+            behind_since: None,
+            why_no_path: NO_ANSWER_YET.into(),
         })
     }
 
@@ -209,6 +223,17 @@ impl ReferenceTask {
     /// The current reference path.
     pub fn path(&self) -> Option<&ReferencePath> {
         self.path.as_ref()
+    }
+
+    /// Why the robot is not following a reference path, `None` while it is
+    /// (there is a path, and it does not lie behind the robot): for the
+    /// status.
+    pub fn not_following(&self) -> Option<&str> {
+        match (&self.path, self.behind_since) {
+            (Some(_), None) => None,
+            (Some(_), Some(_)) => Some("the path lies behind the robot"),
+            (None, _) => Some(&self.why_no_path),
+        }
     }
 
     /// Whether a query is waiting for its answer.
@@ -255,12 +280,12 @@ impl ReferenceTask {
             self.last_context = Some(context.clone());
         }
         if self.stuck(now, pose) && self.in_flight.is_none() && now + SAME_TIME >= self.retry_at {
-            self.path = None;
-            slots.put_reference(None);
-            self.records.push(DecisionRecord::ExtrapolationRefused {
-                t: now,
-                why: "no progress: path dropped",
-            });
+            self.drop_path(
+                now,
+                slots,
+                "no progress: path dropped",
+                "no progress: asking again",
+            );
             return self.start_query(
                 now,
                 QueryReason::Stuck,
@@ -279,6 +304,19 @@ impl ReferenceTask {
             }
             _ => false,
         };
+        // A path behind the robot is of no use however far its end (the
+        // planner follows only points ahead); one that reaches the goal is
+        // done with once the robot is past its end.
+        let behind = !path_reaches_goal
+            && self
+                .path
+                .as_ref()
+                .is_some_and(|p| p.lies_behind(pose, goal));
+        self.behind_since = if behind {
+            self.behind_since.or(Some(now))
+        } else {
+            None
+        };
         let lead = if self.platform.reference.predictive {
             odom.value.v.max(0.0) * self.expected_latency
         } else {
@@ -287,6 +325,9 @@ impl ReferenceTask {
         let decision = decide(&PolicyInput {
             has_path: self.path.is_some(),
             same_context: self.path.as_ref().is_some_and(|p| p.context == context),
+            path_behind: self
+                .behind_since
+                .is_some_and(|t0| now - t0 + SAME_TIME >= self.platform.reference.behind_after),
             last_point_distance: last.unwrap_or(0.0),
             d_thresh: self.platform.reference.d_thresh,
             lead,
@@ -296,6 +337,15 @@ impl ReferenceTask {
         let reason = match decision {
             Decision::Wait | Decision::Keep => return None,
             Decision::Extrapolate { .. } if path_reaches_goal => return None,
+            Decision::Query(QueryReason::PathBehind) => {
+                self.drop_path(
+                    now,
+                    slots,
+                    "the path lies behind the robot: path dropped",
+                    "the path lay behind the robot: asking again",
+                );
+                QueryReason::PathBehind
+            }
             Decision::Query(reason) => reason,
             Decision::Extrapolate { .. } if !self.options.extrapolate => {
                 QueryReason::ExtrapolationFailed
@@ -557,8 +607,20 @@ impl ReferenceTask {
             source,
         });
         self.path = Some(path);
+        self.behind_since = None;
         slots.put_reference(self.path.clone());
         self.path.as_ref()
+    }
+
+    /// Drops the path (the planner falls back to Q1), saying `why` in the
+    /// decision stream and `status` on the status.
+    fn drop_path(&mut self, now: f64, slots: &InputSlots, why: &'static str, status: &str) {
+        self.path = None;
+        self.behind_since = None;
+        slots.put_reference(None);
+        self.records
+            .push(DecisionRecord::ExtrapolationRefused { t: now, why });
+        status.clone_into(&mut self.why_no_path);
     }
 
     /// Whether the robot, following a path, covered less than `stuck_distance`
@@ -613,12 +675,12 @@ impl ReferenceTask {
             let possible =
                 self.platform.robot.max_linear_velocity * (now - t0).max(0.0) + ODOMETRY_JUMP_SLACK;
             if moved > possible && self.path.is_some() {
-                self.path = None;
-                slots.put_reference(None);
-                self.records.push(DecisionRecord::ExtrapolationRefused {
-                    t: now,
-                    why: "odometry jumped: path dropped",
-                });
+                self.drop_path(
+                    now,
+                    slots,
+                    "odometry jumped: path dropped",
+                    "odometry jumped: asking again",
+                );
             }
         }
         self.last_pose = Some((now, pose));
@@ -626,6 +688,10 @@ impl ReferenceTask {
 
     fn fail(&mut self, now: f64, id: u64, error: String) {
         self.retry_at = now + self.options.retry_after;
+        self.why_no_path = format!(
+            "query failed: {}",
+            error.chars().take(STATUS_ERROR_CHARS).collect::<String>()
+        );
         self.records
             .push(DecisionRecord::Failure { t: now, id, error });
     }
@@ -744,5 +810,108 @@ mod tests {
         // So does a line into the corridor's wall.
         let wall = refusal(&[(0.5, 0.0), (1.0, 1.0)], true);
         assert!(!wall.lifts_closer, "{wall:?}");
+    }
+
+    /// Ticks `task` every 0.5 s from 0 to 5 s with the robot standing at
+    /// `pose` in a corridor, the goal at x = 30; returns the queries' times
+    /// and reasons, and what the status said before each tick.
+    fn tick_standing_at(
+        task: &mut ReferenceTask,
+        pose: Pose2,
+        slots: &InputSlots,
+    ) -> (Vec<(f64, QueryReason)>, Vec<Option<String>>) {
+        let platform = shipped_turtlebot();
+        let lidar = LidarModel::full_circle(720);
+        let image = RgbImage::new(platform.camera.width, platform.camera.height);
+        slots.put_goal(Stamp::from_secs_f64(0.0), (30.0, 0.0));
+        let (mut queries, mut said) = (Vec::new(), Vec::new());
+        for i in 0..=10 {
+            let now = f64::from(i) * 0.5;
+            let stamp = Stamp::from_secs_f64(now);
+            slots.put_odom(
+                stamp,
+                convoi_core::odometry::Odometry {
+                    pose,
+                    v: 0.0,
+                    w: 0.0,
+                },
+            );
+            slots.put_scan(stamp, scan(&corridor(2.0), pose, &lidar));
+            slots.put_image(stamp, image.clone());
+            said.push(task.not_following().map(str::to_owned));
+            if let Some(q) = task.tick(now, slots, &mut PavedEverywhere::default()) {
+                queries.push((now, q.reason));
+            }
+        }
+        (queries, said)
+    }
+
+    fn task_with_path_from_origin() -> (ReferenceTask, InputSlots) {
+        let platform = shipped_turtlebot();
+        let options = TaskOptions {
+            stuck_after: 0.0,
+            ..TaskOptions::default()
+        };
+        let mut task = ReferenceTask::new(&platform, &Catalogue::default(), options)
+            .expect("the shipped camera has a homography");
+        let path = ReferencePath::from_robot_frame(
+            &[(2.5, 0.0), (5.0, 0.0)],
+            Pose2::default(),
+            UNKNOWN_CONTEXT,
+        );
+        let slots = InputSlots::default();
+        slots.put_reference(Some(path.clone()));
+        task.path = Some(path);
+        (task, slots)
+    }
+
+    #[test]
+    fn a_path_behind_the_robot_is_dropped_and_asked_again_for_after_behind_after() {
+        let behind_after = shipped_turtlebot().reference.behind_after;
+        assert_eq!(behind_after, 3.0);
+        // 7 m past the path's end, facing the goal: the paper's rule keeps
+        // it (its last point is more than d_thresh away).
+        let (mut task, slots) = task_with_path_from_origin();
+        let (queries, said) = tick_standing_at(&mut task, Pose2::new(12.0, 0.0, 0.0), &slots);
+        assert_eq!(
+            queries,
+            vec![(3.0, QueryReason::PathBehind)],
+            "{:#?}",
+            task.records()
+        );
+        assert!(task.path().is_none() && slots.reference.load().is_none());
+        assert!(task.records().iter().any(|r| matches!(
+            r,
+            DecisionRecord::ExtrapolationRefused { t, why }
+                if *t == 3.0 && *why == "the path lies behind the robot: path dropped"
+        )));
+        // The status: following until the first tick sees it behind, then
+        // why not, then that it is being asked again for.
+        assert_eq!(said[0], None);
+        assert_eq!(said[1].as_deref(), Some("the path lies behind the robot"));
+        assert_eq!(
+            said[7].as_deref(),
+            Some("the path lay behind the robot: asking again")
+        );
+        // The decision stream names the reason.
+        assert_eq!(
+            serde_json::to_value(QueryReason::PathBehind).ok(),
+            Some(serde_json::json!("path_behind"))
+        );
+
+        // At the path's start, facing along it: kept, no query.
+        let (mut task, slots) = task_with_path_from_origin();
+        let (queries, said) = tick_standing_at(&mut task, Pose2::new(0.5, 0.0, 0.0), &slots);
+        assert!(queries.is_empty(), "{queries:?}");
+        assert!(task.path().is_some());
+        assert!(said.iter().all(Option::is_none), "{said:?}");
+        // Turned round by it, the path between the robot and the goal: kept too.
+        let (mut task, slots) = task_with_path_from_origin();
+        let (queries, _) = tick_standing_at(
+            &mut task,
+            Pose2::new(0.5, 0.0, std::f64::consts::PI),
+            &slots,
+        );
+        assert!(queries.is_empty(), "{queries:?}");
     }
 }

@@ -35,6 +35,12 @@ pub struct ReferenceStats {
     pub failures: AtomicU64,
     /// The context last detected (JSON), for the status.
     pub context: arc_swap::ArcSwapOption<String>,
+    /// Why the robot is not following a reference path
+    /// ([`ReferenceTask::not_following`]); `None` while it is, or before
+    /// the first round.
+    pub not_following: arc_swap::ArcSwapOption<String>,
+    /// Whether it is following one (false before the first round).
+    pub following: AtomicBool,
 }
 
 /// How the loop runs.
@@ -97,6 +103,7 @@ impl ReferenceLoop {
                 let mut in_flight: Option<InFlight> = None;
                 let mut next_tick = Instant::now();
                 let mut last_path: Option<Vec<(f64, f64)>> = None;
+                let mut said: Option<Option<String>> = None;
                 while !flag.load(Ordering::Relaxed) {
                     let now = clock();
                     if let Some(f) = &in_flight {
@@ -166,6 +173,14 @@ impl ReferenceLoop {
                             }
                             _ => {}
                         }
+                    }
+                    let why = task.not_following();
+                    if said.as_ref().is_none_or(|s| s.as_deref() != why) {
+                        stats.following.store(why.is_none(), Ordering::Relaxed);
+                        stats
+                            .not_following
+                            .store(why.map(|w| Arc::new(w.to_owned())));
+                        said = Some(why.map(str::to_owned));
                     }
                     let path = task.path().map(|p| p.points.clone());
                     if path != last_path {

@@ -107,12 +107,30 @@ pub fn status_json(s: &StatusSources<'_>, now: Stamp) -> serde_json::Value {
         },
         "cmd_vel_published": s.cmd_vel.published.load(Ordering::Relaxed),
         "scan_to_cmd_vel_us": latency,
+        "reference": reference_json(s.reference),
         "queries": s.reference.map(|r| serde_json::json!({
             "sent": r.queries.load(Ordering::Relaxed),
             "answered": r.answers.load(Ordering::Relaxed),
             "failed": r.failures.load(Ordering::Relaxed),
         })),
     })
+}
+
+/// Whether the robot follows a reference path, and why not.
+fn reference_json(stats: Option<&ReferenceStats>) -> serde_json::Value {
+    let (following, why) = match stats {
+        None => (false, Some("plain DWA mode".to_owned())),
+        Some(r) if r.following.load(Ordering::Relaxed) => (true, None),
+        Some(r) => (
+            false,
+            Some(
+                r.not_following
+                    .load_full()
+                    .map_or_else(|| "starting".to_owned(), |w| w.as_ref().clone()),
+            ),
+        ),
+    };
+    serde_json::json!({"following": following, "why": why})
 }
 
 /// One line for systemd's STATUS=.
@@ -124,4 +142,35 @@ pub fn status_line(json: &serde_json::Value) -> String {
         json["state"].as_str().unwrap_or("?"),
         json["cmd_vel"]["v"].as_f64().unwrap_or(0.0),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_status_says_whether_a_reference_path_is_followed_and_why_not() {
+        assert_eq!(
+            reference_json(None),
+            serde_json::json!({"following": false, "why": "plain DWA mode"})
+        );
+        let stats = ReferenceStats::default();
+        assert_eq!(
+            reference_json(Some(&stats)),
+            serde_json::json!({"following": false, "why": "starting"})
+        );
+        stats.not_following.store(Some(std::sync::Arc::new(
+            "the path lay behind the robot: asking again".to_owned(),
+        )));
+        assert_eq!(
+            reference_json(Some(&stats))["why"],
+            "the path lay behind the robot: asking again"
+        );
+        stats.following.store(true, Ordering::Relaxed);
+        stats.not_following.store(None);
+        assert_eq!(
+            reference_json(Some(&stats)),
+            serde_json::json!({"following": true, "why": null})
+        );
+    }
 }
