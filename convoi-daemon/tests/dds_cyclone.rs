@@ -11,8 +11,8 @@
 mod common;
 
 use common::dds::{
-    Outcome, PeerEnv, domain, finish, robot_config, start_convoi, start_peer, test_dir,
-    use_clip_test_models, vlm_section,
+    Outcome, PeerEnv, domain, finish, report_twists, robot_config, start_convoi, start_peer,
+    test_dir, use_clip_test_models, vlm_section,
 };
 use common::http::{openai_body, serve_for};
 use serde_json::Value;
@@ -147,18 +147,7 @@ fn an_obstacle_ahead_is_passed_or_stopped_at_without_a_collision() {
         "collision: clearance {} ≤ radius {RADIUS}\n{ctx}",
         r["min_clearance"]
     );
-    let twists: Vec<(f64, f64, f64)> = r["twists"]
-        .as_array()
-        .expect("twists")
-        .iter()
-        .map(|t| {
-            (
-                t[0].as_f64().unwrap(),
-                t[1].as_f64().unwrap(),
-                t[2].as_f64().unwrap(),
-            )
-        })
-        .collect();
+    let twists = report_twists(r);
     let end = twists.last().map_or(0.0, |t| t.0);
     let (x, y) = (f64_at(&r["final_pose"], "x"), f64_at(&r["final_pose"], "y"));
     eprintln!(
@@ -209,18 +198,7 @@ fn the_robot_stops_within_a_period_of_the_scans_going_stale() {
     let last_scan = r["nonzero_twists_after_scan_stop_s"]["last_scan_t_s"]
         .as_f64()
         .unwrap_or_else(|| panic!("no last scan time\n{ctx}"));
-    let twists: Vec<(f64, f64, f64)> = r["twists"]
-        .as_array()
-        .expect("twists")
-        .iter()
-        .map(|t| {
-            (
-                t[0].as_f64().unwrap(),
-                t[1].as_f64().unwrap(),
-                t[2].as_f64().unwrap(),
-            )
-        })
-        .collect();
+    let twists = report_twists(r);
     let zero = |&(_, v, w): &(f64, f64, f64)| v.abs() <= 1e-6 && w.abs() <= 1e-6;
     assert!(
         twists.iter().any(|t| t.0 < last_scan && !zero(t)),

@@ -10,12 +10,13 @@
 
 mod common;
 
-use common::bag::read_with_python;
+use common::bag::{only_recording, read_with_python};
 use common::dds::{
-    PeerEnv, Reaped, domain, robot_config, set_config_key, start_convoi, start_peer, test_dir,
+    PeerEnv, Reaped, domain, report_twists, robot_config, set_config_key, start_convoi, start_peer,
+    test_dir,
 };
 use serde_json::Value;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::{Duration, Instant};
 
 /// The linear speeds in the peer's once-a-second progress lines (`cmd=(v,w)`).
@@ -54,18 +55,7 @@ fn peer_twists(mut peer: Reaped, dir: &Path, convoi: &Reaped) -> Vec<(f64, f64, 
         )
     });
     let report: Value = serde_json::from_str(&text).expect("peer report JSON");
-    report["twists"]
-        .as_array()
-        .expect("twists")
-        .iter()
-        .map(|t| {
-            (
-                t[0].as_f64().unwrap(),
-                t[1].as_f64().unwrap(),
-                t[2].as_f64().unwrap(),
-            )
-        })
-        .collect()
+    report_twists(&report)
 }
 
 /// The robot drove, and the last twist it received is zero. (Of the three
@@ -82,21 +72,6 @@ fn assert_left_standing(twists: &[(f64, f64, f64)], context: &str) {
         "the last twist is not zero: {:?}\n{context}",
         &twists[twists.len().saturating_sub(5)..]
     );
-}
-
-fn the_recording(dir: &Path) -> PathBuf {
-    let files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .expect("the recording directory exists")
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
-        .collect();
-    assert_eq!(
-        files.len(),
-        1,
-        "one recording in {}: {files:?}",
-        dir.display()
-    );
-    files[0].clone()
 }
 
 /// Sends `signal` to convoi while the robot drives: exit 0, zero twists,
@@ -134,7 +109,7 @@ fn a_stop_signal_stops_the_robot(name: &str, index: u16, signal: libc::c_int, si
     );
     let twists = peer_twists(peer, &dir, &convoi);
     assert_left_standing(&twists, &context);
-    let report = read_with_python(&the_recording(&recordings));
+    let report = read_with_python(&only_recording(&recordings));
     assert_eq!(report["truncated"], false, "no summary: {report}");
     let _ = std::fs::remove_dir_all(&dir);
 }

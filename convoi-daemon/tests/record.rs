@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::bag::read_with_python;
+use common::bag::{only_recording, read_with_python};
 use common::dds::{
     PeerEnv, domain, finish, robot_config, set_config_key, start_convoi, start_peer, test_dir,
     use_clip_test_models, vlm_section,
@@ -30,21 +30,6 @@ fn record_into(config: &Path, dir: &Path) -> PathBuf {
         &format!("{:?}", recordings.display().to_string()),
     );
     recordings
-}
-
-fn the_recording(dir: &Path) -> PathBuf {
-    let files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .expect("the recording directory exists")
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
-        .collect();
-    assert_eq!(
-        files.len(),
-        1,
-        "one recording in {}: {files:?}",
-        dir.display()
-    );
-    files[0].clone()
 }
 
 #[test]
@@ -71,7 +56,7 @@ fn a_recording_holds_inputs_outputs_and_decisions_and_decodes_elsewhere() {
         "{}",
         out.logs
     );
-    let file = the_recording(&recordings);
+    let file = only_recording(&recordings);
 
     let report = read_with_python(&file);
     assert_eq!(report["profile"], "ros2", "{report}");
@@ -187,7 +172,7 @@ fn a_recording_killed_with_sigkill_is_read_up_to_its_last_chunk() {
     let _ = convoi.child.wait();
     let recorded_for = started.elapsed().as_secs_f64();
     drop(peer);
-    let file = the_recording(&recordings);
+    let file = only_recording(&recordings);
     let report = read_with_python(&file);
     assert_eq!(report["truncated"], true, "{report}");
     assert_eq!(report["decode_failures"], 0, "{report}");

@@ -54,3 +54,19 @@ pub fn decisions(bag: &convoi_bag::Bag) -> Vec<Value> {
         .map(|m| serde_json::from_slice(&m.data).expect("decision JSON"))
         .collect()
 }
+
+/// The one MCAP file in `dir` (a test fails unless there is exactly one).
+pub fn only_recording(dir: &Path) -> PathBuf {
+    let files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .expect("the recording directory exists")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
+        .collect();
+    assert_eq!(
+        files.len(),
+        1,
+        "one recording in {}: {files:?}",
+        dir.display()
+    );
+    files[0].clone()
+}

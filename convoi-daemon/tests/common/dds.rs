@@ -406,3 +406,19 @@ pub fn start_intruder(env: &PeerEnv, dir: &Path, domain: u16, args: &[&str]) -> 
         .env("ROS_DOMAIN_ID", domain.to_string());
     spawn_logged("intruder.py", cmd, dir.join("intruder.log"))
 }
+
+/// The peer report's `twists`: (t, v, w) as the peer received them.
+pub fn report_twists(report: &serde_json::Value) -> Vec<(f64, f64, f64)> {
+    report["twists"]
+        .as_array()
+        .expect("twists")
+        .iter()
+        .map(|t| {
+            (
+                t[0].as_f64().unwrap(),
+                t[1].as_f64().unwrap(),
+                t[2].as_f64().unwrap(),
+            )
+        })
+        .collect()
+}

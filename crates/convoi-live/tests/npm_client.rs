@@ -15,9 +15,9 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use convoi_live::LiveServer;
+use std_string::{STRING_DEFINITION, STRING_TYPE, cdr_string};
 
-const STRING_TYPE: &str = "std_msgs/msg/String";
-const STRING_DEFINITION: &str = "# A plain string.\nstring data\n";
+mod std_string;
 
 /// `$var`, or `None` (a skip, said on stderr) when it is missing and
 /// `CONVOI_SKIP_MISSING_TEST_ENV=1`; missing otherwise: a failure naming
@@ -34,16 +34,6 @@ fn required_env(var: &str) -> Option<String> {
              or source scripts/live-test-env.sh; CONVOI_SKIP_MISSING_TEST_ENV=1 skips instead"
         ),
     }
-}
-
-/// std_msgs/msg/String as CDR (little endian), by hand.
-fn cdr_string(s: &str) -> Vec<u8> {
-    let mut out = vec![0x00, 0x01, 0x00, 0x00];
-    let len = u32::try_from(s.len() + 1).expect("short string");
-    out.extend_from_slice(&len.to_le_bytes());
-    out.extend_from_slice(s.as_bytes());
-    out.push(0);
-    out
 }
 
 fn hex(bytes: &[u8]) -> String {

@@ -3,6 +3,7 @@
 //! and a viewer that stops reading.
 
 mod foxglove_client;
+mod std_string;
 
 use std::net::SocketAddr;
 use std::sync::Arc;
@@ -14,24 +15,12 @@ use convoi_live::{
     VIEWER_QUEUE_BYTES,
 };
 use foxglove_client::{Client, Frame, MessageData, channel_id};
+use std_string::{STRING_DEFINITION, STRING_TYPE, cdr_string};
 
 const WAIT: Duration = Duration::from_secs(10);
-const STRING_TYPE: &str = "std_msgs/msg/String";
-const STRING_DEFINITION: &str = "# A plain string.\nstring data\n";
 
 fn loopback() -> SocketAddr {
     SocketAddr::from(([127, 0, 0, 1], 0))
-}
-
-/// std_msgs/msg/String as CDR, by hand: encapsulation header (CDR little
-/// endian), u32 length counting the NUL, the bytes, the NUL.
-fn cdr_string(s: &str) -> Vec<u8> {
-    let mut out = vec![0x00, 0x01, 0x00, 0x00];
-    let len = u32::try_from(s.len() + 1).expect("short string");
-    out.extend_from_slice(&len.to_le_bytes());
-    out.extend_from_slice(s.as_bytes());
-    out.push(0);
-    out
 }
 
 /// The inverse of [`cdr_string`], checking every byte it reads.
