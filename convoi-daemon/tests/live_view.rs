@@ -229,10 +229,9 @@ fn run_serves_its_live_view_where_the_config_says() {
         cmd_vel["schemaName"], "geometry_msgs/msg/Twist",
         "{cmd_vel}"
     );
-    // foxglove 0.30.3 sends a channel's advertise before it registers the
-    // channel for the client (connected_client.rs, advertise): a subscribe
-    // that comes back within microseconds is refused as "Unknown channel
-    // ID". A client subscribes again then (at most 5 times).
+    // A subscribe refused as "Unknown channel ID" (as foxglove 0.30.3 did
+    // for one sent within microseconds of the advertise) is sent again, at
+    // most 5 times.
     client.subscribe(5, channel_id(&cmd_vel));
     let deadline = Instant::now() + Duration::from_secs(20);
     let mut retries = 0;
@@ -261,6 +260,38 @@ fn run_serves_its_live_view_where_the_config_says() {
     assert_eq!(m.subscription_id, 5);
     let twist: msgs::Twist = cdr::decode(&m.payload, "geometry_msgs/msg/Twist").expect("decodes");
     assert!(twist.linear.x.is_finite() && twist.angular.z.is_finite());
+    // The status names this viewer in its `live` block, with what it holds
+    // and lost.
+    let status = channels
+        .iter()
+        .find(|c| c["topic"] == "/convoi/status")
+        .unwrap()
+        .clone();
+    client.subscribe(6, channel_id(&status));
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let live = loop {
+        assert!(Instant::now() < deadline, "no status within 20 s");
+        match client.next_frame(Duration::from_secs(20)) {
+            Some(foxglove_client::Frame::Binary(b)) => {
+                let m = foxglove_client::decode_message_data(&b);
+                if m.subscription_id == 6 {
+                    let text: msgs::StringMsg =
+                        cdr::decode(&m.payload, "std_msgs/msg/String").expect("decodes");
+                    let json: serde_json::Value =
+                        serde_json::from_str(&text.data).expect("status JSON");
+                    break json["live"].clone();
+                }
+            }
+            Some(foxglove_client::Frame::Json(_)) => {}
+            Some(foxglove_client::Frame::Closed) | None => panic!("no status within 20 s"),
+        }
+    };
+    let viewers = live["viewers"].as_array().expect("live.viewers");
+    assert_eq!(viewers.len(), 1, "{live}");
+    assert_eq!(viewers[0]["subprotocol"], SDK_V1, "{live}");
+    assert!(viewers[0]["sent"].as_u64().is_some_and(|n| n > 0), "{live}");
+    assert!(viewers[0]["dropped"].is_u64(), "{live}");
+    assert_eq!(live["refused_connections"], 0, "{live}");
     // Nothing was recorded: the live view needs no recording.
     let files: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()

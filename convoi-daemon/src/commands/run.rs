@@ -612,6 +612,7 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
                         cmd_vel: &cmd_stats,
                         reference: reference.is_some().then_some(reference_stats.as_ref()),
                         recording: recording.as_deref(),
+                        live: live.as_deref(),
                     }, ros_now());
                     let _ = notifier.send(&format!("STATUS={}", status_line(&json)));
                     outputs.status(ros_now(), json.to_string());

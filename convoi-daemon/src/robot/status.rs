@@ -30,6 +30,8 @@ pub struct StatusSources<'a> {
     pub reference: Option<&'a ReferenceStats>,
     /// The recorder's counters and health, when it runs.
     pub recording: Option<&'a convoi_bag::RecorderStats>,
+    /// The live view, when it is served.
+    pub live: Option<&'a convoi_live::LiveServer>,
 }
 
 /// The control status in words.
@@ -133,6 +135,32 @@ pub fn status_json(s: &StatusSources<'_>, now: Stamp) -> serde_json::Value {
         })),
         // {state, file, error, retries, retry_in_s, written, dropped, failed, files}
         "recording": s.recording.map(convoi_bag::RecorderStats::status),
+        "live": s.live.map(live_json),
+    })
+}
+
+/// The live view's viewers, each with what it holds and what it lost
+/// (`convoi_live::VIEWER_QUEUE_BYTES` a viewer at most), and the
+/// connections refused at the viewer cap.
+fn live_json(live: &convoi_live::LiveServer) -> serde_json::Value {
+    let viewers: Vec<serde_json::Value> = live
+        .viewers()
+        .iter()
+        .map(|v| {
+            serde_json::json!({
+                "peer": v.peer.to_string(),
+                "subprotocol": v.subprotocol,
+                "subscriptions": v.subscriptions,
+                "queued_bytes": v.queued_bytes,
+                "sent": v.sent_messages,
+                "dropped": v.dropped_messages,
+                "dropped_bytes": v.dropped_bytes,
+            })
+        })
+        .collect();
+    serde_json::json!({
+        "viewers": viewers,
+        "refused_connections": live.refused_connections(),
     })
 }
 
