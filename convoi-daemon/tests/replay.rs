@@ -171,11 +171,14 @@ fn speed_paces_the_replay_at_a_multiple_of_the_recorded_rate() {
 fn live_replay_asks_the_configured_provider_on_the_recorded_images() {
     let dir = std::env::temp_dir().join(format!("convoi-replay-live-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
+    // The replay of the demo recording takes about 100 s on an idle 2-core
+    // machine and longer on a busy one: the server stays up to 10 minutes
+    // (a server gone at 120 s refused the last queries of a slow run).
     let (url, requests) = common::http::serve_for(
         200,
         common::http::openai_body("[1, 2]"),
         200,
-        std::time::Duration::from_secs(120),
+        std::time::Duration::from_secs(600),
     );
     let config = common::shipped_turtlebot(&dir, |text| {
         let head = &text[..text.find("\n[vlm]").expect("shipped file has [vlm]")];
