@@ -11,3 +11,4 @@ pub mod replay;
 pub mod report;
 pub mod robot;
 pub mod simulation;
+pub mod stand_in;

@@ -7,7 +7,7 @@
 use anyhow::{Context, Result};
 use clap::Subcommand;
 use convoi_bag::Bag;
-use convoi_daemon::robot::reference_loop::DECISIONS_TOPIC;
+use convoi_daemon::pipeline::decisions::DECISIONS_TOPIC;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::process::ExitCode;

@@ -5,9 +5,10 @@
 use crate::config_file;
 use anyhow::{Context, Result, anyhow};
 use convoi_daemon::pipeline::clip_perception::ClipPerception;
+use convoi_daemon::pipeline::http_vlm::HttpVlm;
 use convoi_daemon::report::plot::{Series, plot_trajectories};
 use convoi_daemon::simulation::{
-    self, LiveVlm, Method, Oracle, RunMetrics, RunOptions, RunResult, SimRecorder, summarize,
+    self, Method, Oracle, RunMetrics, RunOptions, RunResult, SimRecorder, summarize,
 };
 use convoi_sim::{Annotator, ErrorModel, ErrorProfile, Scenario};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -88,9 +89,9 @@ pub fn find_scenario(name: &str) -> Result<Scenario> {
 
 /// The `[vlm]` providers, ready to answer the simulator's queries (fails
 /// when a key is missing; the error names where it was looked for).
-pub fn live_vlm(vlm: &convoi_core::config::VlmSection) -> Result<LiveVlm> {
+pub fn live_vlm(vlm: &convoi_core::config::VlmSection) -> Result<HttpVlm> {
     let client = convoi_vlm::VlmClient::from_config(vlm).context("setting up [vlm]")?;
-    LiveVlm::new(client).context("cannot start the VLM's async runtime")
+    HttpVlm::new(client).context("cannot start the VLM's async runtime")
 }
 
 /// CLIP from the platform's `[clip]` (paths relative to `base`), and how to

@@ -9,13 +9,14 @@ use crate::config_file;
 use anyhow::{Context, Result, anyhow};
 use convoi_bag::Bag;
 use convoi_daemon::pipeline::clip_perception::ClipPerception;
+use convoi_daemon::pipeline::http_vlm::HttpVlm;
+use convoi_daemon::pipeline::http_vlm::query_deadline;
 use convoi_daemon::pipeline::perception::Perception;
 use convoi_daemon::replay::{
     AnnotatorWorld, Pace, ReplayOptions, ReplayOutput, ReplaySummary, ReplayTopics, ReplayVlm,
     replay,
 };
-use convoi_daemon::robot::reference_loop::query_deadline;
-use convoi_daemon::simulation::{LiveVlm, SimRecorder};
+use convoi_daemon::simulation::SimRecorder;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -108,7 +109,7 @@ fn answers(args: &ReplayArgs, bag: &Bag, loaded: &config_file::Loaded) -> Result
                 ));
             }
             ReplayVlm::Live {
-                vlm: LiveVlm::new(client).context("cannot start the VLM's runtime")?,
+                vlm: HttpVlm::new(client).context("cannot start the VLM's runtime")?,
                 deadline: query_deadline(&platform.vlm),
             }
         }

@@ -13,24 +13,23 @@ use convoi_core::config::{Extrinsics, ImageTransport, PlatformConfig, RosSection
 use convoi_daemon::live_view::{self, LiveTap};
 use convoi_daemon::pipeline::clip_perception::ClipPerception;
 use convoi_daemon::pipeline::control::ControlLoop;
+use convoi_daemon::pipeline::decisions::record_decision;
+use convoi_daemon::pipeline::http_vlm::{HttpVlm, query_deadline};
 use convoi_daemon::pipeline::mailbox::mailbox;
+use convoi_daemon::pipeline::mounts::mount_transforms;
 use convoi_daemon::pipeline::realtime::{ControlThread, RealtimeOptions, StepOutput};
 use convoi_daemon::pipeline::reference_task::{DecisionRecord, ReferenceTask, TaskOptions};
 use convoi_daemon::pipeline::rt_sys;
 use convoi_daemon::pipeline::slots::InputSlots;
 use convoi_daemon::robot::conflicts;
 use convoi_daemon::robot::inputs::{InputCounters, subscribe_inputs};
-use convoi_daemon::robot::mounts::mount_transforms;
 use convoi_daemon::robot::outputs::{CmdVelStats, CmdVelThread, Outputs};
 use convoi_daemon::robot::preflight;
-use convoi_daemon::robot::reference_loop::{
-    ReferenceLoop, ReferenceLoopConfig, ReferenceStats, query_deadline, record_decision,
-};
+use convoi_daemon::robot::reference_loop::{ReferenceLoop, ReferenceStats};
 use convoi_daemon::robot::signals::StopSignals;
 use convoi_daemon::robot::status::{StatusSources, status_json, status_line};
 use convoi_daemon::robot::systemd::{Notifier, spawn_watchdog, watchdog_interval};
 use convoi_daemon::robot::{panic_stop, ros_now};
-use convoi_daemon::simulation::LiveVlm;
 use convoi_ros::node::{NodeConfig, Qos, RosNode, domain_from_env};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -553,7 +552,7 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
     let reference_stats = Arc::new(ReferenceStats::default());
     let reference = match (vlm, clip) {
         (Some(client), Some(clip)) if camera => {
-            let live = LiveVlm::on_runtime(client, runtime.clone());
+            let live = HttpVlm::on_runtime(client, runtime.clone());
             tracing::info!("VLM: {}", live.describe());
             let task = ReferenceTask::new(
                 &platform,
@@ -561,7 +560,6 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
                 TaskOptions {
                     image_max_age: platform.ros.image_max_age_s,
                     no_cbp: platform.vlm.no_cbp,
-                    query_deadline: query_deadline(&platform.vlm).as_secs_f64(),
                     ..TaskOptions::default()
                 },
             )
@@ -570,7 +568,7 @@ fn activate_and_run(args: &RunArgs, c: Configured) -> Result<()> {
                 task,
                 Box::new(clip),
                 live,
-                ReferenceLoopConfig { tick_period: 0.5 },
+                query_deadline(&platform.vlm),
                 slots.clone(),
                 outputs.clone(),
                 reference_stats.clone(),

@@ -12,7 +12,7 @@ use crate::config_file;
 use anyhow::{Context, Result, anyhow};
 use convoi_core::config::{ImageTransport, PlatformConfig};
 use convoi_core::planner::Command;
-use convoi_daemon::robot::mounts::mount_transforms;
+use convoi_daemon::pipeline::mounts::mount_transforms;
 use convoi_daemon::robot::ros_now;
 use convoi_daemon::robot::signals::StopSignals;
 use convoi_daemon::simulation;
@@ -78,7 +78,7 @@ pub fn run(args: &SimServeArgs) -> Result<ExitCode> {
     }
     let ros = platform.ros.clone();
     let mut world_platform = platform.clone();
-    simulation::scale_camera(&mut world_platform, args.render_scale);
+    convoi_sim::scale_camera(&mut world_platform, args.render_scale);
     let mut world = World::new(
         scenario.clone(),
         &world_platform,

@@ -4,6 +4,25 @@
 use convoi_core::marking::MarkerTable;
 use convoi_core::policy::QueryReason;
 
+/// The topic of the decision stream in recordings (and the live view).
+pub const DECISIONS_TOPIC: &str = "/convoi/decisions";
+
+/// The JSON Schema of a [`DecisionRecord`].
+pub const DECISION_SCHEMA: &str = include_str!("decision.schema.json");
+
+/// Records one decision on [`DECISIONS_TOPIC`] at its own time.
+pub fn record_decision(recorder: &convoi_bag::RecorderHandle, record: &DecisionRecord) {
+    if let Ok(json) = serde_json::to_string(record) {
+        recorder.json(
+            DECISIONS_TOPIC,
+            "convoi.Decision",
+            DECISION_SCHEMA,
+            record.log_time_ns(),
+            json,
+        );
+    }
+}
+
 /// Where an answer came from and what it cost: the provider, its text as
 /// received, the tokens, and the providers that failed before it.
 #[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
@@ -268,8 +287,7 @@ mod tests {
         // The records still follow the schema: its required keys, its keys
         // only, and a number for each time.
         let schema: serde_json::Value =
-            serde_json::from_str(crate::robot::reference_loop::DECISION_SCHEMA)
-                .expect("the schema is JSON");
+            serde_json::from_str(DECISION_SCHEMA).expect("the schema is JSON");
         let properties = schema["properties"].as_object().expect("properties");
         for line in &lines {
             let v: serde_json::Value = serde_json::from_str(line).expect("JSON");

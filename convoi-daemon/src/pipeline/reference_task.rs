@@ -2,12 +2,13 @@
 //! VLM, marks the image for it, turns answers into reference paths in the odom
 //! frame, and extrapolates while the context holds.
 //!
-//! It is a synchronous state machine: [`ReferenceTask::tick`] may hand back a
-//! [`QueryRequest`], and whoever runs the VLM (an HTTP client on the robot, the
-//! ground-truth annotator in the simulator) delivers the result later with
-//! [`ReferenceTask::on_answer`]. So the simulator can run it in lockstep with
-//! sim time, and the robot on its async runtime, with the same code.
+//! It is a synchronous state machine on the pipeline clock ([`Stamp`]):
+//! [`ReferenceTask::tick`] may hand back a [`QueryRequest`], and the
+//! [`driver`](super::driver) that runs it — the same on the robot, in the
+//! simulator and in a replay — asks an [`Answerer`](super::answerer::Answerer)
+//! and delivers the result later with [`ReferenceTask::on_answer`].
 
+pub use super::answerer::{Answer, AnswerError};
 pub use super::decisions::{AnswerSource, DecisionRecord, Reply};
 pub use super::perception::{ContextEstimate, Perception, UNKNOWN_CONTEXT};
 use super::slots::InputSlots;
@@ -23,11 +24,6 @@ use convoi_vlm::prompt::prompt_for;
 use image::RgbImage;
 use nalgebra::Point2;
 use std::sync::Arc;
-
-/// Times closer than this are the same time, seconds: a clock that is a sum
-/// of f64 steps (the simulator's) and the same clock in integer nanoseconds
-/// (a recording's) then decide alike.
-const SAME_TIME: f64 = 1e-6;
 
 /// Seconds an image may be newer than the newest odometry and still take its
 /// pose (odometry at 20 Hz or faster arrives within this).
@@ -60,11 +56,8 @@ pub struct QueryRequest {
     /// The robot's odom pose at image capture.
     pub capture_pose: Pose2,
     /// When it was sent (pipeline clock).
-    pub sent_at: f64,
+    pub sent_at: Stamp,
 }
-
-/// The VLM's verdict on a query: the numbers and who gave them, or why there are none.
-pub type Answer = Result<Reply, String>;
 
 /// Switches of the method (the paper's ablations and our predictive querying).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -84,10 +77,6 @@ pub struct TaskOptions {
     pub image_max_age: f64,
     /// Ask every query with the generic prompt (the "no CbP" ablation).
     pub no_cbp: bool,
-    /// A query still without an answer after this many seconds is
-    /// abandoned as a failure (and retried): a VLM that never answers
-    /// cannot leave the task waiting for ever.
-    pub query_deadline: f64,
 }
 
 impl Default for TaskOptions {
@@ -100,7 +89,6 @@ impl Default for TaskOptions {
             stuck_distance: 0.25,
             image_max_age: 1.0,
             no_cbp: false,
-            query_deadline: 60.0,
         }
     }
 }
@@ -134,14 +122,6 @@ impl Refusal {
     }
 }
 
-struct InFlight {
-    id: u64,
-    sent_at: f64,
-    capture_pose: Pose2,
-    table: Arc<MarkerTable>,
-    context: String,
-}
-
 /// The reference task's state.
 pub struct ReferenceTask {
     platform: PlatformConfig,
@@ -152,20 +132,19 @@ pub struct ReferenceTask {
     map: LocalMap,
     style: LabelStyle,
     path: Option<ReferencePath>,
-    in_flight: Option<InFlight>,
     next_id: u64,
-    retry_at: f64,
+    retry_at: Stamp,
     expected_latency: f64,
     records: Vec<DecisionRecord>,
     /// Where the robot was, and when, at the start of the current progress window.
-    progress_mark: Option<(f64, Pose2)>,
+    progress_mark: Option<(Stamp, Pose2)>,
     /// The context of the previous tick.
     last_context: Option<String>,
     /// The odometry pose and time of the previous tick (to see it jump).
-    last_pose: Option<(f64, Pose2)>,
+    last_pose: Option<(Stamp, Pose2)>,
     /// Since when the path has lain behind the robot
     /// ([`ReferencePath::lies_behind`]), without a break.
-    behind_since: Option<f64>,
+    behind_since: Option<Stamp>,
     /// Why there is no path (for the status): no answer yet, the last
     /// failure, or why the last one was dropped.
     why_no_path: String,
@@ -193,9 +172,8 @@ impl ReferenceTask {
             map,
             style: LabelStyle::default(),
             path: None,
-            in_flight: None,
             next_id: 1,
-            retry_at: f64::NEG_INFINITY,
+            retry_at: Stamp(i64::MIN),
             expected_latency: platform.reference.t_query,
             records: Vec::new(),
             progress_mark: None,
@@ -233,20 +211,17 @@ impl ReferenceTask {
         }
     }
 
-    /// Whether a query is waiting for its answer.
-    pub fn query_in_flight(&self) -> bool {
-        self.in_flight.is_some()
-    }
-
-    /// One decision at time `now` from the newest inputs. Returns a query to
-    /// send, if one is due; the answer goes to [`on_answer`](Self::on_answer).
+    /// One decision at time `now` from the newest inputs, with a query
+    /// still waiting for its answer or not (`query_in_flight`: the driver
+    /// holds it). Returns a query to send, if one is due; its answer goes to
+    /// [`on_answer`](Self::on_answer).
     pub fn tick(
         &mut self,
-        now: f64,
+        now: Stamp,
         slots: &InputSlots,
         perception: &mut dyn Perception,
+        query_in_flight: bool,
     ) -> Option<QueryRequest> {
-        self.abandon_late_query(now);
         let odom = slots.odom.load_full()?;
         let pose = odom.value.pose;
         self.drop_path_if_odometry_jumped(now, pose, slots);
@@ -254,11 +229,10 @@ impl ReferenceTask {
         let scan = slots.scan.load_full()?;
         // Only what is recent (and not from the future) is marked, and the
         // capture pose is the odometry at the image's stamp, not the newest.
-        let clock = Stamp::from_secs_f64(now);
-        if !image.stamp.is_fresh_at(clock, self.options.image_max_age)
+        if !image.stamp.is_fresh_at(now, self.options.image_max_age)
             || !scan
                 .stamp
-                .is_fresh_at(clock, self.platform.planner.stale_after)
+                .is_fresh_at(now, self.platform.planner.stale_after)
         {
             return None;
         }
@@ -270,13 +244,13 @@ impl ReferenceTask {
             .unwrap_or_else(|| UNKNOWN_CONTEXT.into());
         if self.last_context.as_deref() != Some(context.as_str()) {
             self.records.push(DecisionRecord::Context {
-                t: now,
+                t: now.as_secs_f64(),
                 name: context.clone(),
                 probabilities: estimate.map(|c| c.probabilities).unwrap_or_default(),
             });
             self.last_context = Some(context.clone());
         }
-        if self.stuck(now, pose) && self.in_flight.is_none() && now + SAME_TIME >= self.retry_at {
+        if self.stuck(now, pose) && !query_in_flight && now >= self.retry_at {
             self.drop_path(
                 now,
                 slots,
@@ -322,14 +296,14 @@ impl ReferenceTask {
         let decision = decide(&PolicyInput {
             has_path: self.path.is_some(),
             same_context: self.path.as_ref().is_some_and(|p| p.context == context),
-            path_behind: self
-                .behind_since
-                .is_some_and(|t0| now - t0 + SAME_TIME >= self.platform.reference.behind_after),
+            path_behind: self.behind_since.is_some_and(|t0| {
+                now.0.saturating_sub(t0.0) >= ns(self.platform.reference.behind_after)
+            }),
             last_point_distance: last.unwrap_or(0.0),
             d_thresh: self.platform.reference.d_thresh,
             lead,
-            query_in_flight: self.in_flight.is_some(),
-            retry_due: now + SAME_TIME >= self.retry_at,
+            query_in_flight,
+            retry_due: now >= self.retry_at,
         });
         let reason = match decision {
             Decision::Wait | Decision::Keep => return None,
@@ -360,7 +334,7 @@ impl ReferenceTask {
                     Err(refusal) if early && refusal.lifts_closer => return None,
                     Err(refusal) => {
                         self.records.push(DecisionRecord::ExtrapolationRefused {
-                            t: now,
+                            t: now.as_secs_f64(),
                             why: refusal.why,
                         });
                         QueryReason::ExtrapolationFailed
@@ -373,7 +347,7 @@ impl ReferenceTask {
 
     fn try_extrapolate(
         &mut self,
-        now: f64,
+        now: Stamp,
         pose: Pose2,
         goal: Option<(f64, f64)>,
         scan: &convoi_core::scan::LaserScan,
@@ -448,7 +422,7 @@ impl ReferenceTask {
             path.extrapolated += 1;
         }
         self.records.push(DecisionRecord::Extrapolated {
-            t: now,
+            t: now.as_secs_f64(),
             point,
             toward: if extension.toward_goal {
                 "goal"
@@ -461,7 +435,7 @@ impl ReferenceTask {
 
     fn start_query(
         &mut self,
-        now: f64,
+        now: Stamp,
         reason: QueryReason,
         pose: Pose2,
         scan: &convoi_core::scan::LaserScan,
@@ -522,15 +496,8 @@ impl ReferenceTask {
         let id = self.next_id;
         self.next_id += 1;
         let table = Arc::new(marked.table);
-        self.in_flight = Some(InFlight {
-            id,
-            sent_at: now,
-            capture_pose: pose,
-            table: table.clone(),
-            context: context.clone(),
-        });
         self.records.push(DecisionRecord::Query {
-            t: now,
+            t: now.as_secs_f64(),
             id,
             reason,
             context: context.clone(),
@@ -552,19 +519,19 @@ impl ReferenceTask {
         })
     }
 
-    /// Delivers the answer to query `id` at time `now`. An answer to a query
-    /// that is no longer in flight is ignored; a failure keeps the old path
-    /// (or none: Q1) and schedules a retry.
-    /// The new path is also published to `slots` for the control step.
+    /// Delivers the answer to `query` at time `now` (the driver delivers
+    /// each answer once, to the query in flight); a failure keeps the old
+    /// path (or none: Q1) and schedules a retry. The new path is also
+    /// published to `slots` for the control step.
     pub fn on_answer(
         &mut self,
-        now: f64,
-        id: u64,
+        now: Stamp,
+        query: &QueryRequest,
         answer: Answer,
         slots: &InputSlots,
     ) -> Option<&ReferencePath> {
-        let flight = self.in_flight.take_if(|f| f.id == id)?;
-        let latency = now - flight.sent_at;
+        let id = query.id;
+        let latency = now.seconds_since(query.sent_at);
         // Exponential moving average of answer times, for predictive querying.
         self.expected_latency = 0.7 * self.expected_latency + 0.3 * latency.max(0.0);
         let (numbers, source) = match answer {
@@ -574,11 +541,11 @@ impl ReferenceTask {
                 return None;
             }
             Err(e) => {
-                self.fail(now, id, e);
+                self.fail(now, id, e.message);
                 return None;
             }
         };
-        let points = match flight.table.path(&numbers) {
+        let points = match query.table.path(&numbers) {
             Ok(p) => p,
             Err(e) => {
                 self.fail(now, id, e.to_string());
@@ -586,7 +553,7 @@ impl ReferenceTask {
             }
         };
         let mut path =
-            ReferencePath::from_robot_frame(&points, flight.capture_pose, flight.context);
+            ReferencePath::from_robot_frame(&points, query.capture_pose, query.context.clone());
         let as_given = path.points.clone();
         // A last marker past the goal (the lattice is d_row apart) would
         // have the robot overshoot and curl back to it.
@@ -595,7 +562,7 @@ impl ReferenceTask {
             .and_then(|g| path.stop_short_of_goal(self.platform.marking.row_spacing, g))
             .and_then(|_| path.points.last().copied());
         self.records.push(DecisionRecord::Answer {
-            t: now,
+            t: now.as_secs_f64(),
             id,
             numbers,
             path: as_given,
@@ -611,18 +578,20 @@ impl ReferenceTask {
 
     /// Drops the path (the planner falls back to Q1), saying `why` in the
     /// decision stream and `status` on the status.
-    fn drop_path(&mut self, now: f64, slots: &InputSlots, why: &'static str, status: &str) {
+    fn drop_path(&mut self, now: Stamp, slots: &InputSlots, why: &'static str, status: &str) {
         self.path = None;
         self.behind_since = None;
         slots.put_reference(None);
-        self.records
-            .push(DecisionRecord::ExtrapolationRefused { t: now, why });
+        self.records.push(DecisionRecord::ExtrapolationRefused {
+            t: now.as_secs_f64(),
+            why,
+        });
         status.clone_into(&mut self.why_no_path);
     }
 
     /// Whether the robot, following a path, covered less than `stuck_distance`
     /// in the last `stuck_after` seconds (the window restarts when it moves on).
-    fn stuck(&mut self, now: f64, pose: Pose2) -> bool {
+    fn stuck(&mut self, now: Stamp, pose: Pose2) -> bool {
         let o = self.options;
         if o.stuck_after <= 0.0 || self.path.is_none() {
             self.progress_mark = None;
@@ -633,7 +602,7 @@ impl ReferenceTask {
                 self.progress_mark = Some((now, pose));
                 false
             }
-            Some((t0, _)) if now - t0 + SAME_TIME >= o.stuck_after => {
+            Some((t0, _)) if now.0.saturating_sub(t0.0) >= ns(o.stuck_after) => {
                 self.progress_mark = Some((now, pose));
                 true
             }
@@ -645,32 +614,20 @@ impl ReferenceTask {
         }
     }
 
-    /// Fails the query in flight when it has waited past the deadline; its
-    /// answer, should it still come, is then ignored.
-    fn abandon_late_query(&mut self, now: f64) {
-        if let Some(f) = self
-            .in_flight
-            .take_if(|f| now - f.sent_at + SAME_TIME >= self.options.query_deadline)
-        {
-            self.fail(
-                now,
-                f.id,
-                format!(
-                    "no answer within {:.0} s: the query is abandoned",
-                    self.options.query_deadline
-                ),
-            );
-        }
+    /// The driver abandoned `query` at `now` (past its deadline): a
+    /// failure, and a retry after `retry_after`.
+    pub fn on_abandoned(&mut self, now: Stamp, query: &QueryRequest, why: AnswerError) {
+        self.fail(now, query.id, why.message);
     }
 
     /// A path in the odom frame is only as good as the odometry: when it
     /// jumps farther than the robot can drive in the time since the last
     /// tick (plus [`ODOMETRY_JUMP_SLACK`]), the path is dropped and a new one asked for.
-    fn drop_path_if_odometry_jumped(&mut self, now: f64, pose: Pose2, slots: &InputSlots) {
+    fn drop_path_if_odometry_jumped(&mut self, now: Stamp, pose: Pose2, slots: &InputSlots) {
         if let Some((t0, p0)) = self.last_pose {
             let moved = (pose.x - p0.x).hypot(pose.y - p0.y);
-            let possible =
-                self.platform.robot.max_linear_velocity * (now - t0).max(0.0) + ODOMETRY_JUMP_SLACK;
+            let possible = self.platform.robot.max_linear_velocity * now.seconds_since(t0).max(0.0)
+                + ODOMETRY_JUMP_SLACK;
             if moved > possible && self.path.is_some() {
                 self.drop_path(
                     now,
@@ -683,12 +640,20 @@ impl ReferenceTask {
         self.last_pose = Some((now, pose));
     }
 
-    fn fail(&mut self, now: f64, id: u64, error: String) {
-        self.retry_at = now + self.options.retry_after;
+    fn fail(&mut self, now: Stamp, id: u64, error: String) {
+        self.retry_at = Stamp(now.0.saturating_add(ns(self.options.retry_after)));
         self.why_no_path = format!("query failed: {}", convoi_core::quoted::cut(&error));
-        self.records
-            .push(DecisionRecord::Failure { t: now, id, error });
+        self.records.push(DecisionRecord::Failure {
+            t: now.as_secs_f64(),
+            id,
+            error,
+        });
     }
+}
+
+/// `seconds` (a duration from the config) in nanoseconds, rounded.
+fn ns(seconds: f64) -> i64 {
+    Stamp::from_secs_f64(seconds).0
 }
 
 #[cfg(test)]
@@ -737,7 +702,7 @@ mod tests {
         // resolution, or the simulator's reduced render).
         let image = RgbImage::new(cam.width / 2, cam.height / 2);
         let mut perception = PavedEverywhere::default();
-        let result = task.try_extrapolate(0.0, pose, None, &scan, &image, &mut perception);
+        let result = task.try_extrapolate(Stamp::ZERO, pose, None, &scan, &image, &mut perception);
         assert_eq!(result, Ok(()), "extrapolation refused");
         let point = task
             .path()
@@ -789,7 +754,7 @@ mod tests {
                 ReferenceTask::new(&platform, &Catalogue::default(), TaskOptions::default())
                     .expect("the shipped camera has a homography");
             task.path = Some(ReferencePath::from_robot_frame(points, pose, "corridor"));
-            task.try_extrapolate(0.0, pose, None, &scan, &image, &mut PavedIs(paved))
+            task.try_extrapolate(Stamp::ZERO, pose, None, &scan, &image, &mut PavedIs(paved))
                 .expect_err("refused")
         };
         // Beyond what the scan saw (the lidar's range, or the grid): from
@@ -820,8 +785,7 @@ mod tests {
         slots.put_goal(Stamp::from_secs_f64(0.0), (30.0, 0.0));
         let (mut queries, mut said) = (Vec::new(), Vec::new());
         for i in 0..=10 {
-            let now = f64::from(i) * 0.5;
-            let stamp = Stamp::from_secs_f64(now);
+            let stamp = Stamp(i64::from(i) * 500_000_000);
             slots.put_odom(
                 stamp,
                 convoi_core::odometry::Odometry {
@@ -833,8 +797,10 @@ mod tests {
             slots.put_scan(stamp, scan(&corridor(2.0), pose, &lidar));
             slots.put_image(stamp, image.clone());
             said.push(task.not_following().map(str::to_owned));
-            if let Some(q) = task.tick(now, slots, &mut PavedEverywhere::default()) {
-                queries.push((now, q.reason));
+            // A query sent stays in flight: nobody answers it here.
+            let in_flight = !queries.is_empty();
+            if let Some(q) = task.tick(stamp, slots, &mut PavedEverywhere::default(), in_flight) {
+                queries.push((stamp.as_secs_f64(), q.reason));
             }
         }
         (queries, said)

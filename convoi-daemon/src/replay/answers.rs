@@ -1,17 +1,17 @@
 //! Who answers a replay's queries: the recording (its reference paths as
 //! they were: deterministic), the configured VLM providers over HTTP (live),
 //! or the ground-truth annotator on the simulator's world rebuilt from a
-//! simulated recording (a stand-in).
+//! simulated recording (a stand-in) — each as the pipeline's [`Answerer`].
 
-use crate::pipeline::reference_task::{Answer, QueryRequest, Reply};
-use crate::simulation::LiveVlm;
+use crate::pipeline::answerer::{AnswerError, AnswerErrorKind, Answerer, PendingAnswer};
+use crate::pipeline::http_vlm::HttpVlm;
+use crate::pipeline::reference_task::QueryRequest;
+use crate::stand_in::{SimPerception, annotator_answer};
 use convoi_core::config::PlatformConfig;
 use convoi_core::frames::Pose2;
+use convoi_core::time::Stamp;
 use convoi_sim::{Annotator, Scenario, SimOptions, World};
-use std::time::{Duration, Instant};
-
-/// How the stand-in annotator is named in the decision stream.
-pub const ANNOTATOR: &str = "annotator (stand-in)";
+use std::time::Duration;
 
 /// Where a replay's VLM answers come from.
 pub enum ReplayVlm {
@@ -20,7 +20,7 @@ pub enum ReplayVlm {
     /// The configured providers answer queries made on the recorded images.
     Live {
         /// The providers.
-        vlm: LiveVlm,
+        vlm: HttpVlm,
         /// A query with no answer after this long fails.
         deadline: Duration,
     },
@@ -40,49 +40,58 @@ impl ReplayVlm {
         }
     }
 
-    /// Answers `req`: the answer and the seconds it took (the provider's
-    /// real latency, or the annotator's simulated one). The replay waits.
-    pub fn answer(&mut self, req: &QueryRequest) -> (Answer, f64) {
+    /// How long a query may wait for its answer.
+    pub fn deadline(&self) -> Duration {
         match self {
-            ReplayVlm::Recorded => (Err("no VLM in a recorded replay".into()), 0.0),
-            ReplayVlm::Live { vlm, deadline } => {
-                let sent = Instant::now();
-                let rx = vlm.ask(&req.jpeg, req.prompt.clone(), req.table.len() as u32);
-                let answer = rx.recv_timeout(*deadline).unwrap_or_else(|_| {
-                    Err(format!(
-                        "no answer within {:.0} s: the query is abandoned",
-                        deadline.as_secs_f64()
-                    ))
-                });
-                (answer, sent.elapsed().as_secs_f64())
-            }
-            ReplayVlm::Annotator(w) => {
-                let numbers = w
-                    .annotator
-                    .answer(w.world.rules(), &req.table, w.world.robot_pose());
-                let answer = if numbers.is_empty() {
-                    Err("the annotator found no acceptable marker".to_string())
-                } else {
-                    Ok(Reply::stand_in(numbers, ANNOTATOR))
-                };
-                (answer, w.annotator.latency())
-            }
+            ReplayVlm::Live { deadline, .. } => *deadline,
+            // The stand-ins answer after a set latency; the task's usual deadline.
+            ReplayVlm::Recorded | ReplayVlm::Annotator(_) => Duration::from_secs(60),
+        }
+    }
+
+    /// Whether its answers come over the network (the replay then waits for each).
+    pub fn is_live(&self) -> bool {
+        matches!(self, ReplayVlm::Live { .. })
+    }
+}
+
+/// The replay's answers: the live providers are asked (and the replay
+/// waits, [`Driver::wait_for_answer`](crate::pipeline::driver::Driver::wait_for_answer));
+/// the annotator decides on the world at the recorded true pose and its
+/// answer is due after its simulated latency.
+impl Answerer for ReplayVlm {
+    fn ask(&mut self, req: &QueryRequest, now: Stamp) -> PendingAnswer {
+        match self {
+            ReplayVlm::Recorded => PendingAnswer::Due {
+                at: now,
+                answer: Err(AnswerError::new(
+                    AnswerErrorKind::NotAsked,
+                    "no VLM in a recorded replay",
+                )),
+            },
+            ReplayVlm::Live { vlm, .. } => Answerer::ask(vlm, req, now),
+            ReplayVlm::Annotator(w) => w.answerer().ask(req, now),
         }
     }
 }
 
-/// Without CLIP, the world's ground truth is the context and the paved
-/// check (the stand-in `convoi demo` uses).
-impl crate::pipeline::perception::Perception for AnnotatorWorld {
-    fn context(
-        &mut self,
-        image: &image::RgbImage,
-    ) -> Option<crate::pipeline::perception::ContextEstimate> {
-        crate::simulation::SimPerception { world: &self.world }.context(image)
-    }
+/// The ground-truth annotator on the rebuilt world: it decides at the
+/// recorded true pose, and its answer is due after its simulated latency.
+pub struct AnnotatorAnswerer<'a> {
+    annotator: &'a Annotator,
+    world: &'a World,
+}
 
-    fn is_paved(&mut self, image: &image::RgbImage, pixel: (f64, f64), size: u32) -> Option<bool> {
-        crate::simulation::SimPerception { world: &self.world }.is_paved(image, pixel, size)
+impl Answerer for AnnotatorAnswerer<'_> {
+    fn ask(&mut self, req: &QueryRequest, now: Stamp) -> PendingAnswer {
+        let numbers =
+            self.annotator
+                .answer(self.world.rules(), &req.table, self.world.robot_pose());
+        let latency = Stamp::from_secs_f64(self.annotator.latency().max(0.0));
+        PendingAnswer::Due {
+            at: Stamp(now.0.saturating_add(latency.0)),
+            answer: annotator_answer(numbers),
+        }
     }
 }
 
@@ -107,7 +116,7 @@ impl AnnotatorWorld {
         latency: f64,
     ) -> Self {
         let mut platform = platform.clone();
-        crate::simulation::scale_camera(&mut platform, render_scale);
+        convoi_sim::scale_camera(&mut platform, render_scale);
         Self {
             world: World::new(
                 scenario,
@@ -120,6 +129,19 @@ impl AnnotatorWorld {
             annotator: Annotator::new(latency),
             dt: 1.0 / platform.planner.rate_hz,
         }
+    }
+
+    /// The annotator answering on this world.
+    pub fn answerer(&self) -> AnnotatorAnswerer<'_> {
+        AnnotatorAnswerer {
+            annotator: &self.annotator,
+            world: &self.world,
+        }
+    }
+
+    /// The world's ground truth as context and pavement (without CLIP).
+    pub fn perception(&self) -> SimPerception<'_> {
+        SimPerception { world: &self.world }
     }
 
     /// Moves the world's clock to `t` (sim seconds) and the robot to `truth`.

@@ -18,16 +18,18 @@ mod answers;
 mod differences;
 mod output;
 
-pub use answers::{AnnotatorWorld, ReplayVlm};
+pub use answers::{AnnotatorAnswerer, AnnotatorWorld, ReplayVlm};
 pub use differences::{QueryDifferences, compare};
 pub use output::{OutputTopics, ReplayOutput};
 
+use crate::pipeline::clip_perception::NoPerception;
 use crate::pipeline::control::ControlLoop;
+use crate::pipeline::decisions::{DECISIONS_TOPIC, DecisionRecord};
+use crate::pipeline::driver::{Driver, Sink};
+use crate::pipeline::ingest;
 use crate::pipeline::perception::Perception;
-use crate::pipeline::reference_task::{Answer, ReferenceTask, TaskOptions};
+use crate::pipeline::reference_task::{QueryRequest, ReferenceTask, TaskOptions};
 use crate::pipeline::slots::InputSlots;
-use crate::robot::reference_loop::DECISIONS_TOPIC;
-use crate::robot::ros_inputs;
 use convoi_bag::{Bag, BagMessage};
 use convoi_core::config::{Catalogue, PlatformConfig};
 use convoi_core::frames::Pose2;
@@ -36,9 +38,6 @@ use convoi_core::reference::ReferencePath;
 use convoi_core::time::Stamp;
 use convoi_ros::{cdr, convert, msgs};
 use std::time::{Duration, Instant};
-
-/// Seconds between ticks of the reference task (as on the robot and in the simulator).
-pub const TICK_PERIOD: f64 = 0.5;
 
 /// The ground-truth topic of simulated recordings (the true pose).
 pub const TRUTH_POSE_TOPIC: &str = "/sim/ground_truth/pose";
@@ -195,52 +194,43 @@ fn decode<T: msgs::RosMessage>(m: &BagMessage) -> Result<T, String> {
 }
 
 fn secs(ns: u64) -> f64 {
-    ns as f64 * 1e-9
+    Stamp(ns as i64).as_secs_f64()
 }
 
-/// An answer on its way: delivered at `at` (ns, recording clock).
-struct Pending {
-    at: u64,
-    id: u64,
-    answer: Answer,
+fn stamp(ns: u64) -> Stamp {
+    Stamp(i64::try_from(ns).unwrap_or(i64::MAX))
 }
 
-/// Times closer than this are the same time, ns (the simulator's clock is a
-/// sum of f64 steps; its stamps are rounded down to the nanosecond).
-const SAME_TIME: u64 = 1_000;
+/// What a replay keeps of the driver's reports: the paths counted and
+/// written, the marked images and decisions written, the decisions kept to
+/// compare with the recorded ones.
+struct ReplaySink<'a> {
+    summary: &'a mut ReplaySummary,
+    out: Option<&'a mut ReplayOutput>,
+    decisions: &'a mut Vec<serde_json::Value>,
+}
 
-/// Counts (and writes, before the step that uses it) a path the task changed.
-fn new_path(
-    task: &ReferenceTask,
-    last: &mut Option<Vec<(f64, f64)>>,
-    summary: &mut ReplaySummary,
-    out: Option<&mut ReplayOutput>,
-    t: u64,
-) {
-    let path = task.path().map(|p| &p.points);
-    if path == last.as_ref() {
-        return;
-    }
-    if let Some(points) = path {
-        summary.paths += 1;
-        if let Some(w) = out {
-            w.path(t, points);
+impl Sink for ReplaySink<'_> {
+    fn query(&mut self, now: Stamp, request: &QueryRequest) {
+        if let Some(w) = self.out.as_deref_mut() {
+            w.marked(now.0.max(0) as u64, &request.jpeg);
         }
     }
-    *last = path.cloned();
-}
 
-/// Delivers the pending answer when `due(at)`.
-fn deliver(
-    task: &mut ReferenceTask,
-    pending: &mut Option<Pending>,
-    slots: &InputSlots,
-    due: impl Fn(u64) -> bool,
-) {
-    if pending.as_ref().is_some_and(|p| due(p.at))
-        && let Some(p) = pending.take()
-    {
-        task.on_answer(secs(p.at), p.id, p.answer, slots);
+    fn decision(&mut self, record: &DecisionRecord) {
+        if let Some(w) = self.out.as_deref_mut() {
+            w.decision(record);
+        }
+        if let Ok(v) = serde_json::to_value(record) {
+            self.decisions.push(v);
+        }
+    }
+
+    fn path(&mut self, now: Stamp, points: &[(f64, f64)]) {
+        self.summary.paths += 1;
+        if let Some(w) = self.out.as_deref_mut() {
+            w.path(now.0.max(0) as u64, points);
+        }
     }
 }
 
@@ -272,19 +262,18 @@ pub fn replay(
     let camera =
         bag.on(&topics.image).next().is_some() || bag.on(&topics.compressed_image).next().is_some();
     let queries = !matches!(options.vlm, ReplayVlm::Recorded) && camera;
-    let mut task = if queries {
-        Some(
-            ReferenceTask::new(
-                platform,
-                catalogue,
-                TaskOptions {
-                    image_max_age: platform.ros.image_max_age_s,
-                    no_cbp: platform.vlm.no_cbp,
-                    ..TaskOptions::default()
-                },
-            )
-            .map_err(|e| ReplayError::Camera(e.to_string()))?,
+    let mut driver = if queries {
+        let task = ReferenceTask::new(
+            platform,
+            catalogue,
+            TaskOptions {
+                image_max_age: platform.ros.image_max_age_s,
+                no_cbp: platform.vlm.no_cbp,
+                ..TaskOptions::default()
+            },
         )
+        .map_err(|e| ReplayError::Camera(e.to_string()))?;
+        Some(Driver::new(task, options.vlm.deadline()))
     } else {
         None
     };
@@ -305,10 +294,7 @@ pub fn replay(
     let (mut sum_v, mut sum_w) = (0.0, 0.0);
     let t0 = bag.messages.first().map_or(0, |m| m.log_time);
     let mut next_step = t0 + period;
-    let mut next_tick = 0u64;
-    let mut pending: Option<Pending> = None;
     let mut replayed_decisions: Vec<serde_json::Value> = Vec::new();
-    let mut last_path: Option<Vec<(f64, f64)>> = None;
     let wall = Instant::now();
     let mut out = options.output.take();
     let total = bag.messages.len();
@@ -324,17 +310,31 @@ pub fn replay(
         // message, or — at the same time — after that time's tick and before
         // its control step, as in the simulator.
         let step_now = recorded_steps && m.topic == topics.cmd_vel;
-        if let Some(t) = task.as_mut() {
-            deliver(t, &mut pending, &slots, |at| {
-                at + SAME_TIME < m.log_time || (step_now && at <= m.log_time + SAME_TIME)
-            });
-            new_path(t, &mut last_path, &mut summary, out.as_mut(), m.log_time);
+        let log_time = stamp(m.log_time);
+        if let Some(d) = driver.as_mut() {
+            let mut sink = ReplaySink {
+                summary: &mut summary,
+                out: out.as_mut(),
+                decisions: &mut replayed_decisions,
+            };
+            let due = if step_now {
+                log_time
+            } else {
+                Stamp(log_time.0.saturating_sub(1))
+            };
+            d.deliver(due, &slots, &mut sink);
+            d.publish(log_time, &mut sink);
         }
         // Without recorded steps, step at the platform rate up to this message.
         while !recorded_steps && next_step <= m.log_time {
-            if let Some(t) = task.as_mut() {
-                deliver(t, &mut pending, &slots, |at| at <= next_step + SAME_TIME);
-                new_path(t, &mut last_path, &mut summary, out.as_mut(), next_step);
+            if let Some(d) = driver.as_mut() {
+                let mut sink = ReplaySink {
+                    summary: &mut summary,
+                    out: out.as_mut(),
+                    decisions: &mut replayed_decisions,
+                };
+                d.deliver(stamp(next_step), &slots, &mut sink);
+                d.publish(stamp(next_step), &mut sink);
             }
             let o = control.step(Stamp(next_step as i64), &slots);
             summary.steps += 1;
@@ -360,20 +360,21 @@ pub fn replay(
         }
         let t = &m.topic;
         let mut image = false;
+        let ingested = |r: Result<(), ingest::IngestError>| r.map_err(|e| e.message);
         let result: Result<(), String> = if *t == topics.scan {
-            decode::<msgs::LaserScan>(m).and_then(|s| ros_inputs::put_scan(&slots, ros, s))
+            decode::<msgs::LaserScan>(m).and_then(|s| ingested(ingest::put_scan(&slots, ros, s)))
         } else if *t == topics.odom {
-            decode::<msgs::Odometry>(m).and_then(|o| ros_inputs::put_odom(&slots, ros, &o))
+            decode::<msgs::Odometry>(m).and_then(|o| ingested(ingest::put_odom(&slots, ros, &o)))
         } else if *t == topics.goal {
             decode::<msgs::PoseStamped>(m)
-                .and_then(|g| ros_inputs::put_goal(&slots, ros, &g).map(|_| ()))
-        } else if *t == topics.image && task.is_some() {
+                .and_then(|g| ingested(ingest::put_goal(&slots, ros, &g).map(|_| ())))
+        } else if *t == topics.image && driver.is_some() {
             image = true;
-            decode::<msgs::Image>(m).and_then(|im| ros_inputs::put_image(&slots, ros, &im))
-        } else if *t == topics.compressed_image && task.is_some() {
+            decode::<msgs::Image>(m).and_then(|im| ingested(ingest::put_image(&slots, ros, &im)))
+        } else if *t == topics.compressed_image && driver.is_some() {
             image = true;
             decode::<msgs::CompressedImage>(m)
-                .and_then(|im| ros_inputs::put_compressed_image(&slots, ros, &im))
+                .and_then(|im| ingested(ingest::put_compressed_image(&slots, ros, &im)))
         } else if t == TRUTH_POSE_TOPIC {
             match &mut options.vlm {
                 ReplayVlm::Annotator(w) => decode::<msgs::PoseStamped>(m).and_then(|p| {
@@ -383,7 +384,7 @@ pub fn replay(
                 }),
                 _ => Ok(()),
             }
-        } else if *t == topics.path && task.is_none() {
+        } else if *t == topics.path && driver.is_none() {
             decode::<msgs::Path>(m).map(|p| {
                 let points: Vec<(f64, f64)> = p
                     .poses
@@ -430,38 +431,40 @@ pub fn replay(
             Ok(()) => {}
         }
         // The reference task ticks on the newest image, every TICK_PERIOD.
-        if let Some(task) = task.as_mut() {
-            if image && m.log_time >= next_tick && pending.is_none() {
-                next_tick = m.log_time + (TICK_PERIOD * 1e9) as u64;
-                let now = secs(m.log_time);
-                let mut nothing = crate::pipeline::clip_perception::NoPerception;
-                let perception: &mut dyn Perception =
-                    match (&mut options.perception, &mut options.vlm) {
-                        (Some(p), _) => p.as_mut(),
-                        (None, ReplayVlm::Annotator(w)) => w.as_mut(),
-                        (None, _) => &mut nothing,
-                    };
-                if let Some(req) = task.tick(now, &slots, perception) {
-                    if let Some(w) = out.as_mut() {
-                        w.marked(m.log_time, &req.jpeg);
+        if let Some(d) = driver.as_mut() {
+            let mut sink = ReplaySink {
+                summary: &mut summary,
+                out: out.as_mut(),
+                decisions: &mut replayed_decisions,
+            };
+            if image && d.tick_due(log_time) {
+                let mut nothing = NoPerception;
+                let live = options.vlm.is_live();
+                match &mut options.vlm {
+                    ReplayVlm::Annotator(w) => {
+                        let w: &AnnotatorWorld = w;
+                        let mut truth = w.perception();
+                        let perception: &mut dyn Perception = match &mut options.perception {
+                            Some(p) => p.as_mut(),
+                            None => &mut truth,
+                        };
+                        d.tick(log_time, &slots, perception, &mut w.answerer(), &mut sink);
                     }
-                    let (answer, latency) = options.vlm.answer(&req);
-                    pending = Some(Pending {
-                        at: m.log_time + (latency.max(0.0) * 1e9) as u64,
-                        id: req.id,
-                        answer,
-                    });
+                    vlm => {
+                        let perception: &mut dyn Perception = match &mut options.perception {
+                            Some(p) => p.as_mut(),
+                            None => &mut nothing,
+                        };
+                        d.tick(log_time, &slots, perception, vlm, &mut sink);
+                    }
+                }
+                // In lockstep with the recording, a live answer is waited
+                // for and delivered after the latency it had.
+                if live {
+                    d.wait_for_answer();
                 }
             }
-            for d in task.take_records() {
-                if let Some(w) = out.as_mut() {
-                    w.decision(&d);
-                }
-                if let Ok(v) = serde_json::to_value(&d) {
-                    replayed_decisions.push(v);
-                }
-            }
-            new_path(task, &mut last_path, &mut summary, out.as_mut(), m.log_time);
+            d.publish(log_time, &mut sink);
         }
     }
     if summary.compared > 0 {

@@ -4,7 +4,7 @@
 //! new file replays and opens in Foxglove like the original.
 
 use crate::pipeline::decisions::DecisionRecord;
-use crate::robot::reference_loop::{DECISION_SCHEMA, DECISIONS_TOPIC};
+use crate::pipeline::decisions::{DECISION_SCHEMA, DECISIONS_TOPIC};
 use convoi_bag::{BagError, BagMessage, BagOptions, BagWriter};
 use convoi_core::config::PlatformConfig;
 use convoi_core::planner::Command;

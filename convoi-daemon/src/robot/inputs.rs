@@ -5,6 +5,7 @@
 //! or otherwise unusable, is logged once per kind and counted, never guessed.
 
 use super::log_once::{LogOnce, RateLimit};
+use crate::pipeline::ingest::{IngestError, IngestErrorKind};
 use crate::pipeline::slots::InputSlots;
 use convoi_bag::RecorderHandle;
 use convoi_core::config::{ImageTransport, RosSection};
@@ -70,7 +71,7 @@ pub fn subscribe_inputs(
         {
             let (slots, counters) = (slots.clone(), counters.clone());
             move |msg| {
-                super::ros_inputs::put_scan(&slots, &section, msg)?;
+                crate::pipeline::ingest::put_scan(&slots, &section, msg)?;
                 counters.scans.fetch_add(1, Ordering::Relaxed);
                 Ok(())
             }
@@ -91,7 +92,7 @@ pub fn subscribe_inputs(
             // (or the live view) can place the scan and the paths.
             let tf = recorder.cloned();
             move |msg| {
-                super::ros_inputs::put_odom(&slots, &section, &msg)?;
+                crate::pipeline::ingest::put_odom(&slots, &section, &msg)?;
                 if let Some(h) = &tf {
                     let t = crate::robot::ros_now().0.max(0) as u64;
                     let stamp =
@@ -125,7 +126,7 @@ pub fn subscribe_inputs(
             // Thousands of goals a second must not become as many log lines.
             let limit = RateLimit::new(std::time::Duration::from_secs(1));
             move |msg| {
-                if let Some(goal) = super::ros_inputs::put_goal(&slots, &section, &msg)?
+                if let Some(goal) = crate::pipeline::ingest::put_goal(&slots, &section, &msg)?
                     && let Some(held_back) = limit.ready()
                 {
                     tracing::info!(
@@ -154,7 +155,7 @@ pub fn subscribe_inputs(
                 {
                     let (slots, counters, section) = (slots.clone(), counters.clone(), ros.clone());
                     move |msg| {
-                        super::ros_inputs::put_image(&slots, &section, &msg)?;
+                        crate::pipeline::ingest::put_image(&slots, &section, &msg)?;
                         counters.images.fetch_add(1, Ordering::Relaxed);
                         Ok(())
                     }
@@ -185,10 +186,12 @@ pub fn subscribe_inputs(
                             "header.frame_id",
                             &msg.header.frame_id,
                             &section.camera_frame,
-                        )
-                        .map_err(|e| e.to_string())?;
+                        )?;
                         if busy.swap(true, Ordering::AcqRel) {
-                            return Err("the previous image is still being decoded".into());
+                            return Err(IngestError::new(
+                                IngestErrorKind::Busy,
+                                "the previous image is still being decoded",
+                            ));
                         }
                         let (slots, counters, busy, section, image_log) = (
                             slots.clone(),
@@ -198,7 +201,7 @@ pub fn subscribe_inputs(
                             image_log.clone(),
                         );
                         handle.spawn_blocking(move || {
-                            match super::ros_inputs::put_compressed_image(&slots, &section, &msg) {
+                            match crate::pipeline::ingest::put_compressed_image(&slots, &section, &msg) {
                                 Ok(()) => {
                                     counters.images.fetch_add(1, Ordering::Relaxed);
                                 }
@@ -231,7 +234,7 @@ fn pump<M: RosMessage + Clone + Send + Sync>(
     input: &'static str,
     counters: Arc<InputCounters>,
     record: Option<Recording>,
-    mut handle: impl FnMut(M) -> Result<(), String> + Send + 'static,
+    mut handle: impl FnMut(M) -> Result<(), IngestError> + Send + 'static,
 ) {
     rt.spawn(async move {
         let mut log = LogOnce::default();
@@ -250,10 +253,13 @@ fn pump<M: RosMessage + Clone + Send + Sync>(
                     }
                     handle(msg)
                 }
-                Err(e) => Err(format!(
-                    "{} does not decode: {}",
-                    M::type_name(),
-                    convoi_core::quoted::cut(&format!("{e:?}"))
+                Err(e) => Err(IngestError::new(
+                    IngestErrorKind::Decode,
+                    format!(
+                        "{} does not decode: {}",
+                        M::type_name(),
+                        convoi_core::quoted::cut(&format!("{e:?}"))
+                    ),
                 )),
             };
             if let Err(e) = result {

@@ -1,37 +1,30 @@
 //! Bad input is logged once per kind, not once per message: a lidar in the
 //! wrong frame at 40 Hz must not flood the journal.
 
+use crate::pipeline::ingest::{IngestError, IngestErrorKind};
 use std::collections::HashSet;
-
-/// How many distinct messages one input remembers before it goes quiet.
-const REMEMBERED: usize = 32;
 
 /// Most characters of one logged message: the strings from outside in it
 /// are already cut ([`convoi_core::quoted`]); this bounds the line whatever
-/// was missed, and what is remembered.
+/// was missed.
 const MAX_LINE_CHARS: usize = 1000;
 
-/// Remembers which messages were logged.
+/// Remembers which kinds of refusal were logged ([`IngestErrorKind`]: a
+/// scan in a wrong frame, one with a zero increment, …; a finite set).
 #[derive(Debug, Default)]
 pub struct LogOnce {
-    seen: HashSet<String>,
+    seen: HashSet<IngestErrorKind>,
     suppressed: u64,
 }
 
 impl LogOnce {
-    /// Logs `message` for `input` at warn level the first time it is seen.
-    pub fn warn(&mut self, input: &str, message: &str) {
-        let message = convoi_core::quoted::cut_to(message, MAX_LINE_CHARS);
-        let message = message.as_ref();
-        if self.seen.contains(message) {
+    /// Logs `error` for `input` at warn level the first time its kind is seen.
+    pub fn warn(&mut self, input: &str, error: &IngestError) {
+        if !self.seen.insert(error.kind) {
             self.suppressed += 1;
             return;
         }
-        if self.seen.len() >= REMEMBERED {
-            self.suppressed += 1;
-            return;
-        }
-        self.seen.insert(message.to_string());
+        let message = convoi_core::quoted::cut_to(&error.message, MAX_LINE_CHARS);
         tracing::warn!(
             input,
             "dropped: {message} (logged once; later ones are counted in the status)"
@@ -108,20 +101,13 @@ mod tests {
         assert_eq!(fast.ready(), Some(0));
         assert_eq!(fast.ready(), Some(0));
         let mut once = LogOnce::default();
-        for _ in 0..100 {
-            once.warn("scan", "frame laser_upside_down");
+        for i in 0..100 {
+            // The same kind in other words (another wrong frame) is not logged again.
+            let frame = IngestError::new(IngestErrorKind::Frame, format!("frame laser_{i}"));
+            once.warn("scan", &frame);
         }
         assert_eq!(once.suppressed(), 99);
-    }
-
-    #[test]
-    fn what_is_remembered_is_bounded_in_bytes() {
-        let mut once = LogOnce::default();
-        for i in 0..600 {
-            once.warn("scan", &format!("{i} {}", "f".repeat(200_000)));
-        }
-        assert_eq!(once.suppressed(), 600 - REMEMBERED as u64);
-        let kept: usize = once.seen.iter().map(String::len).sum();
-        assert!(kept <= REMEMBERED * (MAX_LINE_CHARS + 40), "{kept} bytes");
+        once.warn("scan", &IngestError::new(IngestErrorKind::Stamp, "nanosec"));
+        assert_eq!(once.suppressed(), 99, "another kind is logged");
     }
 }

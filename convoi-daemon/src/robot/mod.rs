@@ -12,12 +12,10 @@
 pub mod conflicts;
 pub mod inputs;
 pub mod log_once;
-pub mod mounts;
 pub mod outputs;
 pub mod panic_stop;
 pub mod preflight;
 pub mod reference_loop;
-pub mod ros_inputs;
 pub mod signals;
 pub mod status;
 pub mod systemd;

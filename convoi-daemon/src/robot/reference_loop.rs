@@ -1,28 +1,24 @@
-//! The reference task on the robot: a thread that ticks it on the newest
-//! image (CLIP runs here, on ONNX Runtime's own threads), sends its queries
-//! to the VLM providers (HTTP on the daemon's tokio runtime), delivers the
-//! answers — or, past the query deadline, a failure — and publishes what
-//! was decided: the marked image, the context, the reference path.
+//! The reference task on the robot: a thread that runs the pipeline's
+//! [`Driver`] on the wall clock — CLIP runs here, on ONNX Runtime's own
+//! threads; the VLM providers' requests on the daemon's tokio runtime — and
+//! the robot's [`Sink`] for what it decided: the marked image, the context
+//! and the reference path published, the decisions recorded.
 
 use super::outputs::Outputs;
-use crate::pipeline::decisions::DecisionRecord;
+use crate::pipeline::answerer::Answer;
+use crate::pipeline::decisions::{DecisionRecord, record_decision};
+use crate::pipeline::driver::{Driver, Sink};
+use crate::pipeline::http_vlm::HttpVlm;
 use crate::pipeline::perception::Perception;
-use crate::pipeline::reference_task::{Answer, ReferenceTask};
+use crate::pipeline::reference_task::{QueryRequest, ReferenceTask};
 use crate::pipeline::slots::InputSlots;
-use crate::simulation::LiveVlm;
 use convoi_bag::RecorderHandle;
+use convoi_core::reference::ReferencePath;
 use convoi_core::time::Stamp;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::mpsc::{Receiver, TryRecvError};
 use std::thread::JoinHandle;
-use std::time::{Duration, Instant};
-
-/// The topic of the decision stream in recordings.
-pub const DECISIONS_TOPIC: &str = "/convoi/decisions";
-
-/// The JSON Schema of a decision record (see `pipeline::decisions`).
-pub const DECISION_SCHEMA: &str = include_str!("decision.schema.json");
+use std::time::Duration;
 
 /// Counters of the reference loop (for the status topic).
 #[derive(Debug, Default)]
@@ -43,36 +39,71 @@ pub struct ReferenceStats {
     pub following: AtomicBool,
 }
 
-/// How the loop runs.
-pub struct ReferenceLoopConfig {
-    /// Seconds between ticks of the task.
-    pub tick_period: f64,
+/// What the robot does with the driver's reports: the marked image, the
+/// context and the path published, the decisions recorded, the counters
+/// of the status kept.
+struct RobotSink<'a> {
+    outputs: &'a Outputs,
+    stats: &'a ReferenceStats,
+    recorder: Option<&'a RecorderHandle>,
 }
 
-/// Records one decision on [`DECISIONS_TOPIC`] at its own time.
-pub fn record_decision(recorder: &RecorderHandle, record: &DecisionRecord) {
-    if let Ok(json) = serde_json::to_string(record) {
-        recorder.json(
-            DECISIONS_TOPIC,
-            "convoi.Decision",
-            DECISION_SCHEMA,
-            record.log_time_ns(),
-            json,
-        );
+impl Sink for RobotSink<'_> {
+    fn query(&mut self, now: Stamp, request: &QueryRequest) {
+        self.outputs
+            .marked_image(now, request.jpeg.as_ref().clone());
+        self.stats.queries.fetch_add(1, Ordering::Relaxed);
     }
-}
 
-/// How long a query may wait for its answer: every provider's every
-/// attempt at its timeout, the longest back-off, and 5 s to spare (the
-/// providers' own timeouts and retries should end it sooner).
-pub fn query_deadline(v: &convoi_core::config::VlmSection) -> Duration {
-    let attempts = f64::from(v.max_retries + 1) * v.provider.len().max(1) as f64;
-    Duration::from_secs_f64(v.timeout_s * attempts + v.retry_max_wait_s + 5.0)
-}
+    fn answered(
+        &mut self,
+        _now: Stamp,
+        _request: &QueryRequest,
+        answer: &Answer,
+        path: Option<&ReferencePath>,
+    ) {
+        if path.is_some() {
+            self.stats.answers.fetch_add(1, Ordering::Relaxed);
+        } else if answer.is_err() {
+            self.stats.failures.fetch_add(1, Ordering::Relaxed);
+        }
+    }
 
-struct InFlight {
-    id: u64,
-    rx: Receiver<Answer>,
+    fn abandoned(&mut self, _now: Stamp, _request: &QueryRequest) {
+        self.stats.failures.fetch_add(1, Ordering::Relaxed);
+    }
+
+    fn decision(&mut self, record: &DecisionRecord) {
+        if let Some(rec) = self.recorder {
+            record_decision(rec, record);
+        }
+        match record {
+            DecisionRecord::Context {
+                t,
+                name,
+                probabilities,
+            } => {
+                let json = serde_json::json!({
+                    "context": name,
+                    "probabilities": probabilities
+                        .iter()
+                        .map(|(n, p)| (n.clone(), serde_json::json!(p)))
+                        .collect::<serde_json::Map<_, _>>(),
+                })
+                .to_string();
+                self.stats.context.store(Some(Arc::new(json.clone())));
+                self.outputs.context(Stamp::from_secs_f64(*t), json);
+            }
+            DecisionRecord::Failure { error, .. } => {
+                tracing::warn!("reference path: {error}");
+            }
+            _ => {}
+        }
+    }
+
+    fn path(&mut self, now: Stamp, points: &[(f64, f64)]) {
+        self.outputs.path(now, points);
+    }
 }
 
 /// The running loop.
@@ -82,13 +113,14 @@ pub struct ReferenceLoop {
 }
 
 impl ReferenceLoop {
-    /// Starts the loop on its own thread.
+    /// Starts the loop on its own thread: the [`Driver`] on the wall clock
+    /// (`clock`, ROS time), every 20 ms.
     #[allow(clippy::too_many_arguments)]
     pub fn start(
-        mut task: ReferenceTask,
+        task: ReferenceTask,
         mut perception: Box<dyn Perception + Send>,
-        vlm: LiveVlm,
-        config: ReferenceLoopConfig,
+        mut vlm: HttpVlm,
+        query_deadline: Duration,
         slots: Arc<InputSlots>,
         outputs: Arc<Outputs>,
         stats: Arc<ReferenceStats>,
@@ -100,94 +132,22 @@ impl ReferenceLoop {
         let handle = std::thread::Builder::new()
             .name("convoi-reference".into())
             .spawn(move || {
-                let mut in_flight: Option<InFlight> = None;
-                let mut next_tick = Instant::now();
-                let mut last_path: Option<Vec<(f64, f64)>> = None;
+                let mut driver = Driver::new(task, query_deadline);
                 let mut said: Option<Option<String>> = None;
                 while !flag.load(Ordering::Relaxed) {
-                    let now = clock();
-                    if let Some(f) = &in_flight {
-                        let answer = match f.rx.try_recv() {
-                            Ok(a) => Some(a),
-                            Err(TryRecvError::Empty) => None,
-                            Err(TryRecvError::Disconnected) => {
-                                Some(Err("the VLM request ended without an answer".into()))
-                            }
-                        };
-                        if let Some(answer) = answer {
-                            let id = f.id;
-                            in_flight = None;
-                            let ok = answer.is_ok();
-                            if task
-                                .on_answer(now.as_secs_f64(), id, answer, &slots)
-                                .is_some()
-                            {
-                                stats.answers.fetch_add(1, Ordering::Relaxed);
-                            } else if !ok {
-                                stats.failures.fetch_add(1, Ordering::Relaxed);
-                            }
-                        }
-                    }
-                    if Instant::now() >= next_tick {
-                        next_tick += Duration::from_secs_f64(config.tick_period);
-                        let request = task.tick(now.as_secs_f64(), &slots, perception.as_mut());
-                        // The task abandons a query past its deadline
-                        // (TaskOptions::query_deadline): so does the loop.
-                        if in_flight.is_some() && !task.query_in_flight() {
-                            in_flight = None;
-                            stats.failures.fetch_add(1, Ordering::Relaxed);
-                        }
-                        if let Some(req) = request {
-                            outputs.marked_image(now, req.jpeg.as_ref().clone());
-                            stats.queries.fetch_add(1, Ordering::Relaxed);
-                            in_flight = Some(InFlight {
-                                id: req.id,
-                                rx: vlm.ask(&req.jpeg, req.prompt.clone(), req.table.len() as u32),
-                            });
-                        }
-                    }
-                    // Publish (and record) what the task decided since the last round.
-                    for r in task.take_records() {
-                        if let Some(rec) = &recorder {
-                            record_decision(rec, &r);
-                        }
-                        match r {
-                            DecisionRecord::Context {
-                                name,
-                                probabilities,
-                                ..
-                            } => {
-                                let json = serde_json::json!({
-                                    "context": name,
-                                    "probabilities": probabilities
-                                        .iter()
-                                        .map(|(n, p)| (n.clone(), serde_json::json!(p)))
-                                        .collect::<serde_json::Map<_, _>>(),
-                                })
-                                .to_string();
-                                stats.context.store(Some(Arc::new(json.clone())));
-                                outputs.context(now, json);
-                            }
-                            DecisionRecord::Failure { error, .. } => {
-                                tracing::warn!("reference path: {error}");
-                            }
-                            _ => {}
-                        }
-                    }
-                    let why = task.not_following();
+                    let mut sink = RobotSink {
+                        outputs: &outputs,
+                        stats: &stats,
+                        recorder: recorder.as_ref(),
+                    };
+                    driver.step(clock(), &slots, perception.as_mut(), &mut vlm, &mut sink);
+                    let why = driver.task().not_following();
                     if said.as_ref().is_none_or(|s| s.as_deref() != why) {
                         stats.following.store(why.is_none(), Ordering::Relaxed);
                         stats
                             .not_following
                             .store(why.map(|w| Arc::new(w.to_owned())));
                         said = Some(why.map(str::to_owned));
-                    }
-                    let path = task.path().map(|p| p.points.clone());
-                    if path != last_path {
-                        if let Some(points) = &path {
-                            outputs.path(now, points);
-                        }
-                        last_path = path;
                     }
                     std::thread::sleep(Duration::from_millis(20));
                 }

@@ -1,13 +1,13 @@
 //! The simulator's faults ([`convoi_sim::faults`]) where the pipeline meets
 //! them: every input a simulated run feeds the pipeline goes through the same
-//! ROS conversions as on a robot (`robot::ros_inputs`), so a scan in the wrong
+//! ROS conversions as on a robot (`pipeline::ingest`), so a scan in the wrong
 //! frame, a NaN goal or a truncated JPEG is refused exactly where a robot's
 //! would be; the VLM faults change what the oracle answers; CLIP's make the
 //! perception fail.
 
+use crate::pipeline::ingest::{self, IngestError};
 use crate::pipeline::perception::{ContextEstimate, Perception};
 use crate::pipeline::slots::InputSlots;
-use crate::robot::ros_inputs;
 use convoi_core::config::RosSection;
 use convoi_core::odometry::Odometry;
 use convoi_core::scan::LaserScan;
@@ -135,11 +135,15 @@ impl SensorFaults {
         &self.plan
     }
 
-    fn refuse(&mut self, t: f64, input: &'static str, result: Result<(), String>) {
+    fn refuse(&mut self, t: f64, input: &'static str, result: Result<(), IngestError>) {
         if let Err(error) = result {
             self.rejected_count += 1;
             if self.rejected.len() < MAX_REJECTED_KEPT {
-                self.rejected.push(Rejected { t, input, error });
+                self.rejected.push(Rejected {
+                    t,
+                    input,
+                    error: error.message,
+                });
             }
         }
     }
@@ -253,7 +257,7 @@ impl SensorFaults {
         slots: &InputSlots,
     ) -> Option<(Stamp, LaserScan)> {
         let msg = self.scan_msg(t, stamp, scan)?;
-        let result = ros_inputs::put_scan(slots, &self.ros, msg);
+        let result = ingest::put_scan(slots, &self.ros, msg);
         let ok = result.is_ok();
         self.refuse(t, "scan", result);
         if !ok {
@@ -276,7 +280,7 @@ impl SensorFaults {
         slots: &InputSlots,
     ) -> msgs::Odometry {
         let msg = self.odometry_msg(t, stamp, odom);
-        let result = ros_inputs::put_odom(slots, &self.ros, &msg);
+        let result = ingest::put_odom(slots, &self.ros, &msg);
         self.refuse(t, "odom", result);
         msg
     }
@@ -284,7 +288,7 @@ impl SensorFaults {
     /// [`Self::goal_msg`] through the robot's conversion into `slots`.
     pub fn put_goal(&mut self, t: f64, stamp: Stamp, goal: (f64, f64), slots: &InputSlots) {
         if let Some(msg) = self.goal_msg(t, stamp, goal) {
-            let result = ros_inputs::put_goal(slots, &self.ros, &msg).map(|_| ());
+            let result = ingest::put_goal(slots, &self.ros, &msg).map(|_| ());
             self.refuse(t, "goal", result);
         }
     }
@@ -295,7 +299,7 @@ impl SensorFaults {
             CameraMsg::Nothing => {}
             CameraMsg::Frame(frame) => slots.put_image(stamp, frame),
             CameraMsg::Compressed(msg) => {
-                let result = ros_inputs::put_compressed_image(slots, &self.ros, &msg);
+                let result = ingest::put_compressed_image(slots, &self.ros, &msg);
                 self.refuse(t, "image", result);
             }
         }

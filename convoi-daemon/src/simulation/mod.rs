@@ -8,21 +8,17 @@
 mod embedded;
 pub mod faults;
 mod generic_annotator;
-mod live_vlm;
 mod method;
 mod oracle;
-mod perception;
 mod record;
 mod run;
 mod summary;
 
 pub use embedded::{catalogue, platform_for};
-pub use live_vlm::LiveVlm;
 pub use method::Method;
 pub use oracle::Oracle;
-pub use perception::SimPerception;
 pub use record::SimRecorder;
-pub use run::{QueryLog, RunOptions, RunResult, run, scale_camera};
+pub use run::{QueryLog, RunOptions, RunResult, run};
 pub use summary::{RunMetrics, quantile, summarize, timed_trajectory};
 
 /// The faults of a run: the scenario's own `faults`, then `extra` (`--fault`).

@@ -1,20 +1,17 @@
 //! Who answers the simulator's queries — the ground-truth annotator, the VLM
 //! error model over it, a VLM that always fails (all stand-ins), or the
-//! configured providers over HTTP — and the answers on their way.
+//! configured providers over HTTP — as the pipeline's [`Answerer`], asked
+//! on the world the image was rendered from.
 
 use super::Method;
 use super::faults::VlmFault;
-use crate::pipeline::reference_task::{Answer, AnswerSource, QueryRequest, Reply};
+use crate::pipeline::answerer::{Answer, AnswerError, AnswerErrorKind, Answerer, PendingAnswer};
+use crate::pipeline::http_vlm::HttpVlm;
+use crate::pipeline::reference_task::{AnswerSource, QueryRequest, Reply};
+use crate::stand_in::{ERROR_MODEL, annotator_answer};
 use convoi_core::frames::Pose2;
+use convoi_core::time::Stamp;
 use convoi_sim::{Annotator, ErrorModel, ModelQuery, World};
-use std::sync::mpsc::{Receiver, TryRecvError};
-use std::time::{Duration, Instant};
-
-/// How the decision stream names the ground-truth annotator's answers.
-pub const ANNOTATOR: &str = "annotator (stand-in)";
-
-/// How the decision stream names the VLM error model's answers.
-pub const ERROR_MODEL: &str = "VLM error model (stand-in)";
 
 /// Who answers the reference-path queries in a simulated run.
 #[derive(Debug, Clone)]
@@ -42,7 +39,7 @@ pub enum Oracle {
     /// The configured VLM providers over HTTP. While a query is in flight
     /// the simulation runs in real time, so the robot drives on for as long
     /// as the provider really takes.
-    Vlm(super::LiveVlm),
+    Vlm(HttpVlm),
 }
 
 impl Oracle {
@@ -79,58 +76,63 @@ impl Oracle {
     }
 }
 
-/// What the oracle is asked: one query of a run.
+/// The oracle asked on one step of a run: the world as the image was
+/// rendered from it, the method and the run's faults.
 pub(super) struct Asked<'a> {
+    /// Who answers.
+    pub oracle: &'a mut Oracle,
     /// The method of the run (the no-CbP ablation changes the annotator's pick).
     pub method: Method,
-    /// The world the image was rendered from.
+    /// The world the image was rendered from (the robot's true pose is its capture pose).
     pub world: &'a World,
-    /// The query.
-    pub request: &'a QueryRequest,
-    /// The robot's true pose at capture.
-    pub capture_world: Pose2,
-    /// Sim time sent.
-    pub t: f64,
     /// The run's faults (the VLM ones change the answer).
     pub faults: &'a convoi_sim::faults::FaultPlan,
 }
 
-impl Oracle {
-    /// Starts answering `q`: the stand-ins decide at once and deliver after
-    /// their latency; a real VLM is asked over HTTP.
-    pub(super) fn ask(&self, q: &Asked<'_>) -> Pending {
-        let due = |at: f64, answer| PendingAnswer::Due { at, answer };
-        let req = q.request;
-        match super::faults::vlm_fault(q.faults, q.t, req.table.len()) {
-            None | Some(VlmFault::Slow(_)) => {}
-            Some(VlmFault::Silent) => {
-                return Pending {
-                    id: req.id,
-                    answer: PendingAnswer::Never,
-                };
-            }
+/// One query as the stand-ins see it.
+struct Query<'a> {
+    method: Method,
+    world: &'a World,
+    request: &'a QueryRequest,
+    capture_world: Pose2,
+}
+
+impl Answerer for Asked<'_> {
+    /// The stand-ins decide at once and deliver after their latency; a real
+    /// VLM is asked over HTTP.
+    fn ask(&mut self, req: &QueryRequest, now: Stamp) -> PendingAnswer {
+        let t = now.as_secs_f64();
+        let after = |seconds: f64| Stamp(now.0.saturating_add(Stamp::from_secs_f64(seconds).0));
+        let due = |seconds: f64, answer| PendingAnswer::Due {
+            at: after(seconds),
+            answer,
+        };
+        let fault = super::faults::vlm_fault(self.faults, t, req.table.len());
+        let slow = match fault {
+            None => None,
+            Some(VlmFault::Slow(s)) => Some(s),
+            Some(VlmFault::Silent) => return PendingAnswer::Never,
             Some(VlmFault::Error(e)) => {
-                return Pending {
-                    id: req.id,
-                    answer: due(q.t + FAULT_LATENCY, Err(e)),
-                };
+                return due(
+                    FAULT_LATENCY,
+                    Err(AnswerError::new(AnswerErrorKind::Injected, e)),
+                );
             }
             Some(VlmFault::Text(text)) => {
                 // The real parser reads what the faulty VLM said.
                 let answer = convoi_vlm::parse_answer(&text, req.table.len() as u32)
-                    .map_err(|e| e.to_string())
+                    .map_err(|e| AnswerError::new(AnswerErrorKind::Unusable, e.to_string()))
                     .map(|p| Reply::stand_in(p.numbers, "faulty VLM (simulated fault)"));
-                return Pending {
-                    id: req.id,
-                    answer: due(q.t + FAULT_LATENCY, answer),
-                };
+                return due(FAULT_LATENCY, answer);
             }
-        }
-        let slow = match super::faults::vlm_fault(q.faults, q.t, req.table.len()) {
-            Some(VlmFault::Slow(s)) => Some(s),
-            _ => None,
         };
-        let answer = match self {
+        let q = Query {
+            method: self.method,
+            world: self.world,
+            request: req,
+            capture_world: self.world.robot_pose(),
+        };
+        match &mut *self.oracle {
             Oracle::Annotator(a) => {
                 let numbers = if q.method == Method::NoCbp {
                     super::generic_annotator::answer_without_context(
@@ -142,33 +144,26 @@ impl Oracle {
                 } else {
                     a.answer(q.world.rules(), &req.table, q.capture_world)
                 };
-                let answer = if numbers.is_empty() {
-                    Err("the annotator found no acceptable marker".to_string())
-                } else {
-                    Ok(Reply::stand_in(numbers, ANNOTATOR))
-                };
-                due(q.t + slow.unwrap_or(a.latency()), answer)
+                due(slow.unwrap_or(a.latency()), annotator_answer(numbers))
             }
             Oracle::ErrorModel { annotator, model } => {
-                let (answer, latency) = error_model_answer(annotator, model, q);
-                due(q.t + slow.unwrap_or(latency), answer)
+                let (answer, latency) = error_model_answer(annotator, model, &q);
+                due(slow.unwrap_or(latency), answer)
             }
             Oracle::AlwaysFails { latency } => due(
-                q.t + latency,
-                Err("the VLM failed (test stand-in)".to_string()),
+                *latency,
+                Err(AnswerError::new(
+                    AnswerErrorKind::Injected,
+                    "the VLM failed (test stand-in)",
+                )),
             ),
-            Oracle::Vlm(vlm) => PendingAnswer::Live {
-                rx: vlm.ask(&req.jpeg, req.prompt.clone(), req.table.len() as u32),
-                sent: q.t,
-                wall: Instant::now(),
-            },
-        };
-        Pending { id: req.id, answer }
+            Oracle::Vlm(vlm) => Answerer::ask(vlm, req, now),
+        }
     }
 }
 
 /// The error model's answer to `q`, read by the real parser, and its latency.
-fn error_model_answer(annotator: &Annotator, model: &ErrorModel, q: &Asked<'_>) -> (Answer, f64) {
+fn error_model_answer(annotator: &Annotator, model: &ErrorModel, q: &Query<'_>) -> (Answer, f64) {
     let req = q.request;
     let picks = if q.method == Method::NoCbp {
         super::generic_annotator::answer_without_context(
@@ -193,8 +188,11 @@ fn error_model_answer(annotator: &Annotator, model: &ErrorModel, q: &Asked<'_>) 
     });
     let profile = model.profile();
     let answer = match m.text {
-        None => Err(format!(
-            "the annotator found no acceptable marker (under error model {profile}, a stand-in)"
+        None => Err(AnswerError::new(
+            AnswerErrorKind::NoAcceptableMarker,
+            format!(
+                "the annotator found no acceptable marker (under error model {profile}, a stand-in)"
+            ),
         )),
         // The real parser reads what the stand-in said, as it would a VLM's text.
         Some(text) => match convoi_vlm::parse_answer(&text, req.table.len() as u32) {
@@ -208,64 +206,17 @@ fn error_model_answer(annotator: &Annotator, model: &ErrorModel, q: &Asked<'_>) 
                     ..AnswerSource::default()
                 },
             }),
-            Err(e) => Err(format!("{e} (error model {profile}, a stand-in)")),
+            Err(e) => Err(AnswerError::new(
+                AnswerErrorKind::Unusable,
+                format!("{e} (error model {profile}, a stand-in)"),
+            )),
         },
     };
     (answer, m.latency_s)
 }
 
-/// A query waiting for its answer.
-pub(super) struct Pending {
-    /// The reference task's id of the query.
-    pub(super) id: u64,
-    answer: PendingAnswer,
-}
-
 /// Sim seconds a faulty VLM takes to give its faulty answer.
 const FAULT_LATENCY: f64 = 2.0;
-
-/// An answer on its way.
-enum PendingAnswer {
-    /// An answer that never comes (a VLM that never answers).
-    Never,
-    /// A stand-in's answer, due at sim time `at`.
-    Due { at: f64, answer: Answer },
-    /// A real VLM's answer, whenever it comes; sent at sim time `sent` and
-    /// wall-clock time `wall`.
-    Live {
-        rx: Receiver<Answer>,
-        sent: f64,
-        wall: Instant,
-    },
-}
-
-impl Pending {
-    /// The answer if it is due at sim time `t`.
-    pub(super) fn take_due(&mut self, t: f64) -> Option<Answer> {
-        match &mut self.answer {
-            PendingAnswer::Due { at, answer } if *at <= t + 1e-9 => Some(answer.clone()),
-            PendingAnswer::Due { .. } | PendingAnswer::Never => None,
-            PendingAnswer::Live { rx, .. } => match rx.try_recv() {
-                Ok(a) => Some(a),
-                Err(TryRecvError::Empty) => None,
-                Err(TryRecvError::Disconnected) => {
-                    Some(Err("the VLM task ended without an answer".into()))
-                }
-            },
-        }
-    }
-
-    /// How far sim time has run ahead of the wall clock since a live query
-    /// was sent (zero for stand-ins).
-    pub(super) fn lead(&self, t: f64) -> Duration {
-        match &self.answer {
-            PendingAnswer::Live { sent, wall, .. } => {
-                Duration::from_secs_f64((t - sent).max(0.0)).saturating_sub(wall.elapsed())
-            }
-            PendingAnswer::Due { .. } | PendingAnswer::Never => Duration::ZERO,
-        }
-    }
-}
 
 #[cfg(test)]
 mod tests {
@@ -292,7 +243,7 @@ mod tests {
             behaviour: String::new(),
             prompt: String::new(),
             capture_pose: Pose2::new(0.0, 0.0, 0.0),
-            sent_at: 0.0,
+            sent_at: Stamp::ZERO,
         }
     }
 
@@ -316,13 +267,11 @@ mod tests {
         let (mut refused, mut dropped, mut ok) = (0, 0, 0);
         for id in 1..=1500 {
             let req = request(id, &table);
-            let asked = Asked {
+            let asked = Query {
                 method: Method::Convoi,
                 world: &world,
                 request: &req,
                 capture_world: world.robot_pose(),
-                t: 0.0,
-                faults: &faults,
             };
             let (answer, latency) = error_model_answer(&annotator, &model, &asked);
             assert!(latency > 0.0 && latency.is_finite());
@@ -337,7 +286,7 @@ mod tests {
                 }
                 Err(e) => {
                     refused += 1;
-                    assert!(e.contains("error model no-mmvm, a stand-in"), "{e}");
+                    assert!(e.message.contains("error model no-mmvm, a stand-in"), "{e}");
                 }
             }
         }

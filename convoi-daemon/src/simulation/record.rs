@@ -105,7 +105,7 @@ impl SimRecorder {
             Qos::Latched,
             0,
             0,
-            crate::robot::mounts::mount_transforms(&p, Stamp::ZERO),
+            crate::pipeline::mounts::mount_transforms(&p, Stamp::ZERO),
         );
     }
 
@@ -177,6 +177,6 @@ impl SimRecorder {
 
     /// One decision of the reference task.
     pub fn decision(&self, record: &DecisionRecord) {
-        crate::robot::reference_loop::record_decision(&self.handle, record);
+        crate::pipeline::decisions::record_decision(&self.handle, record);
     }
 }

@@ -1,23 +1,29 @@
-//! One closed-loop run: world, control step, reference task, and the oracle
+//! One closed-loop run: the world stepped in lockstep with an integer sim
+//! clock, the control step, and the pipeline's [`Driver`] with the oracle
 //! answering its queries.
 
 use super::faults::{FailedClip, Rejected, SensorFaults};
-use super::oracle::{Asked, Pending};
-use super::{Method, Oracle, SimPerception};
+use super::oracle::Asked;
+use super::{Method, Oracle};
+use crate::pipeline::answerer::Answer;
 use crate::pipeline::clip_perception::ClipPerception;
 use crate::pipeline::control::{ControlLoop, ControlStatus};
 use crate::pipeline::decisions::DecisionRecord;
+use crate::pipeline::driver::{Driver, Sink};
+use crate::pipeline::http_vlm::query_deadline;
 use crate::pipeline::perception::Perception;
-use crate::pipeline::reference_task::{ReferenceTask, TaskOptions};
+use crate::pipeline::reference_task::{QueryRequest, ReferenceTask, TaskOptions};
 use crate::pipeline::slots::{InputSlots, Odometry};
+use crate::stand_in::SimPerception;
 use convoi_core::config::{Catalogue, PlatformConfig};
 use convoi_core::frames::Pose2;
 use convoi_core::marking::MarkerTable;
 use convoi_core::planner::Command;
 use convoi_core::planner::PlanOutcome;
+use convoi_core::reference::ReferencePath;
 use convoi_core::time::Stamp;
 use convoi_sim::faults::FaultPlan;
-use convoi_sim::{Annotator, Scenario, SimOptions, World};
+use convoi_sim::{Annotator, Scenario, SimOptions, World, scale_camera};
 use image::RgbImage;
 use nalgebra::Point2;
 use std::sync::{Arc, Mutex};
@@ -30,8 +36,6 @@ pub struct RunOptions {
     pub seed: u64,
     /// Give up after this much sim time, seconds.
     pub timeout: f64,
-    /// Seconds between reference-task ticks (and camera frames).
-    pub tick_period: f64,
     /// Seconds between scans.
     pub scan_period: f64,
     /// Render the camera at this fraction of the configured resolution (the
@@ -57,7 +61,6 @@ impl RunOptions {
         Self {
             seed: 1,
             timeout: 120.0,
-            tick_period: 0.5,
             scan_period: 0.1,
             render_scale: 0.5,
             oracle,
@@ -160,21 +163,25 @@ pub fn run(
     );
     let slots = InputSlots::new(platform.robot.max_linear_velocity);
     let mut control = ControlLoop::new(&platform);
-    let mut task = ReferenceTask::new(
+    let task = ReferenceTask::new(
         &platform,
         catalogue,
         TaskOptions {
             mmvm: method != Method::NoMmvm,
             extrapolate: method != Method::NoExtrapolation,
             no_cbp: method == Method::NoCbp || platform.vlm.no_cbp,
-            query_deadline: crate::robot::reference_loop::query_deadline(&platform.vlm)
-                .as_secs_f64(),
             ..TaskOptions::default()
         },
     )
     .map_err(|e| format!("[camera]: {e}"))?;
 
     let dt = 1.0 / platform.planner.rate_hz;
+    // The sim clock in integer nanoseconds: step k is at k·dt exactly, and
+    // a scan is due at each multiple of the scan period, with no rounding
+    // drift between the two.
+    let dt_ns = Stamp::from_secs_f64(dt).0.max(1);
+    let scan_ns = Stamp::from_secs_f64(options.scan_period).0.max(1);
+    let timeout = Stamp::from_secs_f64(options.timeout);
     let goal = scenario.goal();
     if let Some(r) = &options.record {
         r.goal(Stamp::ZERO, goal);
@@ -191,10 +198,12 @@ pub fn run(
             latency,
         );
     }
-    let (mut next_scan, mut next_tick) = (0.0, 0.0);
-    let mut pending: Vec<Pending> = Vec::new();
-    let mut recorded_path: Option<Vec<(f64, f64)>> = None;
+    let mut driver = Driver::new(task, query_deadline(&platform.vlm));
+    let mut oracle = options.oracle.clone();
+    let mut next_scan = Stamp::ZERO;
+    let mut now = Stamp::ZERO;
     let mut queries: Vec<QueryLog> = Vec::new();
+    let mut records: Vec<DecisionRecord> = Vec::new();
     let mut result = RunResult {
         scenario: scenario.name().to_string(),
         method,
@@ -222,10 +231,9 @@ pub fn run(
     };
     let mut sensors = SensorFaults::new(options.faults.clone(), platform.ros.clone(), options.seed);
     let wall_start = Instant::now();
-    let mut recorded_decisions = 0;
-    while world.time() < options.timeout {
-        let t = world.time();
-        let stamp = Stamp::from_secs_f64(t);
+    while now < timeout {
+        let t = now.as_secs_f64();
+        let stamp = now;
         if options.real_time {
             let ahead = Duration::from_secs_f64(t).saturating_sub(wall_start.elapsed());
             if !ahead.is_zero() {
@@ -235,16 +243,16 @@ pub fn run(
             let late = wall_start.elapsed().as_secs_f64() - t;
             result.late_us.push((late.max(0.0) * 1e6) as f32);
         }
-        // Every input goes through the robot's conversions (ros_inputs), with
-        // the faults a driver would produce.
+        // Every input goes through the pipeline's ROS ingest, with the
+        // faults a driver would produce.
         sensors.put_goal(t, stamp, goal, &slots);
-        if t + 1e-9 >= next_scan {
+        if now >= next_scan {
             if let Some((at, scan)) = sensors.put_scan(t, stamp, world.scan(), &slots)
                 && let Some(r) = &options.record
             {
                 r.scan(at, &scan);
             }
-            next_scan += options.scan_period;
+            next_scan = Stamp(next_scan.0 + scan_ns);
         }
         let odom = world.odometry();
         // Odometry as a ROS driver sends it (the heading a quaternion), and
@@ -264,8 +272,13 @@ pub fn run(
             r.odometry(stamp, msg, world.robot_pose());
         }
 
-        if method.uses_vlm() && t + 1e-9 >= next_tick {
-            next_tick += options.tick_period;
+        let mut sink = SimSink {
+            world: &world,
+            record: options.record.as_ref(),
+            queries: &mut queries,
+            records: &mut records,
+        };
+        if method.uses_vlm() && driver.tick_due(now) {
             let frame = world.render();
             if let Some(r) = &options.record {
                 r.image(stamp, &frame);
@@ -285,87 +298,26 @@ pub fn run(
                 Some(c) => c,
                 None => &mut truth,
             };
-            let request = task.tick(t, &slots, perception);
-            drop(clip);
-            if let Some(req) = request {
-                if let Some(r) = &options.record {
-                    r.marked(stamp, &req.jpeg);
-                }
-                let capture_world = world.robot_pose();
-                let answer = options.oracle.ask(&Asked {
-                    method,
-                    world: &world,
-                    request: &req,
-                    capture_world,
-                    t,
-                    faults: &options.faults,
-                });
-                let truth = Annotator::new(0.0).answer(world.rules(), &req.table, capture_world);
-                queries.push(QueryLog {
-                    id: req.id,
-                    truth,
-                    t,
-                    capture_world,
-                    context: req.context.clone(),
-                    marked: req.marked.clone(),
-                    table: req.table.clone(),
-                    numbers: None,
-                    path_world: Vec::new(),
-                    latency: None,
-                });
-                pending.push(answer);
-            }
+            let mut asked = Asked {
+                oracle: &mut oracle,
+                method,
+                world: &world,
+                faults: &options.faults,
+            };
+            driver.tick(now, &slots, perception, &mut asked, &mut sink);
         }
         // A real VLM takes real time: keep sim time from running ahead of the
         // wall clock while its query is in flight.
-        if let Some(lead) = pending.iter().map(|p| p.lead(t)).max()
-            && !lead.is_zero()
-        {
+        let lead = driver.wall_lead(now);
+        if !lead.is_zero() {
             std::thread::sleep(lead);
         }
-        // Deliver answers that are due.
-        let mut i = 0;
-        while i < pending.len() {
-            if let Some(answer) = pending[i].take_due(t) {
-                let p = pending.swap_remove(i);
-                let numbers = answer.as_ref().ok().map(|r| r.numbers.clone());
-                let delivered = task.on_answer(t, p.id, answer, &slots).is_some();
-                if let Some(q) = queries
-                    .iter_mut()
-                    .rev()
-                    .find(|q| q.id == p.id)
-                    .filter(|_| delivered)
-                {
-                    q.numbers = numbers.clone();
-                    q.latency = Some(t - q.t);
-                    if let Some(nums) = &numbers
-                        && let Ok(points) = q.table.path(nums)
-                    {
-                        q.path_world = points
-                            .iter()
-                            .map(|&(x, y)| {
-                                let w = q.capture_world.transform_point(Point2::new(x, y));
-                                (w.x, w.y)
-                            })
-                            .collect();
-                    }
-                }
-            } else {
-                i += 1;
-            }
-        }
+        driver.deliver(now, &slots, &mut sink);
 
         let started = Instant::now();
-        if let Some(r) = &options.record {
-            // A new path (an answer, or an extrapolated point): record it.
-            let points = task.path().map(|p| &p.points);
-            if points != recorded_path.as_ref() {
-                if let Some(p) = points {
-                    r.path(stamp, p);
-                }
-                recorded_path = points.cloned();
-            }
-        }
+        // A new path (an answer, an extrapolated point) and the decisions
+        // are recorded as they are made (a live viewer sees them then).
+        driver.publish(now, &mut sink);
         let out = control.step(stamp, &slots);
         if let Some(r) = &options.record {
             r.twist(stamp, out.command);
@@ -387,60 +339,98 @@ pub fn run(
             result.reached_goal = true;
             break;
         }
-        // Decisions are recorded as they are made (a live viewer sees them then).
-        if let Some(r) = &options.record {
-            for d in &task.records()[recorded_decisions..] {
-                r.decision(d);
-            }
-            recorded_decisions = task.records().len();
-        }
         world.step(out.command.v, out.command.w, dt);
+        now = Stamp(now.0 + dt_ns);
         let pose = world.robot_pose();
         result.trajectory.push((pose.x, pose.y));
         result
             .closest_person
             .observe((pose.x, pose.y), world.people());
         result.speeds.push(world.odometry().v);
-        progress(world.time());
+        progress(now.as_secs_f64());
     }
-    result.duration = world.time();
+    result.duration = now.as_secs_f64();
     result.collisions = world.collisions();
-    result.records = task.records().to_vec();
-    if let Some(r) = &options.record {
-        for d in &result.records[recorded_decisions..] {
-            r.decision(d);
-        }
-    }
+    result.records = records;
     result.queries = queries;
     result.rejected_count = sensors.rejected_count;
     result.rejected = std::mem::take(&mut sensors.rejected);
     Ok(result)
 }
 
-/// Scales the configured camera to `scale` of its resolution (same lens).
-pub fn scale_camera(platform: &mut PlatformConfig, scale: f64) {
-    if !(scale > 0.0 && scale < 1.0) {
-        return;
+/// What the simulator keeps of the driver's reports: the queries with the
+/// true pose and the annotator's picks beside them, the decision stream,
+/// and — when the run is recorded — the marked images, paths and decisions.
+struct SimSink<'a> {
+    world: &'a World,
+    record: Option<&'a super::SimRecorder>,
+    queries: &'a mut Vec<QueryLog>,
+    records: &'a mut Vec<DecisionRecord>,
+}
+
+impl Sink for SimSink<'_> {
+    fn query(&mut self, now: Stamp, req: &QueryRequest) {
+        if let Some(r) = self.record {
+            r.marked(now, &req.jpeg);
+        }
+        let capture_world = self.world.robot_pose();
+        let truth = Annotator::new(0.0).answer(self.world.rules(), &req.table, capture_world);
+        self.queries.push(QueryLog {
+            id: req.id,
+            truth,
+            t: now.as_secs_f64(),
+            capture_world,
+            context: req.context.clone(),
+            marked: req.marked.clone(),
+            table: req.table.clone(),
+            numbers: None,
+            path_world: Vec::new(),
+            latency: None,
+        });
     }
-    let c = &mut platform.camera;
-    let (w, h) = (
-        (c.width as f64 * scale).round() as u32,
-        (c.height as f64 * scale).round() as u32,
-    );
-    let (sx, sy) = (w as f64 / c.width as f64, h as f64 / c.height as f64);
-    c.width = w;
-    c.height = h;
-    c.fx *= sx;
-    c.fy *= sy;
-    c.cx *= sx;
-    c.cy *= sy;
-    let patch = &mut platform.reference.patch_size;
-    *patch = ((*patch as f64 * scale).round() as u32).max(8);
-    if let Some(m) = c.homography.as_mut() {
-        for (row, s) in m.iter_mut().zip([sx, sy, 1.0]) {
-            for v in row.iter_mut() {
-                *v *= s;
-            }
+
+    fn answered(
+        &mut self,
+        now: Stamp,
+        req: &QueryRequest,
+        answer: &Answer,
+        path: Option<&ReferencePath>,
+    ) {
+        let Some(q) = self
+            .queries
+            .iter_mut()
+            .rev()
+            .find(|q| q.id == req.id)
+            .filter(|_| path.is_some())
+        else {
+            return;
+        };
+        let numbers = answer.as_ref().ok().map(|r| r.numbers.clone());
+        q.latency = Some(now.seconds_since(req.sent_at));
+        if let Some(nums) = &numbers
+            && let Ok(points) = q.table.path(nums)
+        {
+            q.path_world = points
+                .iter()
+                .map(|&(x, y)| {
+                    let w = q.capture_world.transform_point(Point2::new(x, y));
+                    (w.x, w.y)
+                })
+                .collect();
+        }
+        q.numbers = numbers;
+    }
+
+    fn decision(&mut self, record: &DecisionRecord) {
+        if let Some(r) = self.record {
+            r.decision(record);
+        }
+        self.records.push(record.clone());
+    }
+
+    fn path(&mut self, now: Stamp, points: &[(f64, f64)]) {
+        if let Some(r) = self.record {
+            r.path(now, points);
         }
     }
 }

@@ -34,6 +34,7 @@ pub mod faults;
 pub mod geometry;
 mod lidar;
 mod people;
+mod render_scale;
 mod rules;
 mod scenario;
 mod top_down;
@@ -53,6 +54,7 @@ pub use error_model::{
     answer_text,
 };
 pub use people::Person;
+pub use render_scale::scale_camera;
 pub use rules::RulesView;
 pub use scenario::{
     Arrow, BUILTIN, BehaviourKind, BehaviourRegion, Family, GroundIndex, Group, Obstacle,

@@ -1,30 +1,42 @@
-//! A real VLM (the `[vlm]` providers over HTTP) answering the simulator's
-//! queries: each query runs on its own async runtime thread while the
-//! simulation keeps stepping in real time, so the answer arrives after the
-//! provider's true latency.
+//! A real VLM: the `[vlm]` providers over HTTP ([`convoi_vlm::VlmClient`]),
+//! as an [`Answerer`]. Each query runs on an async runtime (the daemon's,
+//! or one worker thread of its own) while the side keeps going, so the
+//! answer arrives after the provider's true latency: on the robot, in the
+//! simulator (which then runs in real time) and in a replay (which waits).
 
-use crate::pipeline::decisions::{AnswerSource, Reply};
-use crate::pipeline::reference_task::Answer;
+use super::answerer::{Answer, AnswerError, AnswerErrorKind, Answerer, PendingAnswer};
+use super::decisions::{AnswerSource, Reply};
+use super::reference_task::QueryRequest;
+use convoi_core::time::Stamp;
 use convoi_vlm::{JpegImage, VlmClient, VlmQuery};
 use std::sync::Arc;
 use std::sync::mpsc::{Receiver, channel};
+use std::time::{Duration, Instant};
+
+/// How long a query may wait for its answer: every provider's every
+/// attempt at its timeout, the longest back-off, and 5 s to spare (the
+/// providers' own timeouts and retries should end it sooner).
+pub fn query_deadline(v: &convoi_core::config::VlmSection) -> Duration {
+    let attempts = f64::from(v.max_retries + 1) * v.provider.len().max(1) as f64;
+    Duration::from_secs_f64(v.timeout_s * attempts + v.retry_max_wait_s + 5.0)
+}
 
 /// The configured providers with the runtime their requests run on.
 #[derive(Clone)]
-pub struct LiveVlm {
+pub struct HttpVlm {
     client: Arc<VlmClient>,
     runtime: Arc<tokio::runtime::Runtime>,
 }
 
-impl std::fmt::Debug for LiveVlm {
+impl std::fmt::Debug for HttpVlm {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("LiveVlm")
+        f.debug_struct("HttpVlm")
             .field("providers", &self.describe())
             .finish()
     }
 }
 
-impl LiveVlm {
+impl HttpVlm {
     /// Wraps `client`; starts one async worker thread for its requests.
     pub fn new(client: VlmClient) -> std::io::Result<Self> {
         let runtime = tokio::runtime::Builder::new_multi_thread()
@@ -61,7 +73,10 @@ impl LiveVlm {
             Ok(i) => i,
             Err(e) => {
                 // The receiver is still held by the caller: a send cannot fail here.
-                let _ = tx.send(Err(format!("marked image: {e}")));
+                let _ = tx.send(Err(AnswerError::new(
+                    AnswerErrorKind::Image,
+                    format!("marked image: {e}"),
+                )));
                 return rx;
             }
         };
@@ -78,9 +93,24 @@ impl LiveVlm {
                     source: AnswerSource::from_vlm(&a),
                     numbers: a.numbers,
                 })
-                .map_err(|e| e.to_string());
+                .map_err(|e| AnswerError::new(AnswerErrorKind::Provider, e.to_string()));
             let _ = tx.send(answer);
         });
         rx
+    }
+}
+
+impl Answerer for HttpVlm {
+    fn ask(&mut self, request: &QueryRequest, now: Stamp) -> PendingAnswer {
+        PendingAnswer::Arriving {
+            rx: HttpVlm::ask(
+                self,
+                &request.jpeg,
+                request.prompt.clone(),
+                request.table.len() as u32,
+            ),
+            sent: now,
+            wall: Instant::now(),
+        }
     }
 }
