@@ -213,24 +213,10 @@ mod tests {
     use super::*;
     use crate::pipeline::answerer::AnswerErrorKind;
     use crate::pipeline::decisions::Reply;
-    use crate::pipeline::perception::ContextEstimate;
     use crate::pipeline::reference_task::TaskOptions;
+    use crate::pipeline::test_support::{PavedIs, shipped_turtlebot, stand_in_corridor};
     use convoi_core::config::Catalogue;
     use convoi_core::frames::Pose2;
-    use convoi_core::synthetic::{LidarModel, corridor, scan};
-    use image::RgbImage;
-
-    /// Calls every patch paved; no context.
-    struct Paved;
-
-    impl Perception for Paved {
-        fn context(&mut self, _image: &RgbImage) -> Option<ContextEstimate> {
-            None
-        }
-        fn is_paved(&mut self, _image: &RgbImage, _pixel: (f64, f64), _size: u32) -> Option<bool> {
-            Some(true)
-        }
-    }
 
     /// Answers marker 1 after `latency` ns, or never.
     struct After(Option<i64>);
@@ -284,31 +270,17 @@ mod tests {
     /// Steps a driver every 100 ms for `seconds` with the robot standing in
     /// a corridor (goal 30 m ahead), answered by `answerer`.
     fn run(answerer: &mut dyn Answerer, deadline: Duration, seconds: i64) -> Collect {
-        let platform =
-            convoi_core::config::parse_platform(include_str!("../../../config/turtlebot2.toml"))
-                .expect("the shipped TurtleBot 2 file parses");
+        let platform = shipped_turtlebot();
         let task = ReferenceTask::new(&platform, &Catalogue::default(), TaskOptions::default())
             .expect("the shipped camera has a homography");
         let mut driver = Driver::new(task, deadline);
         let slots = InputSlots::default();
-        let lidar = LidarModel::full_circle(720);
-        let image = RgbImage::new(platform.camera.width, platform.camera.height);
-        let pose = Pose2::default();
         slots.put_goal(Stamp::ZERO, (30.0, 0.0));
         let mut sink = Collect::default();
         for k in 0..=seconds * 10 {
             let now = Stamp(k * 100_000_000);
-            slots.put_odom(
-                now,
-                convoi_core::odometry::Odometry {
-                    pose,
-                    v: 0.0,
-                    w: 0.0,
-                },
-            );
-            slots.put_scan(now, scan(&corridor(2.0), pose, &lidar));
-            slots.put_image(now, image.clone());
-            driver.step(now, &slots, &mut Paved, answerer, &mut sink);
+            stand_in_corridor(&slots, &platform, now, Pose2::default());
+            driver.step(now, &slots, &mut PavedIs(true), answerer, &mut sink);
         }
         sink
     }
@@ -351,9 +323,7 @@ mod tests {
 
     #[test]
     fn ticks_keep_their_period_and_are_not_made_up_in_a_burst() {
-        let platform =
-            convoi_core::config::parse_platform(include_str!("../../../config/turtlebot2.toml"))
-                .expect("the shipped TurtleBot 2 file parses");
+        let platform = shipped_turtlebot();
         let task = ReferenceTask::new(&platform, &Catalogue::default(), TaskOptions::default())
             .expect("a homography");
         let mut driver = Driver::new(task, Duration::from_secs(60));
@@ -365,7 +335,13 @@ mod tests {
             if driver.tick_due(now) {
                 ticks.push(now.0 / 100_000_000);
             }
-            driver.tick(now, &slots, &mut Paved, &mut After(None), &mut NoSink);
+            driver.tick(
+                now,
+                &slots,
+                &mut PavedIs(true),
+                &mut After(None),
+                &mut NoSink,
+            );
         }
         assert_eq!(ticks, vec![0, 5, 10, 15, 20, 50, 55, 60]);
     }

@@ -35,3 +35,5 @@ pub mod reference_task;
 #[allow(unsafe_code)]
 pub mod rt_sys;
 pub mod slots;
+#[cfg(test)]
+mod test_support;

@@ -659,6 +659,7 @@ fn ns(seconds: f64) -> i64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::pipeline::test_support::{PavedIs, shipped_turtlebot, stand_in_corridor};
     use convoi_core::synthetic::{LidarModel, corridor, scan};
 
     /// Perception that calls every patch paved and remembers where it was asked.
@@ -675,12 +676,6 @@ mod tests {
             self.asked.push(pixel);
             Some(true)
         }
-    }
-
-    /// The shipped TurtleBot 2 platform file.
-    fn shipped_turtlebot() -> PlatformConfig {
-        convoi_core::config::parse_platform(include_str!("../../../config/turtlebot2.toml"))
-            .expect("the shipped TurtleBot 2 file parses")
     }
 
     #[test]
@@ -729,18 +724,6 @@ mod tests {
         );
     }
 
-    /// Says "paved" or "unpaved" everywhere.
-    struct PavedIs(bool);
-
-    impl Perception for PavedIs {
-        fn context(&mut self, _image: &RgbImage) -> Option<ContextEstimate> {
-            None
-        }
-        fn is_paved(&mut self, _image: &RgbImage, _pixel: (f64, f64), _size: u32) -> Option<bool> {
-            Some(self.0)
-        }
-    }
-
     #[test]
     fn refusals_that_coming_closer_can_lift_are_told_from_firm_ones() {
         let platform = shipped_turtlebot();
@@ -780,22 +763,11 @@ mod tests {
         slots: &InputSlots,
     ) -> (Vec<(f64, QueryReason)>, Vec<Option<String>>) {
         let platform = shipped_turtlebot();
-        let lidar = LidarModel::full_circle(720);
-        let image = RgbImage::new(platform.camera.width, platform.camera.height);
         slots.put_goal(Stamp::from_secs_f64(0.0), (30.0, 0.0));
         let (mut queries, mut said) = (Vec::new(), Vec::new());
         for i in 0..=10 {
             let stamp = Stamp(i64::from(i) * 500_000_000);
-            slots.put_odom(
-                stamp,
-                convoi_core::odometry::Odometry {
-                    pose,
-                    v: 0.0,
-                    w: 0.0,
-                },
-            );
-            slots.put_scan(stamp, scan(&corridor(2.0), pose, &lidar));
-            slots.put_image(stamp, image.clone());
+            stand_in_corridor(slots, &platform, stamp, pose);
             said.push(task.not_following().map(str::to_owned));
             // A query sent stays in flight: nobody answers it here.
             let in_flight = !queries.is_empty();

@@ -263,7 +263,6 @@ mod tests {
         let n = table.len() as u32;
         let annotator = Annotator::new(5.0);
         let model = ErrorModel::new(ErrorProfile::NoMmvm);
-        let faults = convoi_sim::faults::FaultPlan::default();
         let (mut refused, mut dropped, mut ok) = (0, 0, 0);
         for id in 1..=1500 {
             let req = request(id, &table);
