@@ -1,4 +1,5 @@
-//! The robot side of the I/O seam: ROS 2 over DDS. Subscriptions feed the
+//! The robot side of the I/O seam: ROS 2 over DDS. The daemon's lifecycle,
+//! configured → active → deactivated, is [`daemon`]. Subscriptions feed the
 //! pipeline's slots ([`inputs`]); the control thread's twists and the
 //! reference task's decisions go out on their topics ([`outputs`]); the
 //! reference task runs on its own thread with the VLM over HTTP
@@ -9,18 +10,26 @@
 //! ([`signals`]) or a panic in any thread ([`panic_stop`]) ends in zero
 //! twists and closed files.
 
+mod active;
+mod configured;
 pub mod conflicts;
+pub mod daemon;
+mod daemon_errors;
+mod deactivated;
 pub mod inputs;
 pub mod log_once;
 pub mod mounts;
 pub mod outputs;
 pub mod panic_stop;
 pub mod preflight;
+mod realtime_grant;
+mod recording;
 pub mod reference_loop;
 pub mod ros_inputs;
 pub mod signals;
 pub mod status;
 pub mod systemd;
+mod tf_static;
 
 /// ROS time: the system clock, as the robot's other nodes stamp with it.
 pub fn ros_now() -> convoi_core::time::Stamp {

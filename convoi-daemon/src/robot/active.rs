@@ -1,0 +1,315 @@
+//! The daemon's second state, [`Active`], and the step into it,
+//! [`Configured::activate`]: the DDS node, the recorder, the subscriptions,
+//! the publishers, the control and cmd_vel threads, the watchdog and the
+//! reference loop (see [`daemon`](super::daemon)).
+
+use super::configured::Configured;
+use super::conflicts;
+use super::daemon::Mode;
+use super::daemon_errors::ActivateError;
+use super::inputs::{InputCounters, subscribe_inputs};
+use super::outputs::{CmdVelStats, CmdVelThread, Outputs};
+use super::realtime_grant;
+use super::recording::start_recording;
+use super::reference_loop::{ReferenceLoop, ReferenceLoopConfig, ReferenceStats, query_deadline};
+use super::signals::StopSignals;
+use super::systemd::{Notifier, spawn_watchdog, watchdog_interval};
+use super::tf_static::extrinsics_from_tf;
+use super::{panic_stop, ros_now};
+use crate::pipeline::clip_perception::ClipPerception;
+use crate::pipeline::control::ControlLoop;
+use crate::pipeline::mailbox::mailbox;
+use crate::pipeline::realtime::{ControlThread, Granted, RealtimeOptions, StepOutput};
+use crate::pipeline::reference_task::{ReferenceTask, TaskOptions};
+use crate::pipeline::slots::InputSlots;
+use crate::simulation::LiveVlm;
+use convoi_core::config::{Catalogue, Extrinsics, ImageTransport, PlatformConfig};
+use convoi_ros::node::{NodeConfig, RosNode};
+use std::net::IpAddr;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+use std::thread::JoinHandle;
+use tokio::runtime::Runtime;
+
+/// The daemon active: its threads run and the robot can move. The fields
+/// are in the order they can be dropped in.
+pub struct Active {
+    pub(super) mode: Mode,
+    pub(super) notes: Vec<String>,
+    pub(super) reference: Option<ReferenceLoop>,
+    pub(super) reference_stats: Arc<ReferenceStats>,
+    pub(super) watchdog: Option<JoinHandle<()>>,
+    /// Tells the watchdog to stop.
+    pub(super) stop: Arc<AtomicBool>,
+    pub(super) granted: Granted,
+    pub(super) control: ControlThread,
+    pub(super) cmd_vel: CmdVelThread,
+    pub(super) cmd_stats: Arc<CmdVelStats>,
+    pub(super) signals: StopSignals,
+    pub(super) outputs: Arc<Outputs>,
+    pub(super) handle: Option<convoi_bag::RecorderHandle>,
+    pub(super) recorder: Option<convoi_bag::Recorder>,
+    pub(super) counters: Arc<InputCounters>,
+    pub(super) slots: Arc<InputSlots>,
+    pub(super) node: RosNode,
+    pub(super) memory: Result<(), String>,
+    pub(super) runtime: Arc<Runtime>,
+    pub(super) notifier: Arc<Notifier>,
+    pub(super) live: Option<Arc<convoi_live::LiveServer>>,
+    pub(super) platform: PlatformConfig,
+    pub(super) exit_after: Option<f64>,
+    pub(super) stats_out: Option<PathBuf>,
+}
+
+impl Configured {
+    /// Opens DDS and starts everything; logs `DDS node … joined domain …`,
+    /// `mode …`, `real time: …` and `activated: …`.
+    pub fn activate(self) -> Result<Active, ActivateError> {
+        let Configured {
+            mut platform,
+            catalogue,
+            base,
+            domain,
+            interfaces,
+            vlm,
+            mut notes,
+            record_dir,
+            live,
+            exit_after,
+            stats_out,
+        } = self;
+        let notifier = Arc::new(Notifier::from_env().map_err(ActivateError::NotifySocket)?);
+        let runtime = Arc::new(
+            tokio::runtime::Builder::new_multi_thread()
+                .worker_threads(2)
+                .thread_name("convoi-io")
+                .enable_all()
+                .build()
+                .map_err(ActivateError::Runtime)?,
+        );
+        let memory = realtime_grant::lock_memory(platform.realtime.lock_memory);
+        let mut node = open_node(&runtime, &platform, domain, interfaces)?;
+        if platform.ros.extrinsics == Extrinsics::TfStatic {
+            extrinsics_from_tf(&mut node, &mut platform)?;
+        }
+
+        let camera = platform.ros.image_transport != ImageTransport::None;
+        let clip = load_clip(&platform, &base, &catalogue, &mut notes);
+        let mode = Mode::choose(vlm.is_some(), camera, clip.is_some());
+        tracing::info!(mode = mode.as_str(), notes = ?notes, "mode {mode}");
+
+        let slots = Arc::new(InputSlots::new(platform.robot.max_linear_velocity));
+        let counters = Arc::new(InputCounters::default());
+        let (recorder, handle) = start_recording(
+            &node,
+            &platform,
+            record_dir.as_deref(),
+            live.clone(),
+            mode,
+            &notes,
+        )?;
+
+        // Plain DWA uses no camera: its images are not subscribed (nor decoded).
+        let mut inputs = platform.ros.clone();
+        if mode != Mode::Convoi {
+            inputs.image_transport = ImageTransport::None;
+        }
+        subscribe_inputs(
+            &mut node,
+            &inputs,
+            slots.clone(),
+            counters.clone(),
+            runtime.handle(),
+            handle.as_ref(),
+            platform.record.images || live.is_some(),
+        )?;
+        // Other writers on the topics convoi reads and on its cmd_vel, from discovery.
+        let watched = conflicts::watched_topics(&node, &inputs, &counters.conflicts)?;
+        conflicts::watch(
+            runtime.handle(),
+            node.discovery(),
+            watched,
+            counters.clone(),
+        );
+        let outputs = Arc::new(Outputs::advertise(
+            &mut node,
+            &platform.ros,
+            handle.clone(),
+        )?);
+
+        // From here on the robot can move: a stop signal or a panic in any
+        // thread goes through deactivate (zero twists, files closed).
+        let signals = StopSignals::install(runtime.handle()).map_err(ActivateError::Signals)?;
+        panic_stop::install();
+        let (mut writer, reader) = mailbox(StepOutput::default());
+        let cmd_stats = Arc::new(CmdVelStats::default());
+        let ready = notifier.clone();
+        let (cmd_vel, cmd_thread) = CmdVelThread::start(
+            &mut node,
+            &platform.ros,
+            reader,
+            cmd_stats.clone(),
+            handle.clone(),
+            move || {
+                tracing::info!("first scan planned on: ready");
+                if let Err(e) = ready.send("READY=1") {
+                    tracing::warn!("sd_notify READY=1: {e}");
+                }
+            },
+        )?;
+        writer.wake(cmd_thread);
+        let rt = &platform.realtime;
+        let control = ControlThread::spawn(
+            ControlLoop::new(&platform),
+            slots.clone(),
+            RealtimeOptions {
+                rate_hz: platform.planner.rate_hz,
+                priority: rt.priority,
+                cpus: rt.cpus.clone(),
+                on_start: None,
+            },
+            || {
+                panic_stop::inject("control");
+                ros_now()
+            },
+            writer,
+        )
+        .map_err(ActivateError::ControlThread)?;
+        let granted = control.granted().clone();
+        realtime_grant::report(&granted, &memory, rt)?;
+        let stop = Arc::new(AtomicBool::new(false));
+        let watchdog = match watchdog_interval() {
+            Some(interval) if notifier.enabled() => {
+                tracing::info!(
+                    "systemd watchdog every {interval:?}, pinged from the control thread's heartbeat"
+                );
+                Some(
+                    spawn_watchdog(notifier.clone(), control.stats(), interval, stop.clone())
+                        .map_err(ActivateError::Watchdog)?,
+                )
+            }
+            _ => None,
+        };
+
+        let reference_stats = Arc::new(ReferenceStats::default());
+        let reference = match (vlm, clip) {
+            (Some(client), Some(clip)) if camera => {
+                let live = LiveVlm::on_runtime(client, runtime.clone());
+                tracing::info!("VLM: {}", live.describe());
+                let task = ReferenceTask::new(
+                    &platform,
+                    &catalogue,
+                    TaskOptions {
+                        image_max_age: platform.ros.image_max_age_s,
+                        no_cbp: platform.vlm.no_cbp,
+                        query_deadline: query_deadline(&platform.vlm).as_secs_f64(),
+                        ..TaskOptions::default()
+                    },
+                )
+                .map_err(ActivateError::Camera)?;
+                Some(
+                    ReferenceLoop::start(
+                        task,
+                        Box::new(clip),
+                        live,
+                        ReferenceLoopConfig { tick_period: 0.5 },
+                        slots.clone(),
+                        outputs.clone(),
+                        reference_stats.clone(),
+                        ros_now,
+                        handle.clone(),
+                    )
+                    .map_err(ActivateError::ReferenceLoop)?,
+                )
+            }
+            _ => None,
+        };
+        tracing::info!(
+            "activated: subscribed {}, {}, {}, publishing {}",
+            platform.ros.scan_topic,
+            platform.ros.odom_topic,
+            platform.ros.goal_topic,
+            platform.ros.cmd_vel_topic
+        );
+        Ok(Active {
+            mode,
+            notes,
+            reference,
+            reference_stats,
+            watchdog,
+            stop,
+            granted,
+            control,
+            cmd_vel,
+            cmd_stats,
+            signals,
+            outputs,
+            handle,
+            recorder,
+            counters,
+            slots,
+            node,
+            memory,
+            runtime,
+            notifier,
+            live,
+            platform,
+            exit_after,
+            stats_out,
+        })
+    }
+}
+
+/// The DDS node in `domain` on `interfaces`, its spinner on `runtime`.
+fn open_node(
+    runtime: &Runtime,
+    platform: &PlatformConfig,
+    domain: u16,
+    interfaces: Vec<IpAddr>,
+) -> Result<RosNode, ActivateError> {
+    let mut node = RosNode::new(&NodeConfig {
+        domain_id: domain,
+        namespace: platform.ros.namespace.clone(),
+        name: platform.ros.node_name.clone(),
+        interfaces: interfaces.clone(),
+    })?;
+    tracing::info!(
+        domain,
+        interfaces = ?interfaces,
+        "DDS node {} joined domain {domain}",
+        platform.ros.node_name
+    );
+    let spinner = node.spinner()?;
+    runtime.spawn(async move {
+        if let Err(e) = spinner.spin().await {
+            tracing::error!("DDS spinner: {e:?}");
+        }
+    });
+    Ok(node)
+}
+
+/// Perception: CLIP when configured and loadable, with a note either way.
+/// CoNVOI needs it (the context picks the behaviour prompt, the paved check
+/// guards extrapolation); without it the daemon runs plain DWA.
+fn load_clip(
+    platform: &PlatformConfig,
+    base: &std::path::Path,
+    catalogue: &Catalogue,
+    notes: &mut Vec<String>,
+) -> Option<ClipPerception> {
+    match ClipPerception::load(&platform.clip, base, catalogue) {
+        Ok(Some(clip)) => {
+            notes.push(format!("context detection: CLIP ({})", clip.models()));
+            Some(clip)
+        }
+        Ok(None) => {
+            notes.push("no [clip] model is configured (CoNVOI needs CLIP for the context)".into());
+            None
+        }
+        Err(e) => {
+            notes.push(format!("[clip] cannot be used: {e}"));
+            None
+        }
+    }
+}
