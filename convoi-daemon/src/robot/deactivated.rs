@@ -31,44 +31,44 @@ impl Deactivated {
 impl Active {
     /// Publishes the status once per `realtime.status_interval_s` until a
     /// stop signal, a panic in any thread or `--exit-after`, then
-    /// deactivates: logs `… : deactivating`, stops the reference loop, the
+    /// deactivates: logs `<why>: deactivating`, stops the reference loop, the
     /// control thread, the cmd_vel thread (zero twists) and the watchdog,
     /// finishes the recording, writes `--stats-out` and logs
     /// `stopped: zero velocity published`.
-    pub fn run_until_stopped(self) -> Result<Deactivated, StatsError> {
-        let Active {
-            mode,
-            notes,
-            reference,
-            reference_stats,
-            watchdog,
-            stop,
-            granted,
-            control,
-            cmd_vel,
-            cmd_stats,
-            mut signals,
-            outputs,
-            handle,
-            recorder,
-            counters,
-            slots,
-            node,
-            memory,
-            runtime,
-            notifier,
-            live,
-            platform,
-            exit_after,
-            stats_out,
-        } = self;
-        // Status once per interval, until a signal or --exit-after.
-        let stats = control.stats();
-        let recording = recorder.as_ref().map(convoi_bag::Recorder::stats);
-        let status_every = Duration::from_secs_f64(platform.realtime.status_interval_s);
-        let exit_after = exit_after.map(Duration::from_secs_f64);
+    pub fn run_until_stopped(mut self) -> Result<Deactivated, StatsError> {
         let started = Instant::now();
-        let signal = runtime.block_on(async {
+        let signal = self.status_until_stopped(started);
+        self.deactivate(signal, started)
+    }
+
+    /// The status once per interval, until a signal, a panic or
+    /// `--exit-after`; returns which.
+    fn status_until_stopped(&mut self, started: Instant) -> &'static str {
+        let stats = self.control.stats();
+        let recording = self.recorder.as_ref().map(convoi_bag::Recorder::stats);
+        let sources = StatusSources {
+            mode: self.mode.as_str(),
+            notes: &self.notes,
+            slots: &self.slots,
+            inputs: &self.counters,
+            control: &stats,
+            cmd_vel: &self.cmd_stats,
+            reference: self
+                .reference
+                .is_some()
+                .then_some(self.reference_stats.as_ref()),
+            recording: recording.as_deref(),
+            live: self.live.as_deref(),
+        };
+        let (signals, notifier, outputs, handle) = (
+            &mut self.signals,
+            &self.notifier,
+            &self.outputs,
+            &self.handle,
+        );
+        let status_every = Duration::from_secs_f64(self.platform.realtime.status_interval_s);
+        let exit_after = self.exit_after.map(Duration::from_secs_f64);
+        self.runtime.block_on(async {
             let mut tick = tokio::time::interval(status_every);
             let mut missed_before = 0;
             loop {
@@ -77,22 +77,12 @@ impl Active {
                     _ = panic_stop::wait() => return "a panic",
                     _ = tick.tick() => {
                         panic_stop::inject("main");
-                        let json = status_json(&StatusSources {
-                            mode: mode.as_str(),
-                            notes: &notes,
-                            slots: &slots,
-                            inputs: &counters,
-                            control: &stats,
-                            cmd_vel: &cmd_stats,
-                            reference: reference.is_some().then_some(reference_stats.as_ref()),
-                            recording: recording.as_deref(),
-                            live: live.as_deref(),
-                        }, ros_now());
+                        let json = status_json(&sources, ros_now());
                         let _ = notifier.send(&format!("STATUS={}", status_line(&json)));
                         outputs.status(ros_now(), json.to_string());
                         // Overruns go into the decision stream as they happen.
                         let missed = stats.missed.load(Ordering::Relaxed);
-                        if missed > missed_before && let Some(h) = &handle {
+                        if missed > missed_before && let Some(h) = handle {
                             record_decision(h, &DecisionRecord::Overrun {
                                 t: ros_now().as_secs_f64(),
                                 missed: missed - missed_before,
@@ -107,20 +97,25 @@ impl Active {
                     }
                 }
             }
-        });
+        })
+    }
 
+    /// Zero twists, the threads stopped in order, the recording finished,
+    /// the timing figures written.
+    fn deactivate(self, signal: &'static str, started: Instant) -> Result<Deactivated, StatsError> {
         tracing::info!("{signal}: deactivating");
-        let _ = notifier.send("STOPPING=1");
-        stop.store(true, Ordering::Relaxed);
-        if let Some(r) = reference {
+        let _ = self.notifier.send("STOPPING=1");
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(r) = self.reference {
             r.stop();
         }
-        drop(control);
-        cmd_vel.stop();
-        if let Some(w) = watchdog {
+        let stats = self.control.stats();
+        drop(self.control);
+        self.cmd_vel.stop();
+        if let Some(w) = self.watchdog {
             let _ = w.join();
         }
-        if let Some(r) = recorder {
+        if let Some(r) = self.recorder {
             let stats = r.stats();
             match r.finish() {
                 Ok(files) => tracing::info!(
@@ -136,22 +131,22 @@ impl Active {
                 Err(e) => tracing::error!("recording: {e}"),
             }
         }
-        let written = match &stats_out {
+        let written = match &self.stats_out {
             Some(path) => write_stats(
                 path,
                 &serde_json::json!({
                     "seconds": started.elapsed().as_secs_f64(),
-                    "rate_hz": platform.planner.rate_hz,
-                    "sched_fifo": matches!(granted.fifo, Some(Ok(_))),
-                    "memory_locked": memory.is_ok(),
+                    "rate_hz": self.platform.planner.rate_hz,
+                    "sched_fifo": matches!(self.granted.fifo, Some(Ok(_))),
+                    "memory_locked": self.memory.is_ok(),
                     "cycles": stats.cycles.load(Ordering::Relaxed),
                     "missed_periods": stats.missed.load(Ordering::Relaxed),
                     "period_error_us": stats.period_error.summary(),
                     "step_us": stats.step_time.summary(),
-                    "scan_to_cmd_vel_us": cmd_stats.latency.summary(),
-                    "cmd_vel_published": cmd_stats.published.load(Ordering::Relaxed),
-                    "queries": reference_stats.queries.load(Ordering::Relaxed),
-                    "answers": reference_stats.answers.load(Ordering::Relaxed),
+                    "scan_to_cmd_vel_us": self.cmd_stats.latency.summary(),
+                    "cmd_vel_published": self.cmd_stats.published.load(Ordering::Relaxed),
+                    "queries": self.reference_stats.queries.load(Ordering::Relaxed),
+                    "answers": self.reference_stats.answers.load(Ordering::Relaxed),
                 }),
             ),
             None => Ok(()),
@@ -161,12 +156,12 @@ impl Active {
         }
         // What is left goes in the reverse of the order it was opened in:
         // the publishers, the node, then the runtime its tasks ran on.
-        drop(signals);
-        drop(outputs);
-        drop(handle);
-        drop(node);
-        drop(runtime);
-        drop(notifier);
+        drop(self.signals);
+        drop(self.outputs);
+        drop(self.handle);
+        drop(self.node);
+        drop(self.runtime);
+        drop(self.notifier);
         written?;
         Ok(Deactivated { stopped_by: signal })
     }
