@@ -3,9 +3,6 @@
 // Unsafe code only where a module allows it by name (and says why).
 #![deny(unsafe_code)]
 
-pub mod bounded_read;
-pub mod error_text;
-pub mod live_view;
 pub mod pipeline;
 pub mod replay;
 pub mod report;

@@ -4,7 +4,6 @@
 #![forbid(unsafe_code)]
 
 mod commands;
-mod config_file;
 
 use clap::{Parser, Subcommand};
 
@@ -89,7 +88,7 @@ fn report(result: anyhow::Result<std::process::ExitCode>) -> std::process::ExitC
     match result {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {}", convoi_daemon::error_text::error_text(&e));
+            eprintln!("error: {}", commands::error_text::error_text(&e));
             std::process::ExitCode::FAILURE
         }
     }

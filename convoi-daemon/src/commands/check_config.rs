@@ -1,9 +1,9 @@
 //! `convoi check-config FILE…`
 
+use super::bounded_read;
 use convoi_core::config::{
     FileKind, PLATFORM_SECTIONS, file_kind, parse_catalogue, parse_platform,
 };
-use convoi_daemon::bounded_read;
 use convoi_daemon::robot::preflight;
 use convoi_sim::Scenario;
 use std::path::Path;

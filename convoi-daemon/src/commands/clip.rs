@@ -4,14 +4,14 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use super::bounded_read;
 use anyhow::{Context, Result};
 use clap::Subcommand;
 use convoi_clip::classify::Classifier;
 use convoi_clip::encoder::{ClipEncoder, EncoderOptions, IoNames, ModelFiles};
 use convoi_clip::{PixelValues, Tokenizer, npy, preprocess};
-use convoi_daemon::bounded_read;
 
-use crate::config_file;
+use super::config_file;
 use convoi_daemon::pipeline::clip_perception::{backend, config_path, encoder_options};
 
 /// `convoi clip …`

@@ -1,8 +1,8 @@
 //! `convoi compare-paths`: Fréchet distance and lengths of two recorded paths.
 
+use super::bounded_read;
 use anyhow::{Context, Result, bail};
 use convoi_core::metrics::{discrete_frechet, normalized_length, path_length, resample};
-use convoi_daemon::bounded_read;
 use std::path::Path;
 use std::path::PathBuf;
 use std::process::ExitCode;

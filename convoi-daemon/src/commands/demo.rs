@@ -2,7 +2,7 @@
 //! simulator, with a trajectory plot, the marked image of each query, and a
 //! metrics table.
 
-use crate::config_file;
+use super::config_file;
 use anyhow::{Context, Result, anyhow};
 use convoi_daemon::pipeline::clip_perception::ClipPerception;
 use convoi_daemon::pipeline::http_vlm::HttpVlm;
@@ -170,7 +170,7 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
                 stand_in(),
                 Some(format!(
                     "the configured VLM cannot be used: {}",
-                    convoi_daemon::error_text::error_text(&e)
+                    super::error_text::error_text(&e)
                 )),
             ),
         }
@@ -227,7 +227,7 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
     let mcap = out.join("run.mcap");
     let live = match args.live {
         Some(addr) => Some(
-            convoi_daemon::live_view::start(addr, "convoi demo")
+            convoi_daemon::report::live_view::start(addr, "convoi demo")
                 .with_context(|| format!("--live {addr}"))?,
         ),
         None => None,
@@ -241,7 +241,7 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
             capacity: 1 << 16,
             exclude: Default::default(),
             tap: live.clone().map(|l| {
-                Box::new(convoi_daemon::live_view::LiveTap(l)) as Box<dyn convoi_bag::Tap>
+                Box::new(convoi_daemon::report::live_view::LiveTap(l)) as Box<dyn convoi_bag::Tap>
             }),
             on_start: None,
         },

@@ -1,8 +1,8 @@
 //! `convoi eval`: every scenario × method × seed in the simulator, tables
 //! shaped like the paper's Table I and Table II, as CSV, JSON and Markdown.
 
+use super::config_file;
 use crate::commands::demo::{behaviour_markdown, find_scenario, metrics_markdown};
-use crate::config_file;
 use anyhow::{Context, Result, anyhow};
 use convoi_daemon::simulation::{self, Method, Oracle, RunMetrics, RunOptions, summarize};
 use convoi_sim::{Annotator, ErrorModel, ErrorProfile};

@@ -1,12 +1,12 @@
 //! `convoi mark`: the marked image for one camera frame and scan, for a person
 //! tuning a camera or the marking parameters.
 
-use crate::config_file;
+use super::bounded_read;
+use super::config_file;
 use anyhow::{Context, Result};
 use convoi_core::grid::GridBuilder;
 use convoi_core::marking::{DropReason, LabelStyle, MarkingParams, mark};
 use convoi_core::scan::{LaserScan, quote_non_finite_json};
-use convoi_daemon::bounded_read;
 use std::path::PathBuf;
 use std::process::ExitCode;
 

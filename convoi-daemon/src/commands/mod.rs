@@ -2,10 +2,13 @@
 //! `main.rs` parses and dispatches.
 
 pub mod bag;
+pub mod bounded_read;
 pub mod check_config;
 pub mod clip;
 pub mod compare_paths;
+pub mod config_file;
 pub mod demo;
+pub mod error_text;
 pub mod eval;
 pub mod mark;
 pub mod models;

@@ -5,7 +5,7 @@
 //! pipeline did as a new recording; the summary says how the twists, the
 //! queries and the answers differ from the recorded ones.
 
-use crate::config_file;
+use super::config_file;
 use anyhow::{Context, Result, anyhow};
 use convoi_bag::Bag;
 use convoi_daemon::pipeline::clip_perception::ClipPerception;

@@ -7,8 +7,8 @@
 //! after a panic in a thread (once the robot was stopped and the files
 //! closed), 0 otherwise.
 
-use crate::config_file;
-use convoi_daemon::error_text::error_text;
+use super::config_file;
+use super::error_text::error_text;
 use convoi_daemon::robot::daemon::{Configured, Setup};
 use std::path::PathBuf;
 use std::process::ExitCode;

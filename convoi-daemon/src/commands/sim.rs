@@ -1,7 +1,7 @@
 //! `convoi sim render`: the camera view and the top-down map of a scenario,
 //! for people writing scenarios and for the docs.
 
-use crate::config_file;
+use super::config_file;
 use anyhow::{Context, Result, bail};
 use clap::Subcommand;
 use convoi_core::frames::{Pose2, wrap_angle};

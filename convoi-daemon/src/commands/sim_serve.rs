@@ -8,7 +8,7 @@
 //! writes `--report`. With `--exit-at-goal` the exit code says whether the
 //! robot stopped at the goal: 0 if it did, 1 if it did not.
 
-use crate::config_file;
+use super::config_file;
 use anyhow::{Context, Result, anyhow};
 use convoi_core::config::{ImageTransport, PlatformConfig};
 use convoi_core::planner::Command;

@@ -9,7 +9,7 @@ use clap::Subcommand;
 use convoi_vlm::prompt::prompt_for;
 use convoi_vlm::{JpegImage, VlmAnswer, VlmClient, VlmError, VlmQuery};
 
-use crate::config_file;
+use super::config_file;
 
 /// `convoi vlm …`
 #[derive(Debug, clap::Args)]
@@ -112,7 +112,7 @@ fn ask(args: &VlmAskArgs) -> Result<ExitCode> {
 
 /// The image as JPEG bytes: a JPEG file as is, any other image re-encoded.
 fn read_jpeg(path: &std::path::Path) -> Result<JpegImage> {
-    use convoi_daemon::bounded_read;
+    use super::bounded_read;
     let bytes = bounded_read::read(path, bounded_read::IMAGE_FILE_BYTES, "image")?;
     if bytes.starts_with(&[0xFF, 0xD8, 0xFF]) {
         return JpegImage::new(bytes).with_context(|| format!("image {}", path.display()));

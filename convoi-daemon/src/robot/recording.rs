@@ -5,11 +5,11 @@
 use super::daemon::Mode;
 use super::daemon_errors::ActivateError;
 use super::ros_now;
-use crate::live_view::LiveTap;
 use crate::pipeline::decisions::record_decision;
 use crate::pipeline::mounts::mount_transforms;
 use crate::pipeline::reference_task::DecisionRecord;
 use crate::pipeline::rt_sys;
+use crate::report::live_view::LiveTap;
 use convoi_core::config::{PlatformConfig, RecordSection};
 use convoi_ros::node::{Qos, RosNode};
 use std::path::Path;

@@ -1,9 +1,9 @@
 //! Loading a platform file and its context catalogue, with the file names in
 //! every error.
 
+use super::bounded_read;
 use anyhow::{Context, Result};
 use convoi_core::config::{Catalogue, PlatformConfig, parse_catalogue, parse_platform};
-use convoi_daemon::bounded_read;
 use std::path::{Path, PathBuf};
 
 /// A validated platform file and the catalogue it names.
