@@ -12,6 +12,7 @@ mod method;
 mod oracle;
 mod record;
 mod run;
+pub mod serve;
 mod summary;
 
 pub use embedded::{catalogue, platform_for};
