@@ -348,8 +348,8 @@ impl Server {
         let mut k: i64 = 0;
         let at = |k: i64| Stamp(k.saturating_mul(STEP_NS));
         while at(k) < end {
-            if let Some(signal) = self.stopped_by.get() {
-                ended = Ended::Signal(*signal);
+            if let Some(&signal) = self.stopped_by.get() {
+                ended = Ended::Signal(signal);
                 break;
             }
             let now = at(k);
@@ -490,7 +490,7 @@ mod tests {
             .expect("a built-in scenario")
             .expect("it parses");
         let fault = |text: &str| text.parse::<Fault>().expect("a fault");
-        let vlm = ["vlm_timeout@1", "clip_fail@2-3"];
+        let vlm = ["vlm_silent@1", "clip_fail@2-3"];
         for text in vlm {
             let err = RobotFaults::new(&scenario, &[fault(text)]).unwrap_err();
             assert!(
