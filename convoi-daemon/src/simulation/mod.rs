@@ -13,6 +13,7 @@ mod oracle;
 mod record;
 mod run;
 pub mod serve;
+mod serve_report;
 mod summary;
 
 pub use embedded::{catalogue, platform_for};
