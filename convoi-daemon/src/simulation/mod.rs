@@ -12,6 +12,8 @@ mod method;
 mod oracle;
 mod record;
 mod run;
+pub mod serve;
+mod serve_report;
 mod summary;
 
 pub use embedded::{catalogue, platform_for};
