@@ -1,7 +1,7 @@
 # Sourced by the test scripts: Eclipse Cyclone DDS for Python from the PyPI wheel
 # (the wheel bundles the C library, libddsc 11.0.1: nothing from Debian is
 # needed), with numpy and Pillow at the pins of clip-test-env.sh, in .venv/
-# (git-ignored). It is the independent ROS 2 peer of the convoi-ros tests.
+# (git-ignored). It is the independent ROS 2 peer of the convoi-msgs (CDR) and convoi-daemon (DDS) tests.
 # Idempotent: does nothing that is already done. Exports CONVOI_DDS_PYTHON (the
 # venv's python) and CONVOI_DDS_PEER_DIR (tests/dds: peer.py, cdr_golden.py,
 # cyclone-lo.xml, the loopback-only Cyclone config every DDS test process uses).

@@ -23,7 +23,7 @@ pub enum BagError {
         message: String,
     },
     /// A message type with no schema here.
-    #[error("no ros2msg schema for {0}: convoi records the types of convoi_ros::msgs")]
+    #[error("no ros2msg schema for {0}: convoi records the types of convoi_msgs::msgs")]
     UnknownType(String),
     /// The recorder thread ended abnormally.
     #[error("the recorder thread ended abnormally: {0}")]

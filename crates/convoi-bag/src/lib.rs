@@ -21,8 +21,8 @@ pub mod writer;
 
 pub use error::BagError;
 pub use reader::{Bag, BagMessage, BagSummary, MessageRef, TopicInfo};
-pub use recorder::{Recorder, RecorderHandle, RecorderOptions, RecorderStats, Tap};
+pub use recorder::{Recorder, RecorderHandle, RecorderOptions, RecorderStats, Tap, Target};
 pub use recording::{RecordingState, RecordingStatus};
-pub use series::{Series, SeriesOptions, Target};
+pub use series::{Series, SeriesOptions};
 pub use sink::DiskFull;
 pub use writer::{BagOptions, BagWriter};

@@ -2,7 +2,7 @@
 //! offered with, as YAML in rosbag2's form, so that `ros2 bag play` offers
 //! the same QoS again.
 
-use convoi_ros::node::Qos;
+use convoi_msgs::qos::Qos;
 
 /// rosbag2's spelling of an infinite duration in Jazzy (RMW_DURATION_INFINITE:
 /// `rosbag2_storage/src/rosbag2_storage/qos.cpp`; see tests/bag/FACTS.md).

@@ -22,7 +22,7 @@ use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 
 /// Largest message, bytes (256 MiB): room for the largest raw image
-/// `convoi_ros::convert` accepts (8192 × 8192 `rgba8`). A longer one is an
+/// `convoi_msgs::convert` accepts (8192 × 8192 `rgba8`). A longer one is an
 /// error that names it.
 pub const MAX_MESSAGE_BYTES: usize = 256 << 20;
 

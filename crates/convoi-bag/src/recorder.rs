@@ -3,9 +3,10 @@
 //! is slow and the queue is full the message is dropped and counted, and the
 //! robot does not slow down. The thread does the CDR encoding, compression
 //! and writing; SIGTERM's path ([`Recorder::finish`]) drains the queue and
-//! writes the summary and index. It writes one file, or a series that
-//! starts a new file at a size or an age ([`crate::Series`]); it can also hand
-//! every encoded message to a [`Tap`] (the live view).
+//! writes the summary and index. It writes ([`Target`]) one file, or a
+//! series that starts a new file at a size or an age ([`crate::Series`]), or
+//! nowhere; it can also hand every encoded message to a [`Tap`] (the live
+//! view).
 //!
 //! A failed write (a full disk) is named in the log and in
 //! [`RecorderStats::status`]; the file is given up as the failure left it
@@ -14,11 +15,12 @@
 
 use crate::error::BagError;
 use crate::recording::{Backoff, Health, RecordingState, RecordingStatus};
-use crate::series::Target;
+use crate::series::Series;
 use crate::writer::BagWriter;
-use convoi_ros::msgs::RosMessage;
-use convoi_ros::node::Qos;
+use convoi_msgs::msgs::RosMessage;
+use convoi_msgs::qos::Qos;
 use std::collections::{BTreeMap, HashSet};
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::sync::{Arc, Mutex, MutexGuard};
@@ -124,6 +126,122 @@ impl RecorderStats {
     }
 }
 
+/// Where the recorder writes.
+#[derive(Debug)]
+// One per recorder, moved once onto its thread: its size does not matter.
+#[allow(clippy::large_enum_variant)]
+pub enum Target {
+    /// One file.
+    File(BagWriter),
+    /// A series of files.
+    Series(Series),
+    /// No file (only the tap sees the messages).
+    None,
+}
+
+impl Target {
+    fn writer(&mut self) -> Option<&mut BagWriter> {
+        match self {
+            Target::File(w) => Some(w),
+            Target::Series(s) => s.writer(),
+            Target::None => None,
+        }
+    }
+
+    /// Closes the current chunk.
+    pub(crate) fn flush(&mut self) -> Result<(), BagError> {
+        self.writer().map_or(Ok(()), BagWriter::flush)
+    }
+
+    pub(crate) fn metadata(
+        &mut self,
+        name: &str,
+        entries: BTreeMap<String, String>,
+    ) -> Result<(), BagError> {
+        if let Target::Series(s) = self {
+            s.keep_metadata(name, entries.clone());
+        }
+        self.writer().map_or(Ok(()), |w| w.metadata(name, entries))
+    }
+
+    /// The writer to write to next (a series first starts a new file when due).
+    fn next_writer(&mut self, stats: &RecorderStats) -> Result<Option<&mut BagWriter>, BagError> {
+        if let Target::Series(s) = self {
+            s.rotate_if_due(&stats.files)?;
+        }
+        Ok(self.writer())
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn write_ros(
+        &mut self,
+        topic: &str,
+        type_name: &str,
+        qos: Qos,
+        log_time: u64,
+        publish_time: u64,
+        bytes: &[u8],
+        stats: &RecorderStats,
+    ) -> Result<(), BagError> {
+        let Some(w) = self.next_writer(stats)? else {
+            return Ok(());
+        };
+        w.ros_channel(topic, type_name, qos)?;
+        w.write(topic, log_time, publish_time, bytes)
+    }
+
+    pub(crate) fn write_json(
+        &mut self,
+        topic: &str,
+        schema_name: &str,
+        schema: &str,
+        log_time: u64,
+        json: &[u8],
+        stats: &RecorderStats,
+    ) -> Result<(), BagError> {
+        let Some(w) = self.next_writer(stats)? else {
+            return Ok(());
+        };
+        w.json_channel(topic, schema_name, schema)?;
+        w.write(topic, log_time, log_time, json)
+    }
+
+    /// The file being written (or, after a failed write, the last one).
+    pub fn path(&self) -> Option<&std::path::Path> {
+        match self {
+            Target::File(w) => Some(w.path()),
+            Target::Series(s) => Some(s.current_path()),
+            Target::None => None,
+        }
+    }
+
+    /// After a failed write: gives the current file up (a series; one file
+    /// is finished or given up by the recorder).
+    pub(crate) fn abandon(&mut self) {
+        if let Target::Series(s) = self {
+            s.abandon();
+        }
+    }
+
+    /// After a failed write: starts a new file (a series), `None` where
+    /// there is none to start (one file, or no file).
+    pub(crate) fn restart(&mut self, stats: &RecorderStats) -> Option<Result<(), BagError>> {
+        match self {
+            Target::Series(s) => Some(s.restart(&stats.files)),
+            _ => None,
+        }
+    }
+
+    /// Finishes the file being written; returns every file of the target.
+    pub fn finish(self) -> Result<Vec<PathBuf>, BagError> {
+        match self {
+            Target::File(w) => Ok(vec![w.finish()?]),
+            Target::Series(s) => s.finish(),
+            Target::None => Ok(Vec::new()),
+        }
+    }
+}
+
 /// Something that sees every encoded message as the recorder writes it (the
 /// live view). Called on the recorder thread: it must not block.
 pub trait Tap: Send {
@@ -187,7 +305,7 @@ impl RecorderHandle {
             qos,
             log_time,
             publish_time,
-            encode: Box::new(move || convoi_ros::cdr::encode(&msg).ok()),
+            encode: Box::new(move || convoi_msgs::cdr::encode(&msg).ok()),
         });
     }
 

@@ -2,7 +2,7 @@
 //! text, then each type it uses (transitively, in order of first use) after
 //! a line of 80 `=` and a `MSG: package/Type` line.
 
-use convoi_ros::msgs::definition;
+use convoi_msgs::msgs::definition;
 
 const SEPARATOR: &str =
     "================================================================================";
@@ -100,7 +100,7 @@ mod tests {
 
     #[test]
     fn every_message_type_has_a_complete_schema() {
-        for t in convoi_ros::msgs::type_names() {
+        for t in convoi_msgs::msgs::type_names() {
             assert!(ros2msg(&t).is_some(), "{t}");
         }
         assert_eq!(ros2msg("sensor_msgs/msg/Imu"), None);

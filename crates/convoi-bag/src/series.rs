@@ -1,15 +1,13 @@
-//! Where a recorder writes: one file, a series of files that starts a new
-//! one when the current reaches a size or an age (each file complete on its
-//! own, with its summary, index and the metadata records), or nowhere (only
-//! the live view's tap).
+//! A series of files that starts a new one when the current reaches a size
+//! or an age (each file complete on its own, with its summary, index and the
+//! metadata records): one of the places a recorder writes to
+//! ([`crate::Target`]).
 
 use crate::error::BagError;
-use crate::recorder::RecorderStats;
 use crate::writer::{BagOptions, BagWriter};
-use convoi_ros::node::Qos;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
-use std::sync::atomic::Ordering;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 /// How a series of files is cut.
@@ -71,9 +69,28 @@ impl Series {
         &self.current_path
     }
 
+    /// The file being written, `None` after a failed write until a new one
+    /// is started.
+    pub(crate) fn writer(&mut self) -> Option<&mut BagWriter> {
+        self.current.as_mut()
+    }
+
+    /// Keeps a metadata record to write again at the start of each new file.
+    pub(crate) fn keep_metadata(&mut self, name: &str, entries: BTreeMap<String, String>) {
+        self.metadata.push((name.to_string(), entries));
+    }
+
+    /// Finishes the file being written; returns every file of the series.
+    pub(crate) fn finish(mut self) -> Result<Vec<PathBuf>, BagError> {
+        if let Some(w) = self.current.take() {
+            self.done.push(w.finish()?);
+        }
+        Ok(self.done)
+    }
+
     /// Gives the current file up after a failed write (it stays as the
     /// failure left it, readable up to its last complete chunk).
-    fn abandon(&mut self) {
+    pub(crate) fn abandon(&mut self) {
         if let Some(w) = self.current.take() {
             self.done.push(w.abandon());
         }
@@ -81,7 +98,8 @@ impl Series {
 
     /// Starts the next file after a failed write, with the metadata
     /// records, and flushes it: an error (the disk still full) removes it.
-    fn restart(&mut self, stats: &RecorderStats) -> Result<(), BagError> {
+    /// `files` counts the files started.
+    pub(crate) fn restart(&mut self, files: &AtomicU64) -> Result<(), BagError> {
         self.abandon();
         self.index += 1;
         let path = file_name(&self.options, self.started_unix, self.index);
@@ -98,7 +116,7 @@ impl Series {
                 self.current = Some(w);
                 self.current_path = path;
                 self.opened = Instant::now();
-                stats.files.fetch_add(1, Ordering::Relaxed);
+                files.fetch_add(1, Ordering::Relaxed);
                 Ok(())
             }
             Err(e) => {
@@ -109,7 +127,9 @@ impl Series {
         }
     }
 
-    fn rotate_if_due(&mut self, stats: &RecorderStats) -> Result<(), BagError> {
+    /// Starts a new file when the current one has reached its size or age
+    /// (and holds a message); `files` counts the files started.
+    pub(crate) fn rotate_if_due(&mut self, files: &AtomicU64) -> Result<(), BagError> {
         let Some(current) = &self.current else {
             return Ok(());
         };
@@ -127,7 +147,7 @@ impl Series {
         let old = self.current.replace(next);
         self.current_path = next_path;
         self.opened = Instant::now();
-        stats.files.fetch_add(1, Ordering::Relaxed);
+        files.fetch_add(1, Ordering::Relaxed);
         if let Some(old) = old {
             let path = old.finish()?;
             tracing::info!(
@@ -149,125 +169,4 @@ impl Series {
 fn file_name(o: &SeriesOptions, unix: u64, index: u32) -> PathBuf {
     o.directory
         .join(format!("{}-{unix}-{index:03}.mcap", o.prefix))
-}
-
-/// Where the recorder writes.
-#[derive(Debug)]
-// One per recorder, moved once onto its thread: its size does not matter.
-#[allow(clippy::large_enum_variant)]
-pub enum Target {
-    /// One file.
-    File(BagWriter),
-    /// A series of files.
-    Series(Series),
-    /// No file (only the tap sees the messages).
-    None,
-}
-
-impl Target {
-    fn writer(&mut self) -> Option<&mut BagWriter> {
-        match self {
-            Target::File(w) => Some(w),
-            Target::Series(s) => s.current.as_mut(),
-            Target::None => None,
-        }
-    }
-
-    /// Closes the current chunk.
-    pub(crate) fn flush(&mut self) -> Result<(), BagError> {
-        self.writer().map_or(Ok(()), BagWriter::flush)
-    }
-
-    pub(crate) fn metadata(
-        &mut self,
-        name: &str,
-        entries: BTreeMap<String, String>,
-    ) -> Result<(), BagError> {
-        if let Target::Series(s) = self {
-            s.metadata.push((name.to_string(), entries.clone()));
-        }
-        self.writer().map_or(Ok(()), |w| w.metadata(name, entries))
-    }
-
-    /// The writer to write to next (a series first starts a new file when due).
-    fn next_writer(&mut self, stats: &RecorderStats) -> Result<Option<&mut BagWriter>, BagError> {
-        if let Target::Series(s) = self {
-            s.rotate_if_due(stats)?;
-        }
-        Ok(self.writer())
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn write_ros(
-        &mut self,
-        topic: &str,
-        type_name: &str,
-        qos: Qos,
-        log_time: u64,
-        publish_time: u64,
-        bytes: &[u8],
-        stats: &RecorderStats,
-    ) -> Result<(), BagError> {
-        let Some(w) = self.next_writer(stats)? else {
-            return Ok(());
-        };
-        w.ros_channel(topic, type_name, qos)?;
-        w.write(topic, log_time, publish_time, bytes)
-    }
-
-    pub(crate) fn write_json(
-        &mut self,
-        topic: &str,
-        schema_name: &str,
-        schema: &str,
-        log_time: u64,
-        json: &[u8],
-        stats: &RecorderStats,
-    ) -> Result<(), BagError> {
-        let Some(w) = self.next_writer(stats)? else {
-            return Ok(());
-        };
-        w.json_channel(topic, schema_name, schema)?;
-        w.write(topic, log_time, log_time, json)
-    }
-
-    /// The file being written (or, after a failed write, the last one).
-    pub fn path(&self) -> Option<&std::path::Path> {
-        match self {
-            Target::File(w) => Some(w.path()),
-            Target::Series(s) => Some(s.current_path()),
-            Target::None => None,
-        }
-    }
-
-    /// After a failed write: gives the current file up (a series; one file
-    /// is finished or given up by the recorder).
-    pub(crate) fn abandon(&mut self) {
-        if let Target::Series(s) = self {
-            s.abandon();
-        }
-    }
-
-    /// After a failed write: starts a new file (a series), `None` where
-    /// there is none to start (one file, or no file).
-    pub(crate) fn restart(&mut self, stats: &RecorderStats) -> Option<Result<(), BagError>> {
-        match self {
-            Target::Series(s) => Some(s.restart(stats)),
-            _ => None,
-        }
-    }
-
-    /// Finishes the file being written; returns every file of the target.
-    pub fn finish(self) -> Result<Vec<PathBuf>, BagError> {
-        match self {
-            Target::File(w) => Ok(vec![w.finish()?]),
-            Target::Series(mut s) => {
-                if let Some(w) = s.current.take() {
-                    s.done.push(w.finish()?);
-                }
-                Ok(s.done)
-            }
-            Target::None => Ok(Vec::new()),
-        }
-    }
 }

@@ -10,7 +10,7 @@ use crate::error::BagError;
 use crate::qos::offered_qos_yaml;
 use crate::schema::ros2msg;
 use crate::sink::{DiskFull, Sink, SinkState, io_cause};
-use convoi_ros::node::Qos;
+use convoi_msgs::qos::Qos;
 use std::collections::{BTreeMap, HashMap};
 use std::fs::File;
 use std::io::BufWriter;

@@ -3,8 +3,8 @@
 //! of its own: other tests' threads would change the count.)
 
 use convoi_bag::BagOptions;
-use convoi_ros::msgs;
-use convoi_ros::node::Qos;
+use convoi_msgs::msgs;
+use convoi_msgs::qos::Qos;
 
 fn scan(i: u64) -> msgs::LaserScan {
     msgs::LaserScan {
@@ -29,7 +29,7 @@ fn compression_runs_on_the_writing_thread_only() {
         convoi_bag::BagWriter::create(&dir.path().join("t.mcap"), BagOptions::default()).unwrap();
     w.ros_channel("/scan", "sensor_msgs/msg/LaserScan", Qos::SensorData)
         .unwrap();
-    let bytes = convoi_ros::cdr::encode(&scan(1)).unwrap();
+    let bytes = convoi_msgs::cdr::encode(&scan(1)).unwrap();
     // About 6 MB: several 1 MB chunks compressed.
     for i in 0..2000u64 {
         w.write("/scan", i, i, &bytes).unwrap();

@@ -11,8 +11,8 @@ use convoi_bag::{
     Bag, BagOptions, DiskFull, Recorder, RecorderHandle, RecorderOptions, RecordingState,
     RecordingStatus, Series, SeriesOptions, Target,
 };
-use convoi_ros::msgs;
-use convoi_ros::node::Qos;
+use convoi_msgs::msgs;
+use convoi_msgs::qos::Qos;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -4,7 +4,7 @@
 //! convoi's own ROS types to the values the writer put in.
 
 use convoi_bag::Bag;
-use convoi_ros::{cdr, convert, msgs};
+use convoi_msgs::{cdr, convert, msgs};
 use std::path::PathBuf;
 use std::process::Command;
 

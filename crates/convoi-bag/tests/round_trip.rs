@@ -3,10 +3,10 @@
 //! reads up to its last complete chunk.
 
 use convoi_bag::{Bag, BagOptions, BagWriter};
-use convoi_ros::cdr;
-use convoi_ros::convert;
-use convoi_ros::msgs::{self, RosMessage};
-use convoi_ros::node::Qos;
+use convoi_msgs::cdr;
+use convoi_msgs::convert;
+use convoi_msgs::msgs::{self, RosMessage};
+use convoi_msgs::qos::Qos;
 use std::time::Duration;
 
 fn scan(i: u32) -> msgs::LaserScan {

@@ -3,8 +3,8 @@
 //! file; a tap that sees every message, file or not.
 
 use convoi_bag::{Bag, BagOptions, Recorder, RecorderOptions, Series, SeriesOptions, Tap, Target};
-use convoi_ros::msgs;
-use convoi_ros::node::Qos;
+use convoi_msgs::msgs;
+use convoi_msgs::qos::Qos;
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
 
@@ -50,7 +50,7 @@ fn a_series_starts_a_new_complete_file_at_its_size_limit() {
             Qos::Latched,
             t,
             t,
-            convoi_ros::convert::string_msg("{}"),
+            convoi_msgs::convert::string_msg("{}"),
         );
     }
     let stats = recorder.stats();
@@ -143,7 +143,7 @@ fn the_tap_sees_every_message_even_without_a_file() {
     assert_eq!(seen[0].1, "sensor_msgs/msg/LaserScan");
     assert_eq!(
         seen[0].2,
-        convoi_ros::cdr::encode(&scan(0)).unwrap().len(),
+        convoi_msgs::cdr::encode(&scan(0)).unwrap().len(),
         "the CDR as recorded"
     );
     assert_eq!(seen[10].1, "convoi.Decision");

@@ -1,15 +1,14 @@
 //! # convoi-ros
 //!
-//! The DDS side of convoi's robot-I/O seam, without ROS installed: the ROS 2
-//! message types written to the IDL ([`msgs`], CDR in [`cdr`]), pure
-//! conversions between them and the pipeline's types ([`convert`]), the
-//! node on `ros2-client` / RustDDS ([`node`]), and the host's addresses that
-//! `ros.interfaces` is checked against ([`interfaces`]). No pipeline logic
-//! lives here.
+//! The DDS side of convoi's robot-I/O seam, without ROS installed: the node
+//! on `ros2-client` / RustDDS ([`node`]) and the host's addresses that
+//! `ros.interfaces` is checked against ([`interfaces`]). The message types
+//! ([`msgs`]), CDR ([`cdr`]) and the pure conversions ([`convert`]) live in
+//! convoi-msgs, which knows no DDS, and are re-exported here. No pipeline
+//! logic lives here.
 #![forbid(unsafe_code)]
 
-pub mod cdr;
-pub mod convert;
 pub mod interfaces;
-pub mod msgs;
 pub mod node;
+
+pub use convoi_msgs::{cdr, convert, msgs};

@@ -16,6 +16,7 @@ use std::net::{IpAddr, SocketAddr};
 use std::time::Duration;
 use thiserror::Error;
 
+pub use convoi_msgs::qos::Qos;
 pub use ros2_client::MessageInfo;
 pub use ros2_client::dds::{Publisher, Spinner, Subscription};
 
@@ -51,39 +52,19 @@ pub enum NodeError {
     },
 }
 
-/// How a topic's endpoints behave (the ROS 2 QoS profiles convoi uses).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Qos {
-    /// rclcpp's `SensorDataQoS`: best-effort, volatile, keep last 5. A
-    /// best-effort reader matches reliable and best-effort writers alike.
-    SensorData,
-    /// Reliable, volatile, keep last `depth`; a full send window waits at
-    /// most `max_blocking` before the sample is dropped.
-    Reliable {
-        /// History depth.
-        depth: usize,
-        /// Longest wait of a publish.
-        max_blocking: Duration,
-    },
-    /// Reliable and transient-local, keep last 1 (latched: late joiners get
-    /// the last sample, as RViz's goal tool and `/tf_static` need).
-    Latched,
-}
-
-impl Qos {
-    /// The history depth: how many samples of the topic are kept.
-    pub fn depth(self) -> usize {
-        match self {
-            Qos::SensorData => 5,
-            Qos::Reliable { depth, .. } => depth.max(1),
-            Qos::Latched => 1,
-        }
-    }
-
+/// A [`Qos`] as RustDDS and ros2-client take it (a trait because `Qos` is
+/// plain data of convoi-msgs, which knows no DDS).
+pub trait DdsQos {
     /// The DDS QoS of the topic: the profile, and resource limits of
     /// [`Qos::depth`] samples. Without them RustDDS keeps up to 64 samples of
     /// every topic whatever its history depth: 1.3 GB of 20 MB camera frames.
-    pub fn topic_policies(self) -> QosPolicies {
+    fn topic_policies(self) -> QosPolicies;
+    /// The ros2-client profile.
+    fn profile(self) -> QosProfile;
+}
+
+impl DdsQos for Qos {
+    fn topic_policies(self) -> QosPolicies {
         let depth = i32::try_from(self.depth()).unwrap_or(i32::MAX);
         QosPolicies::from(&self.profile()).modify_by(
             &QosPolicyBuilder::new()
@@ -96,8 +77,7 @@ impl Qos {
         )
     }
 
-    /// The ros2-client profile.
-    pub fn profile(self) -> QosProfile {
+    fn profile(self) -> QosProfile {
         match self {
             Qos::SensorData => QosProfile::subscription_default()
                 .reliability(Reliability::BestEffort)

@@ -2,7 +2,7 @@
 
 use std::time::Duration;
 
-use crate::error::FailureReason;
+use crate::error::ProviderFailure;
 
 /// Token counts as the server reported them (fields it left out are `None`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -13,32 +13,6 @@ pub struct Usage {
     pub completion_tokens: Option<u64>,
     /// All tokens (OpenAI `total_tokens`, Gemini `totalTokenCount`).
     pub total_tokens: Option<u64>,
-}
-
-/// One provider that was tried and did not give a usable answer.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ProviderFailure {
-    /// The provider's label.
-    pub provider: String,
-    /// HTTP requests sent to it (1 + retries).
-    pub attempts: u32,
-    /// Why it was given up.
-    pub reason: FailureReason,
-    /// The model's text, when it answered but the answer was unusable.
-    pub raw: Option<String>,
-}
-
-impl std::fmt::Display for ProviderFailure {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "{} ({} request{}): {}",
-            self.provider,
-            self.attempts,
-            if self.attempts == 1 { "" } else { "s" },
-            self.reason
-        )
-    }
 }
 
 /// A usable answer: M_ref and how it came about.

@@ -9,8 +9,8 @@ use tokio::sync::{Mutex, watch};
 use tokio::time::Instant;
 use tracing::{info, warn};
 
-use crate::answer::{ProviderFailure, VlmAnswer};
-use crate::error::{FailureReason, SetupError, VlmError};
+use crate::answer::VlmAnswer;
+use crate::error::{FailureReason, ProviderFailure, SetupError, VlmError};
 use crate::image::JpegImage;
 use crate::parse::{MAX_MARKERS, ParseError, parse_answer};
 use crate::provider;

@@ -5,7 +5,6 @@ use std::time::Duration;
 
 use thiserror::Error;
 
-use crate::answer::ProviderFailure;
 use crate::parse::ParseError;
 
 /// A provider cannot be set up from its config.
@@ -78,6 +77,32 @@ pub enum FailureReason {
     /// Answer text without a usable marker list.
     #[error("unusable answer: {0}")]
     Answer(ParseError),
+}
+
+/// One provider that was tried and did not give a usable answer.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProviderFailure {
+    /// The provider's label.
+    pub provider: String,
+    /// HTTP requests sent to it (1 + retries).
+    pub attempts: u32,
+    /// Why it was given up.
+    pub reason: FailureReason,
+    /// The model's text, when it answered but the answer was unusable.
+    pub raw: Option<String>,
+}
+
+impl std::fmt::Display for ProviderFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} ({} request{}): {}",
+            self.provider,
+            self.attempts,
+            if self.attempts == 1 { "" } else { "s" },
+            self.reason
+        )
+    }
 }
 
 /// A query that produced no answer.

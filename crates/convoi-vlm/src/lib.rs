@@ -29,9 +29,9 @@ mod retry;
 mod secret;
 mod settings;
 
-pub use answer::{ProviderFailure, Usage, VlmAnswer};
+pub use answer::{Usage, VlmAnswer};
 pub use client::{VlmClient, VlmQuery};
-pub use error::{FailureReason, SetupError, VlmError};
+pub use error::{FailureReason, ProviderFailure, SetupError, VlmError};
 pub use image::{ImageError, JpegImage};
 pub use parse::{MAX_MARKERS, ParseError, ParsedAnswer, parse_answer};
 pub use provider::{error_message, reply_text};

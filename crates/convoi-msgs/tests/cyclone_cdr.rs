@@ -5,13 +5,13 @@
 //! from Cyclone's bytes to the same value, and Cyclone must decode the bytes
 //! encoded here to the same value. The DDS type names must be the ones
 //! `tests/dds/ros_msgs.py` gives (rmw_cyclonedds's), and every message type
-//! `convoi_ros::msgs` has must be covered.
+//! `convoi_msgs::msgs` has must be covered.
 //!
 //! Needs `CONVOI_DDS_PYTHON` and `CONVOI_DDS_PEER_DIR`, which
 //! `scripts/dds-test-env.sh` exports (scripts/test-all sources it).
 
-use convoi_ros::cdr;
-use convoi_ros::msgs::{self, RosMessage};
+use convoi_msgs::cdr;
+use convoi_msgs::msgs::{self, RosMessage};
 use serde_json::Value;
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Debug;
@@ -23,7 +23,7 @@ use std::time::{Duration, Instant};
 
 /// One ROS type: its names and what the tests do with it.
 struct Case {
-    /// The Rust type's name in `convoi_ros::msgs` (as in `ros_message!`).
+    /// The Rust type's name in `convoi_msgs::msgs` (as in `ros_message!`).
     rust: &'static str,
     /// `sensor_msgs/msg/LaserScan`.
     ros: String,
@@ -53,7 +53,7 @@ macro_rules! cases {
     ($($ty:ident),* $(,)?) => { vec![$(case::<msgs::$ty>(stringify!($ty))),*] };
 }
 
-/// Every `RosMessage` of `convoi_ros::msgs` (checked against its
+/// Every `RosMessage` of `convoi_msgs::msgs` (checked against its
 /// `ros_message!` list by `every_message_type_is_covered`).
 fn cases() -> Vec<Case> {
     cases!(
