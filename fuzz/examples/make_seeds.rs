@@ -15,9 +15,9 @@ use convoi_core::odometry::Odometry;
 use convoi_core::planner::Command;
 use convoi_core::scan::LaserScan;
 use convoi_core::time::Stamp;
-use convoi_ros::msgs::{self, RosMessage};
-use convoi_ros::node::Qos;
-use convoi_ros::{cdr, convert};
+use convoi_msgs::msgs::{self, RosMessage};
+use convoi_msgs::qos::Qos;
+use convoi_msgs::{cdr, convert};
 use std::collections::BTreeMap;
 use std::path::Path;
 

@@ -1,4 +1,4 @@
-//! CDR off the wire: `convoi_ros::cdr::decode` for every type convoi
+//! CDR off the wire: `convoi_msgs::cdr::decode` for every type convoi
 //! subscribes to (and the other types it reads from bags), then the pure
 //! conversion the daemon applies, and a re-encode that must decode again to
 //! the same bytes.
@@ -8,9 +8,9 @@
 #![no_main]
 
 use convoi_core::frames::Pose2;
-use convoi_ros::cdr;
-use convoi_ros::convert;
-use convoi_ros::msgs::{self, RosMessage};
+use convoi_msgs::cdr;
+use convoi_msgs::convert;
+use convoi_msgs::msgs::{self, RosMessage};
 use libfuzzer_sys::fuzz_target;
 
 /// Decodes as `T`; on success re-encodes, decodes and re-encodes, and checks

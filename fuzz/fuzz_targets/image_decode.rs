@@ -3,7 +3,7 @@
 //! `convoi_core::camera::decode::decode_rgb` (its `image::Limits`: 8192 px a
 //! side, 64 MiB; truncated JPEGs refused): with the format sniffed, as
 //! `convoi vlm ask`, `mark` and `clip` read an image file, and as
-//! `convoi_ros::convert::image_from_compressed` reads a `CompressedImage`
+//! `convoi_msgs::convert::image_from_compressed` reads a `CompressedImage`
 //! off the wire; then CLIP's preprocessing (`convoi_clip::preprocess`) of
 //! the result.
 //! Images larger than 4096 × 4096 (by their header) are skipped so that a
@@ -15,8 +15,8 @@
 #![no_main]
 
 use convoi_core::camera::decode::decode_rgb;
-use convoi_ros::convert;
-use convoi_ros::msgs::CompressedImage;
+use convoi_msgs::convert;
+use convoi_msgs::msgs::CompressedImage;
 use libfuzzer_sys::fuzz_target;
 use std::io::Cursor;
 

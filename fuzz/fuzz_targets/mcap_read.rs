@@ -8,8 +8,8 @@
 #![no_main]
 
 use convoi_bag::Bag;
-use convoi_ros::cdr;
-use convoi_ros::msgs;
+use convoi_msgs::cdr;
+use convoi_msgs::msgs;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
