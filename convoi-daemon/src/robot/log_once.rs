@@ -110,4 +110,25 @@ mod tests {
         once.warn("scan", &IngestError::new(IngestErrorKind::Stamp, "nanosec"));
         assert_eq!(once.suppressed(), 99, "another kind is logged");
     }
+
+    #[test]
+    fn what_is_remembered_is_bounded_in_bytes() {
+        // Before, every distinct text was remembered (32 of them, each up
+        // to 1000 characters); now only the kinds are: 600 refusals with
+        // 200 KB texts, of two kinds, keep two entries.
+        let mut once = LogOnce::default();
+        for i in 0..600 {
+            let kind = if i % 2 == 0 {
+                IngestErrorKind::Frame
+            } else {
+                IngestErrorKind::Scan("angle_min")
+            };
+            once.warn(
+                "scan",
+                &IngestError::new(kind, format!("{i} {}", "f".repeat(200_000))),
+            );
+        }
+        assert_eq!(once.suppressed(), 598);
+        assert_eq!(once.seen.len(), 2);
+    }
 }
