@@ -204,6 +204,7 @@ pub fn run(
     let mut now = Stamp::ZERO;
     let mut queries: Vec<QueryLog> = Vec::new();
     let mut records: Vec<DecisionRecord> = Vec::new();
+    let mut recorded_decisions = 0;
     let mut result = RunResult {
         scenario: scenario.name().to_string(),
         method,
@@ -315,8 +316,8 @@ pub fn run(
         driver.deliver(now, &slots, &mut sink);
 
         let started = Instant::now();
-        // A new path (an answer, an extrapolated point) and the decisions
-        // are recorded as they are made (a live viewer sees them then).
+        // A new path (an answer, an extrapolated point) is recorded before
+        // the step that follows it.
         driver.publish(now, &mut sink);
         let out = control.step(stamp, &slots);
         if let Some(r) = &options.record {
@@ -339,6 +340,13 @@ pub fn run(
             result.reached_goal = true;
             break;
         }
+        // Decisions are recorded as they are made (a live viewer sees them then).
+        if let Some(r) = &options.record {
+            for d in &records[recorded_decisions..] {
+                r.decision(d);
+            }
+            recorded_decisions = records.len();
+        }
         world.step(out.command.v, out.command.w, dt);
         now = Stamp(now.0 + dt_ns);
         let pose = world.robot_pose();
@@ -351,6 +359,11 @@ pub fn run(
     }
     result.duration = now.as_secs_f64();
     result.collisions = world.collisions();
+    if let Some(r) = &options.record {
+        for d in &records[recorded_decisions..] {
+            r.decision(d);
+        }
+    }
     result.records = records;
     result.queries = queries;
     result.rejected_count = sensors.rejected_count;
@@ -359,8 +372,9 @@ pub fn run(
 }
 
 /// What the simulator keeps of the driver's reports: the queries with the
-/// true pose and the annotator's picks beside them, the decision stream,
-/// and — when the run is recorded — the marked images, paths and decisions.
+/// true pose and the annotator's picks beside them, the decision stream
+/// (recorded after the control step, as the run goes), and — when the run
+/// is recorded — the marked images and paths.
 struct SimSink<'a> {
     world: &'a World,
     record: Option<&'a super::SimRecorder>,
@@ -422,9 +436,6 @@ impl Sink for SimSink<'_> {
     }
 
     fn decision(&mut self, record: &DecisionRecord) {
-        if let Some(r) = self.record {
-            r.decision(record);
-        }
         self.records.push(record.clone());
     }
 
