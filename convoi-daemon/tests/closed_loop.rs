@@ -8,17 +8,14 @@
 //! during a slow query.
 
 use convoi_daemon::pipeline::reference_task::DecisionRecord;
+use convoi_daemon::simulation::scenarios::find_scenario;
 use convoi_daemon::simulation::{
     self, Method, Oracle, RunMetrics, RunOptions, RunResult, summarize,
 };
 use convoi_sim::Annotator;
 
 fn drive(name: &str, method: Method, oracle: Oracle) -> (RunResult, RunMetrics) {
-    let scenario = convoi_sim::builtin_scenarios()
-        .into_iter()
-        .find(|(n, _)| n == name)
-        .map(|(_, s)| s)
-        .unwrap_or_else(|| panic!("no built-in scenario {name}"));
+    let scenario = find_scenario(name).unwrap_or_else(|e| panic!("{e}"));
     let (_, platform) = simulation::platform_for(scenario.family()).unwrap();
     let catalogue = simulation::catalogue().unwrap();
     let options = RunOptions {
@@ -222,11 +219,9 @@ fn convoi_does_not_overshoot_the_goal_behind_the_detour() {
     // detour_left's last answer ends at a marker 1.6 m past the goal: the
     // robot followed it out to x = 12.4 for a goal at x = 11 and curled back
     // (turns 0.93). The answer now ends where the 45° cut to the goal begins.
-    let goal = convoi_sim::builtin_scenarios()
-        .into_iter()
-        .find(|(n, _)| n == "detour_left")
-        .map(|(_, s)| s.goal())
-        .expect("the built-in detour_left");
+    let goal = find_scenario("detour_left")
+        .unwrap_or_else(|e| panic!("{e}"))
+        .goal();
     let (run, m) = drive("detour_left", Method::Convoi, annotator());
     let farthest = run
         .trajectory

@@ -6,12 +6,14 @@ use crate::config_file;
 use anyhow::{Context, Result, anyhow};
 use convoi_daemon::pipeline::clip_perception::ClipPerception;
 use convoi_daemon::report::plot::{Series, plot_trajectories};
+use convoi_daemon::report::run_tables::{behaviour_markdown, metrics_markdown, path_csv};
+use convoi_daemon::report::scenario_layers::{behaviour_outlines, scenario_regions, walker_tracks};
+use convoi_daemon::simulation::scenarios::{DEFAULT_SCENARIO, find_scenario};
 use convoi_daemon::simulation::{
     self, LiveVlm, Method, Oracle, RunMetrics, RunOptions, RunResult, SimRecorder, summarize,
 };
-use convoi_sim::{Annotator, ErrorModel, ErrorProfile, Scenario};
+use convoi_sim::{Annotator, ErrorModel, ErrorProfile};
 use indicatif::{ProgressBar, ProgressStyle};
-use std::fmt::Write as _;
 use std::path::Path;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -65,54 +67,29 @@ pub struct DemoArgs {
     pub faults: Vec<convoi_sim::faults::Fault>,
 }
 
-/// The scenario `convoi demo` drives without `--scenario`.
-pub const DEFAULT_SCENARIO: &str = "corridor_right";
-
-/// Finds a built-in scenario by name, or loads a scenario file.
-pub fn find_scenario(name: &str) -> Result<Scenario> {
-    let builtin = convoi_sim::builtin_scenarios();
-    if let Some((_, s)) = builtin.iter().find(|(n, _)| n == name) {
-        return Ok(s.clone());
-    }
-    let path = Path::new(name);
-    if path.exists() {
-        return Scenario::load(path)
-            .with_context(|| format!("cannot load scenario {}", path.display()));
-    }
-    let names: Vec<_> = builtin.iter().map(|(n, _)| n.as_str()).collect();
-    Err(anyhow!(
-        "no scenario \"{name}\": built-in ones are {}; or give a path to a scenario file",
-        names.join(", ")
-    ))
-}
-
-/// The `[vlm]` providers, ready to answer the simulator's queries (fails
-/// when a key is missing; the error names where it was looked for).
-pub fn live_vlm(vlm: &convoi_core::config::VlmSection) -> Result<LiveVlm> {
-    let client = convoi_vlm::VlmClient::from_config(vlm).context("setting up [vlm]")?;
-    LiveVlm::new(client).context("cannot start the VLM's async runtime")
-}
-
 /// CLIP from the platform's `[clip]` (paths relative to `base`), and how to
 /// name the context detector in reports; ground truth when none is
 /// configured or it cannot be loaded (the reason is part of the name).
-pub fn clip_perception(
+fn context_detection(
     platform: &convoi_core::config::PlatformConfig,
     base: &Path,
     catalogue: &convoi_core::config::Catalogue,
 ) -> (Option<Arc<Mutex<ClipPerception>>>, String) {
     const TRUTH: &str = "the scenario's ground truth (a stand-in for CLIP)";
-    match ClipPerception::load(&platform.clip, base, catalogue) {
-        Ok(Some(c)) => {
-            let name = format!("CLIP ({})", c.models());
-            (Some(Arc::new(Mutex::new(c))), name)
-        }
+    match ClipPerception::load_shared(&platform.clip, base, catalogue) {
+        Ok(Some((clip, name))) => (Some(clip), name),
         Ok(None) => (None, TRUTH.to_string()),
         Err(e) => {
             tracing::warn!("CLIP cannot be used, context detection falls back: {e}");
             (None, format!("{TRUTH}; [clip] cannot be used: {e}"))
         }
     }
+}
+
+/// Writes `points` as `x,y` CSV to `path`.
+fn write_path_csv(path: &Path, points: &[(f64, f64)]) -> Result<()> {
+    std::fs::write(path, path_csv(points))
+        .with_context(|| format!("cannot write {}", path.display()))
 }
 
 /// Runs the demo.
@@ -163,7 +140,7 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
             Some(format!("--vlm-model {} was given", args.vlm_model)),
         )
     } else {
-        match live_vlm(&platform.vlm) {
+        match LiveVlm::from_config(&platform.vlm).map_err(anyhow::Error::new) {
             Ok(vlm) => (Oracle::Vlm(vlm), None),
             Err(e) => (
                 stand_in(),
@@ -190,7 +167,7 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
         .as_deref()
         .and_then(Path::parent)
         .unwrap_or_else(|| Path::new("."));
-    let clip = clip_perception(&platform, base, &catalogue);
+    let clip = context_detection(&platform, base, &catalogue);
     println!("context detection: {}", clip.1);
     let out = &args.out;
     std::fs::create_dir_all(out.join("queries"))
@@ -337,9 +314,9 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
             .save(&p)
             .with_context(|| format!("cannot write {}", p.display()))?;
     }
-    write_csv(&out.join("reference_route.csv"), scenario.reference_route())?;
-    write_csv(&out.join("convoi.csv"), &results[0].trajectory)?;
-    write_csv(&out.join("dwa.csv"), &results[1].trajectory)?;
+    write_path_csv(&out.join("reference_route.csv"), scenario.reference_route())?;
+    write_path_csv(&out.join("convoi.csv"), &results[0].trajectory)?;
+    write_path_csv(&out.join("dwa.csv"), &results[1].trajectory)?;
     let table = format!(
         "### Metrics — {evidence}\n\n{}\n{}",
         metrics_markdown(&metrics),
@@ -376,259 +353,4 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
         out.join("metrics.md").display()
     );
     Ok(ExitCode::SUCCESS)
-}
-
-/// The scenario's terrain and obstacles as plot polygons, in map colours.
-pub fn scenario_regions(scenario: &Scenario) -> Vec<convoi_daemon::report::plot::Region> {
-    use convoi_daemon::report::plot::Region;
-    use convoi_sim::Terrain;
-    let terrain = |t: Terrain| match t {
-        Terrain::IndoorFloor => (236, 230, 214),
-        Terrain::Sidewalk => (212, 212, 212),
-        Terrain::Grass => (178, 214, 150),
-        Terrain::Gravel => (214, 196, 160),
-        Terrain::Road => (120, 120, 128),
-        Terrain::Crosswalk => (245, 245, 245),
-    };
-    let mut out: Vec<Region> = scenario
-        .regions()
-        .iter()
-        .map(|r| Region {
-            polygon: r.polygon.points().to_vec(),
-            color: terrain(r.terrain),
-        })
-        .collect();
-    out.extend(scenario.obstacles().iter().map(|o| Region {
-        polygon: o.polygon.points().to_vec(),
-        color: (o.color[0], o.color[1], o.color[2]),
-    }));
-    // Walls as thin quadrilaterals.
-    for w in scenario.walls() {
-        for seg in w.points.windows(2) {
-            let (a, b) = (seg[0], seg[1]);
-            out.push(Region {
-                polygon: band(a, b, 0.05),
-                color: (60, 60, 60),
-            });
-        }
-    }
-    // Painted lines (crosswalk stripes, kerbs), dashed as painted.
-    for line in scenario.lines() {
-        let color = (line.color[0], line.color[1], line.color[2]);
-        for seg in line.points.windows(2) {
-            let (a, b) = (seg[0], seg[1]);
-            let length = (b.0 - a.0).hypot(b.1 - a.1);
-            let (dash, gap) = if line.dash > 0.0 {
-                (line.dash, line.gap)
-            } else {
-                (length, 0.0)
-            };
-            let mut s0 = 0.0;
-            while s0 < length && dash > 0.0 {
-                let s1 = (s0 + dash).min(length);
-                let at = |s: f64| {
-                    (
-                        a.0 + (b.0 - a.0) * s / length,
-                        a.1 + (b.1 - a.1) * s / length,
-                    )
-                };
-                out.push(Region {
-                    polygon: band(at(s0), at(s1), 0.5 * line.width),
-                    color,
-                });
-                s0 = s1 + gap.max(0.0);
-            }
-        }
-    }
-    // People standing in groups, and where each walker starts.
-    for g in scenario.groups() {
-        for &m in &g.members {
-            out.push(Region {
-                polygon: disc(m, g.radius),
-                color: (230, 120, 20),
-            });
-        }
-    }
-    for w in scenario.walkers() {
-        if let Some(&p) = w.path.first() {
-            out.push(Region {
-                polygon: disc(p, w.radius),
-                color: (w.color[0], w.color[1], w.color[2]),
-            });
-        }
-    }
-    // Detour signs: an orange panel seen from above, with a tick on the arrow's side.
-    for sign in scenario.signs() {
-        let (c, s) = (sign.facing.cos(), sign.facing.sin());
-        let half = 0.5 * sign.width;
-        let (left, right) = (
-            (sign.position.0 - s * half, sign.position.1 + c * half),
-            (sign.position.0 + s * half, sign.position.1 - c * half),
-        );
-        out.push(Region {
-            polygon: band(left, right, 0.06),
-            color: (245, 130, 0),
-        });
-        // Seen from the front (facing the panel), the viewer's left is the panel's right.
-        let tip = match sign.arrow {
-            convoi_sim::Arrow::Left => right,
-            convoi_sim::Arrow::Right => left,
-        };
-        out.push(Region {
-            polygon: disc(tip, 0.12),
-            color: (245, 130, 0),
-        });
-    }
-    out
-}
-
-/// The scenario's behaviour regions as closed dashed outlines: preferred
-/// ground in green, forbidden ground in red (one legend row each).
-pub fn behaviour_outlines(scenario: &Scenario) -> Vec<Series> {
-    use convoi_sim::BehaviourKind;
-    let mut labelled = [false, false];
-    scenario
-        .behaviour_regions()
-        .iter()
-        .map(|b| {
-            let (k, label, color) = match b.kind {
-                BehaviourKind::Preferred => (0, "preferred ground (the rules)", (120, 170, 40)),
-                BehaviourKind::Forbidden => (1, "forbidden ground (the rules)", (190, 40, 150)),
-            };
-            let mut points = b.polygon.points().to_vec();
-            if let Some(&first) = points.first() {
-                points.push(first);
-            }
-            let label = if labelled[k] {
-                String::new()
-            } else {
-                labelled[k] = true;
-                label.to_string()
-            };
-            Series {
-                label,
-                color,
-                points,
-                dashed: true,
-            }
-        })
-        .collect()
-}
-
-/// The walkers' tracks as dashed lines (where the moving people go).
-pub fn walker_tracks(scenario: &Scenario) -> Vec<Series> {
-    scenario
-        .walkers()
-        .iter()
-        .enumerate()
-        .map(|(i, w)| Series {
-            label: if i == 0 {
-                "pedestrian tracks".into()
-            } else {
-                String::new()
-            },
-            color: (w.color[0], w.color[1], w.color[2]),
-            points: w.path.clone(),
-            dashed: true,
-        })
-        .collect()
-}
-
-/// The quadrilateral of a band `half_width` either side of segment a–b.
-fn band(a: (f64, f64), b: (f64, f64), half_width: f64) -> Vec<(f64, f64)> {
-    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-    let n = dx.hypot(dy).max(1e-9);
-    let (nx, ny) = (-dy / n * half_width, dx / n * half_width);
-    vec![
-        (a.0 + nx, a.1 + ny),
-        (b.0 + nx, b.1 + ny),
-        (b.0 - nx, b.1 - ny),
-        (a.0 - nx, a.1 - ny),
-    ]
-}
-
-/// A disc of radius `r` around `c` as a 16-gon.
-fn disc(c: (f64, f64), r: f64) -> Vec<(f64, f64)> {
-    (0..16)
-        .map(|k| {
-            let a = std::f64::consts::TAU * k as f64 / 16.0;
-            (c.0 + r * a.cos(), c.1 + r * a.sin())
-        })
-        .collect()
-}
-
-fn write_csv(path: &Path, points: &[(f64, f64)]) -> Result<()> {
-    let mut s = String::from("x,y\n");
-    for (x, y) in points {
-        let _ = writeln!(s, "{x:.4},{y:.4}");
-    }
-    std::fs::write(path, s).with_context(|| format!("cannot write {}", path.display()))
-}
-
-/// The behaviour metrics and the behaved verdict as a Markdown table with
-/// its heading (one row per run); `evidence` says what it shows
-/// (`simulation::evidence`).
-pub fn behaviour_markdown(rows: &[RunMetrics], evidence: &str) -> String {
-    let f = |v: Option<f64>| v.map_or("–".to_string(), |x| format!("{x:.2}"));
-    let mut s = format!(
-        "### Behaviour — {evidence}\n\n| scenario | method | seed | behaved | preferred share | forbidden (m) | forbidden (s) | plain road (m) | crossed on crosswalk | group passes | closest person (m) | why not |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n"
-    );
-    for m in rows {
-        let b = &m.behaviour;
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} | {} | {} | {:.2} | {:.1} | {} | {} | {} | {} | {} |",
-            m.scenario,
-            m.method,
-            m.seed,
-            if m.behaved { "yes" } else { "no" },
-            f(b.preferred_share),
-            b.forbidden_distance,
-            b.forbidden_time,
-            f(b.plain_road_distance),
-            b.crossed_on_crosswalk
-                .map_or("–", |c| if c { "yes" } else { "no" }),
-            b.group_passes,
-            f(b.closest_person),
-            if m.behaviour_failures.is_empty() {
-                "–".to_string()
-            } else {
-                m.behaviour_failures.join("; ")
-            },
-        );
-    }
-    s
-}
-
-/// The metrics as a Markdown table (one row per run).
-pub fn metrics_markdown(rows: &[RunMetrics]) -> String {
-    let f = |v: Option<f64>| v.map_or("–".to_string(), |x| format!("{x:.3}"));
-    let mut s = String::from(
-        "| scenario | method | Fréchet (m) | norm. length | mean v (m/s) | turns | ref. path error (m) | cosine sim. | % unacceptable | inference (s) | queries | failed | queries/m | collisions | goal | step median / p99 (µs) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
-    );
-    for m in rows {
-        let _ = writeln!(
-            s,
-            "| {} | {} | {:.3} | {:.3} | {:.3} | {:.2} | {} | {} | {} | {} | {} | {} | {:.3} | {} | {} | {:.0} / {:.0} |",
-            m.scenario,
-            m.method,
-            m.frechet,
-            m.normalized_length,
-            m.mean_velocity,
-            m.turns,
-            f(m.reference_path_error),
-            f(m.cosine_similarity),
-            m.unacceptable_paths
-                .map_or("–".into(), |u| format!("{:.0}", 100.0 * u)),
-            f(m.inference_time),
-            m.queries,
-            m.failed_queries,
-            m.queries_per_metre,
-            m.collisions,
-            if m.reached_goal { "yes" } else { "no" },
-            m.step_median_us,
-            m.step_p99_us
-        );
-    }
-    s
 }

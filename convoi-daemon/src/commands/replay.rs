@@ -138,7 +138,7 @@ fn answers(args: &ReplayArgs, bag: &Bag, loaded: &config_file::Loaded) -> Result
                 .and_then(|m| m.get("annotator_latency_s"))
                 .and_then(|s| s.parse().ok())
                 .unwrap_or(platform.reference.t_query);
-            let scenario = crate::commands::demo::find_scenario(&name)?;
+            let scenario = convoi_daemon::simulation::scenarios::find_scenario(&name)?;
             ReplayVlm::Annotator(Box::new(AnnotatorWorld::new(
                 scenario,
                 seed,

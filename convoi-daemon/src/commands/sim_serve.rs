@@ -30,7 +30,7 @@ use std::time::{Duration, Instant};
 #[derive(Debug, clap::Args)]
 pub struct SimServeArgs {
     /// Built-in scenario name or a scenario file.
-    #[arg(long, default_value = crate::commands::demo::DEFAULT_SCENARIO)]
+    #[arg(long, default_value = convoi_daemon::simulation::scenarios::DEFAULT_SCENARIO)]
     pub scenario: String,
     /// Platform TOML: robot, sensors and `[ros]` topics (default: the
     /// scenario family's built-in platform). Use the same file as `convoi run`.
@@ -61,7 +61,7 @@ pub struct SimServeArgs {
 
 /// Runs the simulator as a ROS 2 robot.
 pub fn run(args: &SimServeArgs) -> Result<ExitCode> {
-    let scenario = crate::commands::demo::find_scenario(&args.scenario)?;
+    let scenario = convoi_daemon::simulation::scenarios::find_scenario(&args.scenario)?;
     let platform: PlatformConfig = match &args.config {
         Some(path) => config_file::load(path)?.platform,
         None => {

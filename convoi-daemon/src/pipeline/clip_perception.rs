@@ -18,6 +18,7 @@ use convoi_core::config::{
 };
 use image::RgbImage;
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
 
 /// CLIP with the catalogue's prompts and the paved/unpaved prompts embedded.
 #[derive(Debug)]
@@ -119,6 +120,20 @@ impl ClipPerception {
             text_runs: 1,
             failures: 0,
             models: describe,
+        }))
+    }
+
+    /// Loads `[clip]` like [`Self::load`], to be shared by the threads of a
+    /// simulated run, with the name reports give it (`CLIP (<models>)`).
+    /// `Ok(None)` when `[clip]` names no model.
+    pub fn load_shared(
+        section: &ClipSection,
+        base: &Path,
+        catalogue: &Catalogue,
+    ) -> Result<Option<(Arc<Mutex<Self>>, String)>, ClipError> {
+        Ok(Self::load(section, base, catalogue)?.map(|c| {
+            let name = format!("CLIP ({})", c.models());
+            (Arc::new(Mutex::new(c)), name)
         }))
     }
 

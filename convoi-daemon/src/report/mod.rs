@@ -1,3 +1,9 @@
-//! What runs leave for people to look at: trajectory plots (PNG) and metric tables.
+//! What runs leave for people to look at: trajectory plots (PNG) with the
+//! scenario drawn under them, and metric tables (Markdown, CSV) written by
+//! one table writer.
 
+pub mod eval_tables;
 pub mod plot;
+pub mod run_tables;
+pub mod scenario_layers;
+pub mod table;

@@ -9,6 +9,17 @@ use convoi_vlm::{JpegImage, VlmClient, VlmQuery};
 use std::sync::Arc;
 use std::sync::mpsc::{Receiver, channel};
 
+/// Why [`LiveVlm::from_config`] could not set the providers up.
+#[derive(Debug, thiserror::Error)]
+pub enum LiveVlmError {
+    /// A provider of `[vlm]` cannot be used (its key is missing, say).
+    #[error("setting up [vlm]")]
+    Setup(#[source] convoi_vlm::SetupError),
+    /// The async runtime the requests run on could not be started.
+    #[error("cannot start the VLM's async runtime")]
+    Runtime(#[source] std::io::Error),
+}
+
 /// The configured providers with the runtime their requests run on.
 #[derive(Clone)]
 pub struct LiveVlm {
@@ -33,6 +44,14 @@ impl LiveVlm {
             .enable_all()
             .build()?;
         Ok(Self::on_runtime(client, Arc::new(runtime)))
+    }
+
+    /// The `[vlm]` providers of a platform file, each with its key, on a
+    /// runtime of their own (fails when a key is missing; the error names
+    /// where it was looked for).
+    pub fn from_config(vlm: &convoi_core::config::VlmSection) -> Result<Self, LiveVlmError> {
+        let client = VlmClient::from_config(vlm).map_err(LiveVlmError::Setup)?;
+        Self::new(client).map_err(LiveVlmError::Runtime)
     }
 
     /// Wraps `client`; its requests run on `runtime` (the daemon's one runtime).

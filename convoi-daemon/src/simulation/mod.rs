@@ -14,6 +14,7 @@ mod oracle;
 mod perception;
 mod record;
 mod run;
+pub mod scenarios;
 mod summary;
 
 pub use embedded::{catalogue, platform_for};
