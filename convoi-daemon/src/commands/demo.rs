@@ -77,7 +77,7 @@ fn context_detection(
 ) -> (Option<Arc<Mutex<ClipPerception>>>, String) {
     const TRUTH: &str = "the scenario's ground truth (a stand-in for CLIP)";
     match ClipPerception::load_shared(&platform.clip, base, catalogue) {
-        Ok(Some((clip, name))) => (Some(clip), name),
+        Ok(Some(clip)) => (Some(clip.perception), clip.name),
         Ok(None) => (None, TRUTH.to_string()),
         Err(e) => {
             tracing::warn!("CLIP cannot be used, context detection falls back: {e}");

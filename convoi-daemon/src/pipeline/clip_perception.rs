@@ -34,6 +34,16 @@ pub struct ClipPerception {
     models: String,
 }
 
+/// CLIP shared by the threads of a simulated run
+/// ([`ClipPerception::load_shared`]), and how reports name it.
+#[derive(Debug, Clone)]
+pub struct SharedClip {
+    /// The loaded models.
+    pub perception: Arc<Mutex<ClipPerception>>,
+    /// `CLIP (<model files> on <backend>)`.
+    pub name: String,
+}
+
 /// `path` as written in a platform file in directory `base`: relative paths
 /// are relative to the file.
 pub fn config_path(base: &Path, path: &str) -> PathBuf {
@@ -130,10 +140,10 @@ impl ClipPerception {
         section: &ClipSection,
         base: &Path,
         catalogue: &Catalogue,
-    ) -> Result<Option<(Arc<Mutex<Self>>, String)>, ClipError> {
-        Ok(Self::load(section, base, catalogue)?.map(|c| {
-            let name = format!("CLIP ({})", c.models());
-            (Arc::new(Mutex::new(c)), name)
+    ) -> Result<Option<SharedClip>, ClipError> {
+        Ok(Self::load(section, base, catalogue)?.map(|c| SharedClip {
+            name: format!("CLIP ({})", c.models()),
+            perception: Arc::new(Mutex::new(c)),
         }))
     }
 
