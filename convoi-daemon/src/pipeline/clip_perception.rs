@@ -18,6 +18,7 @@ use convoi_core::config::{
 };
 use image::RgbImage;
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
 
 /// CLIP with the catalogue's prompts and the paved/unpaved prompts embedded.
 #[derive(Debug)]
@@ -31,6 +32,16 @@ pub struct ClipPerception {
     text_runs: usize,
     failures: u64,
     models: String,
+}
+
+/// CLIP shared by the threads of a simulated run
+/// ([`ClipPerception::load_shared`]), and how reports name it.
+#[derive(Debug, Clone)]
+pub struct SharedClip {
+    /// The loaded models.
+    pub perception: Arc<Mutex<ClipPerception>>,
+    /// `CLIP (<model files> on <backend>)`.
+    pub name: String,
 }
 
 /// `path` as written in a platform file in directory `base`: relative paths
@@ -119,6 +130,20 @@ impl ClipPerception {
             text_runs: 1,
             failures: 0,
             models: describe,
+        }))
+    }
+
+    /// Loads `[clip]` like [`Self::load`], to be shared by the threads of a
+    /// simulated run, with the name reports give it (`CLIP (<models>)`).
+    /// `Ok(None)` when `[clip]` names no model.
+    pub fn load_shared(
+        section: &ClipSection,
+        base: &Path,
+        catalogue: &Catalogue,
+    ) -> Result<Option<SharedClip>, ClipError> {
+        Ok(Self::load(section, base, catalogue)?.map(|c| SharedClip {
+            name: format!("CLIP ({})", c.models()),
+            perception: Arc::new(Mutex::new(c)),
         }))
     }
 

@@ -21,6 +21,17 @@ pub fn query_deadline(v: &convoi_core::config::VlmSection) -> Duration {
     Duration::from_secs_f64(v.timeout_s * attempts + v.retry_max_wait_s + 5.0)
 }
 
+/// Why [`HttpVlm::from_config`] could not set the providers up.
+#[derive(Debug, thiserror::Error)]
+pub enum HttpVlmError {
+    /// A provider of `[vlm]` cannot be used (its key is missing, say).
+    #[error("setting up [vlm]")]
+    Setup(#[source] convoi_vlm::SetupError),
+    /// The async runtime the requests run on could not be started.
+    #[error("cannot start the VLM's async runtime")]
+    Runtime(#[source] std::io::Error),
+}
+
 /// The configured providers with the runtime their requests run on.
 #[derive(Clone)]
 pub struct HttpVlm {
@@ -45,6 +56,14 @@ impl HttpVlm {
             .enable_all()
             .build()?;
         Ok(Self::on_runtime(client, Arc::new(runtime)))
+    }
+
+    /// The `[vlm]` providers of a platform file, each with its key, on a
+    /// runtime of their own (fails when a key is missing; the error names
+    /// where it was looked for).
+    pub fn from_config(vlm: &convoi_core::config::VlmSection) -> Result<Self, HttpVlmError> {
+        let client = VlmClient::from_config(vlm).map_err(HttpVlmError::Setup)?;
+        Self::new(client).map_err(HttpVlmError::Runtime)
     }
 
     /// Wraps `client`; its requests run on `runtime` (the daemon's one runtime).

@@ -12,6 +12,7 @@ mod method;
 mod oracle;
 mod record;
 mod run;
+pub mod scenarios;
 pub mod serve;
 mod serve_report;
 mod summary;
