@@ -9,6 +9,7 @@ mod camera;
 mod catalogue;
 mod clip;
 mod live;
+mod loaded;
 mod platform;
 mod platform_rules;
 pub mod polygon;
@@ -23,6 +24,7 @@ pub use catalogue::{
 };
 pub use clip::{ClipExecutionProvider, ClipModels, ClipNames, ClipPrecision, ClipSection};
 pub use live::LiveSection;
+pub use loaded::LoadedConfig;
 pub use platform::{
     ContextsSection, Environment, GridSection, LidarSection, MarkingSection, MaxTokensKey,
     PlannerSection, PlatformConfig, PlatformSection, ProviderKind, ReferenceSection, RobotSection,

@@ -264,13 +264,7 @@ impl Planner {
         }
         let evaluated = self.samples.len();
         if admissible == 0 {
-            return PlanReport {
-                outcome: self.fallback(theta_goal, window),
-                window,
-                evaluated,
-                admissible,
-                reference_target: None,
-            };
+            return self.no_choice(theta_goal, window, evaluated, admissible);
         }
         let wt = p.weights;
         // Q1 = σ(α1·head + α2·obs + α3·vel) (eq. 1): each term is normalised over V_r
@@ -303,13 +297,7 @@ impl Planner {
             }
         }
         let Some(best) = best else {
-            return PlanReport {
-                outcome: self.fallback(theta_goal, window),
-                window,
-                evaluated,
-                admissible,
-                reference_target: None,
-            };
+            return self.no_choice(theta_goal, window, evaluated, admissible);
         };
         self.best = Some(best.1);
         let s = self.samples[best.1];
@@ -339,6 +327,23 @@ impl Planner {
                     .iter()
                     .map(|&(x, y)| (s.v * x, s.v * y)),
             );
+        }
+    }
+
+    /// The report when no sample can be chosen: the fallback command.
+    fn no_choice(
+        &self,
+        theta_goal: f64,
+        window: DynamicWindow,
+        evaluated: usize,
+        admissible: usize,
+    ) -> PlanReport {
+        PlanReport {
+            outcome: self.fallback(theta_goal, window),
+            window,
+            evaluated,
+            admissible,
+            reference_target: None,
         }
     }
 

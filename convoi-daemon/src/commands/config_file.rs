@@ -3,19 +3,11 @@
 
 use super::bounded_read;
 use anyhow::{Context, Result};
-use convoi_core::config::{Catalogue, PlatformConfig, parse_catalogue, parse_platform};
-use std::path::{Path, PathBuf};
+use convoi_core::config::{parse_catalogue, parse_platform};
+use std::path::Path;
 
 /// A validated platform file and the catalogue it names.
-#[derive(Debug, Clone)]
-pub struct Loaded {
-    /// The platform config.
-    pub platform: PlatformConfig,
-    /// Its context catalogue.
-    pub catalogue: Catalogue,
-    /// Where the catalogue was read from.
-    pub catalogue_path: PathBuf,
-}
+pub type Loaded = convoi_core::config::LoadedConfig;
 
 /// Reads and validates `path` and its catalogue (relative to the platform file).
 pub fn load(path: &Path) -> Result<Loaded> {
@@ -39,6 +31,7 @@ pub fn load(path: &Path) -> Result<Loaded> {
         )
     })?;
     Ok(Loaded {
+        path: path.to_path_buf(),
         platform,
         catalogue,
         catalogue_path,

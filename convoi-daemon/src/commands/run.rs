@@ -66,12 +66,8 @@ pub fn run(args: &RunArgs) -> ExitCode {
 
 /// Loads the platform file and its catalogue, then configures the daemon.
 fn configure(args: &RunArgs) -> anyhow::Result<Configured> {
-    let loaded = config_file::load(&args.config)?;
     Ok(Configured::new(Setup {
-        config_path: args.config.clone(),
-        platform: loaded.platform,
-        catalogue: loaded.catalogue,
-        catalogue_path: loaded.catalogue_path,
+        config: config_file::load(&args.config)?,
         record: args.record.clone(),
         exit_after: args.exit_after,
         stats_out: args.stats_out.clone(),

@@ -6,10 +6,10 @@
 //! [`Sink`]: published on the robot, recorded and collected in the
 //! simulator, written and compared in a replay.
 //!
-//! The side owns only its clock and its inputs: it calls [`Driver::step`]
-//! (tick, deliver, publish) as its clock advances, or the three parts
-//! separately where its order of events needs it (a replay delivers an
-//! answer due at the same time as a control step after that time's tick).
+//! The side owns only its clock and its inputs: as its clock advances it
+//! calls [`Driver::tick`], [`Driver::deliver`] and [`Driver::publish`], in
+//! that order at one time (a replay delivers an answer due at the same time
+//! as a control step after that time's tick, as the simulator does).
 
 use super::answerer::{Answer, AnswerError, Answerer, PendingAnswer};
 use super::decisions::DecisionRecord;
@@ -93,21 +93,6 @@ impl Driver {
     /// Whether a tick is due at `now`.
     pub fn tick_due(&self, now: Stamp) -> bool {
         self.next_tick.is_none_or(|t| now >= t)
-    }
-
-    /// Tick, deliver and publish at `now`: the whole round of a side whose
-    /// clock needs nothing in between.
-    pub fn step(
-        &mut self,
-        now: Stamp,
-        slots: &InputSlots,
-        perception: &mut dyn Perception,
-        answerer: &mut dyn Answerer,
-        sink: &mut dyn Sink,
-    ) {
-        self.tick(now, slots, perception, answerer, sink);
-        self.deliver(now, slots, sink);
-        self.publish(now, sink);
     }
 
     /// When a tick is due at `now`: abandons a query past its deadline,
@@ -280,7 +265,9 @@ mod tests {
         for k in 0..=seconds * 10 {
             let now = Stamp(k * 100_000_000);
             stand_in_corridor(&slots, &platform, now, Pose2::default());
-            driver.step(now, &slots, &mut PavedIs(true), answerer, &mut sink);
+            driver.tick(now, &slots, &mut PavedIs(true), answerer, &mut sink);
+            driver.deliver(now, &slots, &mut sink);
+            driver.publish(now, &mut sink);
         }
         sink
     }

@@ -5,7 +5,7 @@
 use super::daemon_errors::ConfigureError;
 use super::preflight;
 use crate::report::live_view;
-use convoi_core::config::{Catalogue, ImageTransport, PlatformConfig, RecordSection};
+use convoi_core::config::{Catalogue, ImageTransport, LoadedConfig, PlatformConfig, RecordSection};
 use convoi_ros::node::domain_from_env;
 use std::net::IpAddr;
 use std::path::{Path, PathBuf};
@@ -15,15 +15,9 @@ use std::sync::Arc;
 /// command line's options.
 #[derive(Debug)]
 pub struct Setup {
-    /// Where the platform file was read from (relative model paths resolve
-    /// against its directory).
-    pub config_path: PathBuf,
-    /// The platform file.
-    pub platform: PlatformConfig,
-    /// Its context catalogue.
-    pub catalogue: Catalogue,
-    /// Where the catalogue was read from.
-    pub catalogue_path: PathBuf,
+    /// The platform file and its catalogue (relative model paths resolve
+    /// against the platform file's directory).
+    pub config: LoadedConfig,
     /// `--record`: the recording directory, over `record.directory`.
     pub record: Option<PathBuf>,
     /// `--exit-after`: stop by itself after this many seconds.
@@ -54,10 +48,13 @@ impl Configured {
     /// Resolves and checks everything `setup` names; logs `configured: …`.
     pub fn new(setup: Setup) -> Result<Configured, ConfigureError> {
         let Setup {
-            config_path,
-            platform,
-            catalogue,
-            catalogue_path,
+            config:
+                LoadedConfig {
+                    path: config_path,
+                    platform,
+                    catalogue,
+                    catalogue_path,
+                },
             record,
             exit_after,
             stats_out,

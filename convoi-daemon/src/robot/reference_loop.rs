@@ -140,7 +140,10 @@ impl ReferenceLoop {
                         stats: &stats,
                         recorder: recorder.as_ref(),
                     };
-                    driver.step(clock(), &slots, perception.as_mut(), &mut vlm, &mut sink);
+                    let now = clock();
+                    driver.tick(now, &slots, perception.as_mut(), &mut vlm, &mut sink);
+                    driver.deliver(now, &slots, &mut sink);
+                    driver.publish(now, &mut sink);
                     let why = driver.task().not_following();
                     if said.as_ref().is_none_or(|s| s.as_deref() != why) {
                         stats.following.store(why.is_none(), Ordering::Relaxed);

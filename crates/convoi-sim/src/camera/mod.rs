@@ -11,7 +11,7 @@ mod texture;
 
 pub(crate) use texture::{terrain_color, to_bytes};
 
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, Terrain};
 use crate::world::World;
 use convoi_core::camera::CameraModel;
 use image::RgbImage;
@@ -34,22 +34,23 @@ pub enum PixelHit {
 /// The colour of the ground at world point (x, y), before haze.
 #[inline]
 pub(crate) fn ground_color(s: &Scenario, x: f64, y: f64) -> [f64; 3] {
-    let (region, line) = s.ground.lookup(&s.regions, &s.lines, (x, y));
-    if let Some(l) = line {
-        let c = s.lines[l].color;
-        return [c[0] as f64, c[1] as f64, c[2] as f64];
-    }
-    match region {
-        Some(r) => {
-            let r = &s.regions[r];
-            terrain_color(r.terrain, x, y, r.crossing)
-        }
-        None => texture::VOID,
-    }
+    ground_color_by(s, x, y, terrain_color)
 }
 
 /// The colour of the ground at (x, y) on the top-down map.
 pub(crate) fn map_ground_color(s: &Scenario, x: f64, y: f64) -> [f64; 3] {
+    ground_color_by(s, x, y, texture::map_color)
+}
+
+/// The ground at (x, y): a painted line's colour, or its region's terrain
+/// coloured by `terrain` (the camera's texture or the map's flat colour).
+#[inline]
+fn ground_color_by(
+    s: &Scenario,
+    x: f64,
+    y: f64,
+    terrain: impl Fn(Terrain, f64, f64, f64) -> [f64; 3],
+) -> [f64; 3] {
     let (region, line) = s.ground.lookup(&s.regions, &s.lines, (x, y));
     if let Some(l) = line {
         let c = s.lines[l].color;
@@ -58,7 +59,7 @@ pub(crate) fn map_ground_color(s: &Scenario, x: f64, y: f64) -> [f64; 3] {
     match region {
         Some(r) => {
             let r = &s.regions[r];
-            texture::map_color(r.terrain, x, y, r.crossing)
+            terrain(r.terrain, x, y, r.crossing)
         }
         None => texture::VOID,
     }
