@@ -16,11 +16,8 @@ use convoi_sim::Annotator;
 use convoi_sim::faults::{Fault, FaultPlan};
 
 fn drive(faults: &[&str], method: Method, tune: impl Fn(&mut PlatformConfig)) -> RunResult {
-    let scenario = convoi_sim::builtin_scenarios()
-        .into_iter()
-        .find(|(n, _)| n == "corridor_right")
-        .map(|(_, s)| s)
-        .expect("the built-in corridor");
+    let scenario =
+        simulation::scenarios::find_scenario("corridor_right").expect("the built-in corridor");
     drive_in(&scenario, faults, method, 110.0, tune)
 }
 
