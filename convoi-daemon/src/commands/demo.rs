@@ -204,7 +204,7 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
     let mcap = out.join("run.mcap");
     let live = match args.live {
         Some(addr) => Some(
-            convoi_daemon::report::live_view::start(addr, "convoi demo")
+            convoi_daemon::pipeline::live_view::start(addr, "convoi demo")
                 .with_context(|| format!("--live {addr}"))?,
         ),
         None => None,
@@ -218,7 +218,7 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
             capacity: 1 << 16,
             exclude: Default::default(),
             tap: live.clone().map(|l| {
-                Box::new(convoi_daemon::report::live_view::LiveTap(l)) as Box<dyn convoi_bag::Tap>
+                Box::new(convoi_daemon::pipeline::live_view::LiveTap(l)) as Box<dyn convoi_bag::Tap>
             }),
             on_start: None,
         },

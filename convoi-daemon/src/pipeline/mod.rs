@@ -16,6 +16,8 @@
 //! - [`perception`]: the context / paved-check trait; [`clip_perception`]: CLIP
 //!   behind it (or nothing).
 //! - [`decisions`]: the decision stream, its topic and schema.
+//! - [`live_view`]: the recorder's tap into the Foxglove live view (the
+//!   robot's and `convoi demo --live`'s).
 //! - [`mounts`]: where the sensors sit, as the `/tf_static` a robot publishes.
 
 pub mod answerer;
@@ -26,6 +28,7 @@ pub mod driver;
 pub mod histogram;
 pub mod http_vlm;
 pub mod ingest;
+pub mod live_view;
 pub mod mailbox;
 pub mod mounts;
 pub mod perception;

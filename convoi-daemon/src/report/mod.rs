@@ -1,9 +1,9 @@
-//! What runs leave for people to look at: trajectory plots (PNG) with the
-//! scenario drawn under them, metric tables (Markdown, CSV) written by one
-//! table writer, and the live view (the recorder's tap into Foxglove).
+//! What simulated runs leave for people to look at: trajectory plots (PNG)
+//! with the scenario drawn under them, and metric tables (Markdown, CSV)
+//! written by one table writer. It reads the simulator's results
+//! (`simulation::RunMetrics`), and only the commands use it.
 
 pub mod eval_tables;
-pub mod live_view;
 pub mod plot;
 pub mod run_tables;
 pub mod scenario_layers;

@@ -4,7 +4,7 @@
 
 use super::daemon_errors::ConfigureError;
 use super::preflight;
-use crate::report::live_view;
+use crate::pipeline::live_view;
 use convoi_core::config::{Catalogue, ImageTransport, LoadedConfig, PlatformConfig, RecordSection};
 use convoi_ros::node::domain_from_env;
 use std::net::IpAddr;
