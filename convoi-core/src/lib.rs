@@ -5,9 +5,11 @@
 //! plain values and benchmarked without a runtime.
 //!
 //! - [`frames`]: poses and rigid transforms between the robot, odom and sensor frames.
+//! - [`tf`]: the transform tree (tf2): frames, interpolated lookups between any two.
 //! - [`time`]: integer-nanosecond stamps; [`odometry`]: odometry and its history.
 //! - [`scan`]: the `sensor_msgs/LaserScan` data and its validity rules (REP 117).
 //! - [`camera`]: the pinhole camera on the robot and the ground-plane homography.
+//! - [`goal`]: when a goal is reached (position, heading), progress, speed limits.
 //! - [`grid`]: the robot-centred occupancy grid O_t, inflation and the exact
 //!   Euclidean distance field.
 //! - [`marking`]: numbered candidate markers on the free space of the camera image.
@@ -24,6 +26,7 @@ mod config_words;
 pub mod camera;
 pub mod config;
 pub mod frames;
+pub mod goal;
 pub mod grid;
 pub mod marking;
 pub mod metrics;
@@ -35,4 +38,5 @@ pub mod quoted;
 pub mod reference;
 pub mod scan;
 pub mod synthetic;
+pub mod tf;
 pub mod time;

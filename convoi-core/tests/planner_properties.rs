@@ -316,3 +316,39 @@ fn a_goal_that_is_not_a_point_never_drives() {
         assert_eq!(report.outcome.command().w, 0.0);
     }
 }
+
+#[test]
+fn a_speed_cap_keeps_every_command_below_it_and_lifting_it_speeds_up_again() {
+    let shapes = corridor(1.5);
+    let params = PlannerParams::default();
+    let mut planner = Planner::new(params);
+    let mut builder = GridBuilder::new(common::options(0.25));
+    let cap = 0.5 * params.limits.v_max;
+    planner.set_speed_cap(Some(cap));
+    let (mut pose, mut vel) = (Pose2::default(), (0.0, 0.0));
+    let mut fastest: f64 = 0.0;
+    for k in 0..80 {
+        if k == 40 {
+            planner.set_speed_cap(None);
+        }
+        let map = common::map_at(&mut builder, &shapes, pose);
+        let goal = pose.inverse_transform_point(nalgebra::Point2::new(30.0, 0.0));
+        let cmd = planner
+            .plan(&inputs(&map, vel, (goal.x, goal.y)))
+            .outcome
+            .command();
+        if k < 40 {
+            assert!(cmd.v.abs() <= cap + 1e-12, "step {k}: {cmd:?} above {cap}");
+        }
+        fastest = fastest.max(cmd.v);
+        pose = common::step(pose, cmd.v, cmd.w, params.control_period);
+        vel = (cmd.v, cmd.w);
+    }
+    assert!(
+        fastest > cap + 0.05,
+        "never faster once the cap is lifted: {fastest}"
+    );
+    // Nonsense is no cap.
+    planner.set_speed_cap(Some(f64::NAN));
+    assert_eq!(planner.speed_cap(), None);
+}

@@ -8,6 +8,7 @@
 mod camera;
 mod catalogue;
 mod clip;
+mod goal;
 mod live;
 mod loaded;
 mod platform;
@@ -23,6 +24,7 @@ pub use catalogue::{
     validate_catalogue,
 };
 pub use clip::{ClipExecutionProvider, ClipModels, ClipNames, ClipPrecision, ClipSection};
+pub use goal::GoalSection;
 pub use live::LiveSection;
 pub use loaded::LoadedConfig;
 pub use platform::{
@@ -81,7 +83,7 @@ pub fn parse_platform(text: &str) -> Result<PlatformConfig, ConfigError> {
     }
     sections!(
         platform, robot, lidar, grid, planner, marking, reference, contexts, vlm, camera, clip,
-        ros, realtime, record, live
+        ros, realtime, record, live, goal
     );
     platform_rules::explain_secret_keys(&mut problems);
     finish(cfg, problems, validate_platform)
@@ -124,7 +126,7 @@ pub enum FileKind {
 }
 
 /// The top-level sections of a platform file.
-pub const PLATFORM_SECTIONS: [&str; 15] = [
+pub const PLATFORM_SECTIONS: [&str; 16] = [
     "platform",
     "robot",
     "lidar",
@@ -140,6 +142,7 @@ pub const PLATFORM_SECTIONS: [&str; 15] = [
     "realtime",
     "record",
     "live",
+    "goal",
 ];
 
 /// The top-level keys only a scenario file has (`name` and `description`

@@ -44,6 +44,8 @@ pub struct PlatformConfig {
     pub record: super::record::RecordSection,
     /// `[live]`: the Foxglove live view.
     pub live: super::live::LiveSection,
+    /// `[goal]`: when a goal is reached or fails, goals in other frames.
+    pub goal: super::goal::GoalSection,
 }
 
 /// Indoors or outdoors: selects the paper's default number of marker rows.

@@ -201,6 +201,7 @@ pub fn validate_platform(c: &PlatformConfig) -> Vec<Problem> {
     super::ros::check_realtime(&c.realtime, &mut k);
     super::record::check_record(&c.record, &mut k);
     super::live::check_live(&c.live, &mut k);
+    super::goal::check_goal(&c.goal, &mut k);
     k.problems
 }
 

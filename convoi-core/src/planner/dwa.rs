@@ -101,6 +101,8 @@ pub struct Planner {
     arcs: ArcTable,
     samples: Vec<Sample>,
     best: Option<usize>,
+    /// A speed limit below the platform's (`nav2_msgs/SpeedLimit`), m/s.
+    speed_cap: Option<f64>,
 }
 
 impl Planner {
@@ -115,6 +117,7 @@ impl Planner {
             arcs: ArcTable::new(nw, params.steps(), 1, params.dt),
             samples: vec![Sample::default(); nv * nw],
             best: None,
+            speed_cap: None,
         }
     }
 
@@ -123,9 +126,26 @@ impl Planner {
         &self.params
     }
 
+    /// Caps |v| below the platform's limits from the next step on (`None`:
+    /// the platform's own). The samples and the costs use the capped limits;
+    /// the rollouts' collision substeps stay those of the platform's maximum,
+    /// so a changing cap never reallocates.
+    pub fn set_speed_cap(&mut self, cap: Option<f64>) {
+        self.speed_cap = cap.filter(|c| c.is_finite() && *c >= 0.0);
+    }
+
+    /// The speed cap in force, m/s.
+    pub fn speed_cap(&self) -> Option<f64> {
+        self.speed_cap
+    }
+
     /// One planning step.
     pub fn plan(&mut self, input: &PlanInput<'_>) -> PlanReport {
-        let p = self.params;
+        let mut p = self.params;
+        if let Some(cap) = self.speed_cap {
+            p.limits.v_max = p.limits.v_max.min(cap);
+            p.limits.v_min = p.limits.v_min.max(-cap).min(p.limits.v_max);
+        }
         let (v_now, w_now) = input.velocity;
         let window = DynamicWindow::new(v_now, w_now, &p.limits, p.control_period);
         self.best = None;
@@ -175,7 +195,7 @@ impl Planner {
         // Check collisions at least once per grid cell travelled: subdivide Δt when the
         // fastest sample moves more than a cell per step (only reallocates when the
         // grid resolution or speed limits change).
-        let fastest = p.limits.v_max.abs().max(p.limits.v_min.abs());
+        let fastest = (self.params.limits.v_max.abs()).max(self.params.limits.v_min.abs());
         let substeps =
             ((fastest * p.dt / input.map.geometry().resolution()).ceil() as usize).max(1);
         if substeps != self.arcs.substeps() {
