@@ -67,6 +67,27 @@ pub struct RosSection {
     pub tf_static_timeout_s: f64,
     /// An image older than this (by its stamp) is not used for a query, seconds.
     pub image_max_age_s: f64,
+    /// The transform tree's topics (`tf2_msgs/TFMessage`): `/tf` (reliable,
+    /// volatile, depth 100, as tf2_ros) and `/tf_static` (transient local).
+    pub tf_topic: String,
+    /// See `tf_topic`.
+    pub tf_static_topic: String,
+    /// `nav2_msgs/SpeedLimit` input (Nav2's speed filter): caps the speed.
+    pub speed_limit_topic: String,
+    /// The `nav2_msgs/action/NavigateToPose` action server's name ("" for none).
+    pub navigate_to_pose_action: String,
+    /// The `nav2_msgs/action/FollowPath` action server's name ("" for none).
+    pub follow_path_action: String,
+    /// ROS time from `/clock` (`rosgraph_msgs/Clock`) instead of the system
+    /// clock, for stamps, input ages and the query policy (Gazebo,
+    /// `ros2 bag play --clock`); the control period stays on the monotonic
+    /// clock, and no input is trusted before the first `/clock`.
+    pub use_sim_time: bool,
+    /// Publish cmd_vel every control period even without a goal (zero
+    /// twists while idle), as convoi did before 0.2. By default cmd_vel is
+    /// published only while a goal is in force, then three zero twists, so
+    /// teleop and twist_mux can share the topic.
+    pub publish_when_idle: bool,
 }
 
 impl Default for RosSection {
@@ -95,6 +116,13 @@ impl Default for RosSection {
             extrinsics: Extrinsics::Config,
             tf_static_timeout_s: 10.0,
             image_max_age_s: 1.0,
+            tf_topic: "/tf".into(),
+            tf_static_topic: "/tf_static".into(),
+            speed_limit_topic: "speed_limit".into(),
+            navigate_to_pose_action: "navigate_to_pose".into(),
+            follow_path_action: "follow_path".into(),
+            use_sim_time: false,
+            publish_when_idle: false,
         }
     }
 }
@@ -262,8 +290,19 @@ pub(crate) fn check_ros(r: &RosSection, k: &mut Checker) {
         ("ros.marked_image_topic", &r.marked_image_topic),
         ("ros.context_topic", &r.context_topic),
         ("ros.status_topic", &r.status_topic),
+        ("ros.tf_topic", &r.tf_topic),
+        ("ros.tf_static_topic", &r.tf_static_topic),
+        ("ros.speed_limit_topic", &r.speed_limit_topic),
     ] {
         check_topic(k, key, name);
+    }
+    for (key, name) in [
+        ("ros.navigate_to_pose_action", &r.navigate_to_pose_action),
+        ("ros.follow_path_action", &r.follow_path_action),
+    ] {
+        if !name.is_empty() {
+            check_topic(k, key, name);
+        }
     }
     check_distinct_topics(r, k);
     for (key, name) in [

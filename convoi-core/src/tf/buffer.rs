@@ -109,6 +109,18 @@ impl TfBuffer {
         Ok(self.frames.len() - 1)
     }
 
+    /// Whether `ancestor` is `frame` or above it in the tree (a frame below
+    /// odom moves with the robot; one above it is fixed in the world).
+    pub fn is_ancestor(&self, ancestor: &str, frame: &str) -> bool {
+        match (
+            self.names.get(clean(ancestor)),
+            self.names.get(clean(frame)),
+        ) {
+            (Some(&a), Some(&f)) => self.is_at_or_above(a, f),
+            _ => false,
+        }
+    }
+
     /// Whether `ancestor` is `frame` or above it.
     fn is_at_or_above(&self, ancestor: usize, mut frame: usize) -> bool {
         for _ in 0..=self.frames.len() {

@@ -68,6 +68,9 @@ fn a_chain_composes_and_interpolates_between_stamps() {
         .unwrap();
     assert_eq!(at, None);
     assert!(close(planar(&t), Pose2::new(0.2, 0.0, 0.0)));
+    // Who is above whom.
+    assert!(tf.is_ancestor("odom", "laser") && tf.is_ancestor("map", "odom"));
+    assert!(!tf.is_ancestor("laser", "odom") && !tf.is_ancestor("odom", "nowhere"));
     // A frame to itself.
     let (t, _) = tf.lookup("odom", "/odom", TimeQuery::Latest).unwrap();
     assert!(close(planar(&t), Pose2::default()));

@@ -2,8 +2,9 @@
 //! reference path in the robot frame, one DWA step (Q2 while a reference point
 //! lies ahead, Q1 otherwise), or zero velocity when an input is stale.
 
-use super::slots::InputSlots;
+use super::slots::{Goal, InputSlots};
 use convoi_core::config::PlatformConfig;
+use convoi_core::goal::{GoalCheck, GoalChecker, rotate_in_place};
 use convoi_core::grid::{GridBuilder, LocalMap};
 use convoi_core::odometry::Jump;
 use convoi_core::planner::{Command, PlanInput, PlanOutcome, Planner};
@@ -17,6 +18,12 @@ use std::time::Instant;
 pub enum ControlStatus {
     /// The planner decided.
     Planned(PlanOutcome),
+    /// At the goal's position, turning in place to its heading (`yaw_error`
+    /// radians to go, goal − robot).
+    TurningToGoal {
+        /// Radians still to turn.
+        yaw_error: f64,
+    },
     /// No goal has been given: stand still.
     NoGoal,
     /// The goal is not a finite point (the input layer refuses such goals;
@@ -49,6 +56,8 @@ pub struct ControlOutput {
     pub command: Command,
     /// Why.
     pub status: ControlStatus,
+    /// The goal the step drove to (its [`Goal::id`]), if there was one.
+    pub goal: Option<u64>,
 }
 
 impl ControlOutput {
@@ -77,6 +86,9 @@ pub struct ControlLoop {
     scan_problem: Option<ScanError>,
     reference_robot: Vec<(f64, f64)>,
     last_command: Command,
+    goal_checker: GoalChecker,
+    period: f64,
+    a_w: f64,
 }
 
 /// The platform's velocity and acceleration limits, applied to every
@@ -133,6 +145,12 @@ impl ControlLoop {
             scan_problem: None,
             reference_robot: Vec::with_capacity(64),
             last_command: Command::default(),
+            goal_checker: GoalChecker::new(
+                platform.planner.goal_tolerance,
+                platform.goal.yaw_tolerance_deg.to_radians(),
+            ),
+            period,
+            a_w: r.max_angular_acceleration,
         }
     }
 
@@ -157,7 +175,17 @@ impl ControlLoop {
     pub fn step(&mut self, now: Stamp, inputs: &InputSlots) -> ControlOutput {
         let out = self.decide(now, inputs);
         let command = match out.status {
-            ControlStatus::Planned(_) => self.limits.apply(out.command, self.last_command),
+            ControlStatus::Planned(_) | ControlStatus::TurningToGoal { .. } => {
+                let c = self.limits.apply(out.command, self.last_command);
+                // A speed limit holds from this step on, deceleration or not.
+                match inputs.speed_cap() {
+                    Some(cap) => Command {
+                        v: c.v.clamp(-cap, cap),
+                        ..c
+                    },
+                    None => c,
+                }
+            }
             _ => Command::default(),
         };
         self.last_command = command;
@@ -165,9 +193,11 @@ impl ControlLoop {
     }
 
     fn decide(&mut self, now: Stamp, inputs: &InputSlots) -> ControlOutput {
+        let goal_id = inputs.goal.load().as_deref().map(|g| g.value.id);
         let stop = |status| ControlOutput {
             command: Command::default(),
             status,
+            goal: goal_id,
         };
         let scan = inputs.scan.load();
         let Some(scan) = scan.as_deref() else {
@@ -199,11 +229,39 @@ impl ControlLoop {
         let Some(goal) = goal.as_deref() else {
             return stop(ControlStatus::NoGoal);
         };
-        if !(goal.value.0.is_finite() && goal.value.1.is_finite()) {
+        let Goal {
+            position: (gx, gy),
+            yaw,
+            id,
+        } = goal.value;
+        if !(gx.is_finite() && gy.is_finite() && yaw.is_none_or(f64::is_finite)) {
             return stop(ControlStatus::BadGoal);
         }
         let pose = odom.value.pose;
-        let g = pose.inverse_transform_point(Point2::new(goal.value.0, goal.value.1));
+        // A goal with a heading: once at the position, turn in place to it.
+        // (Without one, the planner's own tolerance check decides, as ever.)
+        if yaw.is_some() {
+            match self.goal_checker.check(id, pose, (gx, gy), yaw) {
+                GoalCheck::Far => {}
+                GoalCheck::Turn { yaw_error } => {
+                    let w = rotate_in_place(yaw_error, self.limits.w, self.a_w, self.period);
+                    return ControlOutput {
+                        command: Command { v: 0.0, w },
+                        status: ControlStatus::TurningToGoal { yaw_error },
+                        goal: Some(id),
+                    };
+                }
+                GoalCheck::Reached => {
+                    return ControlOutput {
+                        command: Command::default(),
+                        status: ControlStatus::Planned(PlanOutcome::GoalReached),
+                        goal: Some(id),
+                    };
+                }
+            }
+        }
+        self.planner.set_speed_cap(inputs.speed_cap());
+        let g = pose.inverse_transform_point(Point2::new(gx, gy));
         let reference = inputs.reference.load();
         match reference.as_deref() {
             Some(path) => path.in_robot_frame(pose, &mut self.reference_robot),
@@ -218,6 +276,7 @@ impl ControlLoop {
         ControlOutput {
             command: report.outcome.command(),
             status: ControlStatus::Planned(report.outcome),
+            goal: Some(id),
         }
     }
 }

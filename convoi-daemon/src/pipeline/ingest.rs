@@ -4,7 +4,7 @@
 //! checks the frame `[ros]` names and converts with `convoi_ros::convert`;
 //! an [`IngestError`] names what was wrong, with a kind to log once by.
 
-use super::slots::InputSlots;
+use super::slots::{Goal, InputSlots};
 use convoi_core::config::RosSection;
 use convoi_core::scan::ScanError;
 use convoi_ros::convert::{self, ConvertError};
@@ -107,17 +107,36 @@ pub fn put_odom(
     Ok(())
 }
 
+/// Whether a goal's orientation is a heading to turn to at the goal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GoalYaw {
+    /// Turn to it (Nav2's goal semantics; the robot's default).
+    Honour,
+    /// A point goal: any heading will do (`goal.ignore_yaw`, and the
+    /// simulator's scenarios, whose goals are points).
+    Ignore,
+}
+
 /// A goal `geometry_msgs/PoseStamped` (odom frame, or base frame relative to
 /// the newest odometry); returns the goal when it differs from the one before.
 pub fn put_goal(
     slots: &InputSlots,
     ros: &RosSection,
     msg: &msgs::PoseStamped,
-) -> Result<Option<(f64, f64)>, IngestError> {
+    yaw: GoalYaw,
+) -> Result<Option<Goal>, IngestError> {
     let robot = slots.odom.load().as_deref().map(|o| o.value.pose);
-    let (stamp, goal) = convert::goal_from_msg(msg, &ros.odom_frame, &ros.base_frame, robot)?;
-    let changed = slots.goal.load().as_deref().map(|g| g.value) != Some(goal);
-    slots.put_goal(stamp, goal);
+    let (stamp, pose) = convert::goal_pose_from_msg(msg, &ros.odom_frame, &ros.base_frame, robot)?;
+    let position = (pose.x, pose.y);
+    let yaw = (yaw == GoalYaw::Honour).then_some(pose.yaw);
+    let before = slots.goal.load().as_deref().map(|g| g.value);
+    let changed = before.is_none_or(|b| b.position != position || b.yaw != yaw);
+    let id = match before {
+        Some(b) if !changed => b.id,
+        _ => slots.new_goal_id(),
+    };
+    let goal = Goal { position, yaw, id };
+    slots.put_goal_pose(stamp, goal);
     Ok(changed.then_some(goal))
 }
 

@@ -11,6 +11,8 @@
 //! - [`reference_task`]: when to query the VLM, marking, answers → paths, extrapolation.
 //! - [`driver`]: the one loop around the reference task — its tick, the query
 //!   in flight, answer delivery, and what it decided into the side's sink.
+//! - [`goals`]: the goal in force, whoever sent it — its frame brought into
+//!   odom through the transform tree every period, progress, its outcome.
 //! - [`answerer`]: the port for whoever answers a query; [`http_vlm`]: the
 //!   configured VLM providers over HTTP behind it.
 //! - [`perception`]: the context / paved-check trait; [`clip_perception`]: CLIP
@@ -25,6 +27,7 @@ pub mod clip_perception;
 pub mod control;
 pub mod decisions;
 pub mod driver;
+pub mod goals;
 pub mod histogram;
 pub mod http_vlm;
 pub mod ingest;

@@ -44,6 +44,7 @@ impl Default for StepOutput {
             output: ControlOutput {
                 command: Default::default(),
                 status: super::control::ControlStatus::NoGoal,
+                goal: None,
             },
             took_ns: 0,
             scan_received: None,

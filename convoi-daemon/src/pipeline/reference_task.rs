@@ -268,7 +268,7 @@ impl ReferenceTask {
         }
         let last = self.path.as_ref().and_then(|p| p.last_point_distance(pose));
         // A path whose end is within d_row of the goal already leads there.
-        let goal = slots.goal.load().as_deref().map(|g| g.value);
+        let goal = slots.goal.load().as_deref().map(|g| g.value.position);
         let path_reaches_goal = match (self.path.as_ref().and_then(|p| p.points.last()), goal) {
             (Some(&(x, y)), Some((gx, gy))) => {
                 (x - gx).hypot(y - gy) < self.platform.marking.row_spacing
@@ -557,7 +557,7 @@ impl ReferenceTask {
         let as_given = path.points.clone();
         // A last marker past the goal (the lattice is d_row apart) would
         // have the robot overshoot and curl back to it.
-        let goal = slots.goal.load().as_deref().map(|g| g.value);
+        let goal = slots.goal.load().as_deref().map(|g| g.value.position);
         let ends_short_of_goal_at = goal
             .and_then(|g| path.stop_short_of_goal(self.platform.marking.row_spacing, g))
             .and_then(|_| path.points.last().copied());

@@ -15,6 +15,7 @@ use convoi_core::scan::LaserScan;
 use convoi_core::time::Stamp;
 use image::RgbImage;
 use std::any::Any;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Instant;
 
@@ -31,6 +32,18 @@ pub struct Stamped<T> {
     pub value: T,
 }
 
+/// A goal in the odom frame, as the control step drives to it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Goal {
+    /// Position, odom frame, metres.
+    pub position: (f64, f64),
+    /// Heading to turn to at the position, odom frame, radians (`None`: any).
+    pub yaw: Option<f64>,
+    /// Which goal: a new number whenever a different goal is put, the same
+    /// while one goal is re-transformed into odom period after period.
+    pub id: u64,
+}
+
 /// Odometry poses kept for looking up the pose at an image's stamp: 10 s at 50 Hz.
 const ODOMETRY_HISTORY: usize = 512;
 
@@ -44,7 +57,12 @@ pub struct InputSlots {
     /// The newest camera image (rectified RGB).
     pub image: ArcSwapOption<Stamped<RgbImage>>,
     /// The goal, odom frame.
-    pub goal: ArcSwapOption<Stamped<(f64, f64)>>,
+    pub goal: ArcSwapOption<Stamped<Goal>>,
+    /// A cap on |v| below the platform's (`speed_limit`), m/s, as f64 bits;
+    /// not finite: none.
+    speed_cap: AtomicU64,
+    /// The number of the last goal given out.
+    goal_ids: AtomicU64,
     /// The reference path the planner follows (odom frame), if any.
     pub reference: ArcSwapOption<ReferencePath>,
     /// The odometry jump every odometry message so far has not settled
@@ -79,6 +97,8 @@ impl InputSlots {
             odom: ArcSwapOption::empty(),
             image: ArcSwapOption::empty(),
             goal: ArcSwapOption::empty(),
+            speed_cap: AtomicU64::new(f64::INFINITY.to_bits()),
+            goal_ids: AtomicU64::new(0),
             reference: ArcSwapOption::empty(),
             odom_jump: ArcSwapOption::empty(),
             history: Mutex::new((
@@ -117,10 +137,46 @@ impl InputSlots {
             .keep(self.image.swap(Some(stamped(stamp, image))));
     }
 
-    /// Sets the goal (odom frame).
+    /// Sets a goal position (odom frame, any heading); a new goal unless
+    /// it is the position of the goal before.
     pub fn put_goal(&self, stamp: Stamp, goal: (f64, f64)) {
+        let id = match self.goal.load().as_deref() {
+            Some(g) if g.value.position == goal && g.value.yaw.is_none() => g.value.id,
+            _ => self.new_goal_id(),
+        };
+        self.put_goal_pose(
+            stamp,
+            Goal {
+                position: goal,
+                yaw: None,
+                id,
+            },
+        );
+    }
+
+    /// A number for a new goal, never given out before by these slots.
+    pub fn new_goal_id(&self) -> u64 {
+        self.goal_ids.fetch_add(1, Ordering::Relaxed) + 1
+    }
+
+    /// Sets the goal (odom frame) with its number (from [`new_goal_id`](Self::new_goal_id)
+    /// for a new goal; the old number for the same goal re-transformed).
+    pub fn put_goal_pose(&self, stamp: Stamp, goal: Goal) {
         self.retired
             .keep(self.goal.swap(Some(stamped(stamp, goal))));
+    }
+
+    /// Caps |v| at `cap` m/s from the next control step on (`None`: the platform's limits).
+    pub fn put_speed_cap(&self, cap: Option<f64>) {
+        let bits = cap
+            .filter(|c| c.is_finite() && *c >= 0.0)
+            .unwrap_or(f64::INFINITY);
+        self.speed_cap.store(bits.to_bits(), Ordering::Relaxed);
+    }
+
+    /// The speed cap in force, m/s.
+    pub fn speed_cap(&self) -> Option<f64> {
+        Some(f64::from_bits(self.speed_cap.load(Ordering::Relaxed))).filter(|c| c.is_finite())
     }
 
     /// Clears the goal: the robot stands still.

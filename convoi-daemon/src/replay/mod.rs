@@ -278,6 +278,13 @@ pub fn replay(
         None
     };
     let recorded_steps = bag.on(&topics.cmd_vel).next().is_some();
+    // A simulated run's goals are points (its scenario's); a robot's are
+    // poses unless its platform ignored their heading.
+    let goal_yaw = if bag.on(TRUTH_POSE_TOPIC).next().is_some() || platform.goal.ignore_yaw {
+        ingest::GoalYaw::Ignore
+    } else {
+        ingest::GoalYaw::Honour
+    };
     let period = (1e9 / platform.planner.rate_hz) as u64;
     let slots = InputSlots::new(platform.robot.max_linear_velocity);
     let mut control = ControlLoop::new(platform);
@@ -367,7 +374,7 @@ pub fn replay(
             decode::<msgs::Odometry>(m).and_then(|o| ingested(ingest::put_odom(&slots, ros, &o)))
         } else if *t == topics.goal {
             decode::<msgs::PoseStamped>(m)
-                .and_then(|g| ingested(ingest::put_goal(&slots, ros, &g).map(|_| ())))
+                .and_then(|g| ingested(ingest::put_goal(&slots, ros, &g, goal_yaw).map(|_| ())))
         } else if *t == topics.image && driver.is_some() {
             image = true;
             decode::<msgs::Image>(m).and_then(|im| ingested(ingest::put_image(&slots, ros, &im)))

@@ -7,13 +7,15 @@ use super::configured::Configured;
 use super::conflicts;
 use super::daemon::Mode;
 use super::daemon_errors::ActivateError;
-use super::inputs::{InputCounters, subscribe_inputs};
+use super::goals::{self, GoalTaskHandle, GoalTaskInputs};
+use super::inputs::{InputCounters, TopicGoals, subscribe_inputs};
 use super::outputs::{CmdVelStats, CmdVelThread, Outputs};
 use super::realtime_grant;
 use super::recording::start_recording;
 use super::reference_loop::{ReferenceLoop, ReferenceStats};
 use super::signals::StopSignals;
 use super::systemd::{Notifier, spawn_watchdog, watchdog_interval};
+use super::tf_listener::{self, SharedTf};
 use super::tf_static::extrinsics_from_tf;
 use super::{panic_stop, ros_now};
 use crate::pipeline::clip_perception::ClipPerception;
@@ -24,11 +26,12 @@ use crate::pipeline::realtime::{ControlThread, Granted, RealtimeOptions, StepOut
 use crate::pipeline::reference_task::{ReferenceTask, TaskOptions};
 use crate::pipeline::slots::InputSlots;
 use convoi_core::config::{Catalogue, Extrinsics, ImageTransport, PlatformConfig};
+use convoi_core::tf::TfBuffer;
 use convoi_ros::node::{NodeConfig, RosNode};
 use std::net::IpAddr;
 use std::path::PathBuf;
-use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
+use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use tokio::runtime::Runtime;
 
@@ -39,6 +42,10 @@ pub struct Active {
     pub(super) notes: Vec<String>,
     pub(super) reference: Option<ReferenceLoop>,
     pub(super) reference_stats: Arc<ReferenceStats>,
+    /// The goal task (its handle keeps it running).
+    pub(super) goals: GoalTaskHandle,
+    /// The transform tree.
+    pub(super) tf: SharedTf,
     pub(super) watchdog: Option<JoinHandle<()>>,
     /// Tells the watchdog to stop.
     pub(super) stop: Arc<AtomicBool>,
@@ -115,6 +122,27 @@ impl Configured {
         if mode != Mode::Convoi {
             inputs.image_transport = ImageTransport::None;
         }
+        // The transform tree, and the goal task that brings goals from any
+        // frame into odom through it and judges them on the control steps.
+        let tf: SharedTf = Arc::new(Mutex::new(TfBuffer::default()));
+        tf_listener::listen(
+            &mut node,
+            &platform.ros,
+            tf.clone(),
+            counters.clone(),
+            runtime.handle(),
+        )?;
+        let cmd_stats = Arc::new(CmdVelStats::default());
+        let goals = goals::spawn(
+            runtime.handle(),
+            &platform,
+            GoalTaskInputs {
+                slots: slots.clone(),
+                tf: tf.clone(),
+                cmd_vel: cmd_stats.clone(),
+            },
+            std::time::Duration::from_secs_f64(1.0 / platform.planner.rate_hz),
+        );
         subscribe_inputs(
             &mut node,
             &inputs,
@@ -123,6 +151,10 @@ impl Configured {
             runtime.handle(),
             handle.as_ref(),
             platform.record.images || live.is_some(),
+            TopicGoals {
+                handle: goals.clone(),
+                honour_yaw: !platform.goal.ignore_yaw,
+            },
         )?;
         // Other writers on the topics convoi reads and on its cmd_vel, from discovery.
         let watched = conflicts::watched_topics(&node, &inputs, &counters.conflicts)?;
@@ -143,7 +175,6 @@ impl Configured {
         let signals = StopSignals::install(runtime.handle()).map_err(ActivateError::Signals)?;
         panic_stop::install();
         let (mut writer, reader) = mailbox(StepOutput::default());
-        let cmd_stats = Arc::new(CmdVelStats::default());
         let ready = notifier.clone();
         let (cmd_vel, cmd_thread) = CmdVelThread::start(
             &mut node,
@@ -236,6 +267,8 @@ impl Configured {
             notes,
             reference,
             reference_stats,
+            goals,
+            tf,
             watchdog,
             stop,
             granted,

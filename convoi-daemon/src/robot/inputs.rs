@@ -34,6 +34,15 @@ pub struct InputCounters {
     pub conflicts: super::conflicts::ConflictCounts,
 }
 
+/// Where the goal topic's goals go.
+#[derive(Debug, Clone)]
+pub struct TopicGoals {
+    /// The goal task.
+    pub handle: super::goals::GoalTaskHandle,
+    /// Whether a goal's heading is turned to (not `goal.ignore_yaw`).
+    pub honour_yaw: bool,
+}
+
 /// Where an input is recorded.
 #[derive(Clone)]
 struct Recording {
@@ -52,6 +61,7 @@ pub fn subscribe_inputs(
     rt: &Handle,
     recorder: Option<&RecorderHandle>,
     record_images: bool,
+    goals: TopicGoals,
 ) -> Result<(), NodeError> {
     let rec = |node: &RosNode, topic: &str| {
         recorder.map(|h| Recording {
@@ -112,9 +122,10 @@ pub fn subscribe_inputs(
     );
 
     // Goals: RViz and Foxglove publish reliable (Foxglove also transient-local);
-    // a best-effort reader matches both.
+    // a best-effort reader matches both. Each goal goes to the goal task, in
+    // its own frame; the same goal again (a publisher that repeats it) is
+    // not a new goal.
     let goal = node.subscribe::<msgs::PoseStamped>(&ros.goal_topic, Qos::SensorData)?;
-    let section = ros.clone();
     pump(
         rt,
         goal,
@@ -122,19 +133,25 @@ pub fn subscribe_inputs(
         counters.clone(),
         rec(node, &ros.goal_topic),
         {
-            let (slots, counters) = (slots.clone(), counters.clone());
-            // Thousands of goals a second must not become as many log lines.
-            let limit = RateLimit::new(std::time::Duration::from_secs(1));
+            let counters = counters.clone();
+            let mut last: Option<(String, msgs::Pose)> = None;
             move |msg| {
-                if let Some(goal) = crate::pipeline::ingest::put_goal(&slots, &section, &msg)?
-                    && let Some(held_back) = limit.ready()
-                {
-                    tracing::info!(
-                        x = goal.0,
-                        y = goal.1,
-                        frame = %section.odom_frame,
-                        "new goal ({held_back} more new goals since the last line)"
-                    );
+                let request = super::goals::topic_goal(&msg, goals.honour_yaw)?;
+                let key = (msg.header.frame_id.clone(), msg.pose);
+                if last.as_ref() == Some(&key) {
+                    return Ok(());
+                }
+                last = Some(key);
+                let sent = goals.handle.send(super::goals::GoalCommand::Start {
+                    request,
+                    reply: None,
+                    ended: None,
+                });
+                if !sent {
+                    return Err(IngestError::new(
+                        IngestErrorKind::Busy,
+                        "the goal task is busy with earlier goals",
+                    ));
                 }
                 counters.goals.fetch_add(1, Ordering::Relaxed);
                 Ok(())

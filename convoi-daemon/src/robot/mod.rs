@@ -11,11 +11,13 @@
 //! twists and closed files.
 
 mod active;
+pub mod clock;
 mod configured;
 pub mod conflicts;
 pub mod daemon;
 mod daemon_errors;
 mod deactivated;
+pub mod goals;
 pub mod inputs;
 pub mod log_once;
 pub mod outputs;
@@ -27,12 +29,7 @@ pub mod reference_loop;
 pub mod signals;
 pub mod status;
 pub mod systemd;
+pub mod tf_listener;
 mod tf_static;
 
-/// ROS time: the system clock, as the robot's other nodes stamp with it.
-pub fn ros_now() -> convoi_core::time::Stamp {
-    match std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH) {
-        Ok(d) => convoi_core::time::Stamp(d.as_nanos() as i64),
-        Err(_) => convoi_core::time::Stamp::ZERO,
-    }
-}
+pub use clock::ros_now;

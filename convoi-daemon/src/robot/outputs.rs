@@ -20,6 +20,10 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::thread::JoinHandle;
 use std::time::Duration;
 
+/// Zero twists published after a goal ends (reached, canceled, aborted),
+/// before cmd_vel is left to others.
+pub const IDLE_ZEROS: u32 = 3;
+
 /// The cmd_vel publisher's counters.
 #[derive(Debug, Default)]
 pub struct CmdVelStats {
@@ -27,6 +31,8 @@ pub struct CmdVelStats {
     pub published: AtomicU64,
     /// Publishes that failed (send window full past the blocking time).
     pub failed: AtomicU64,
+    /// Control steps not published: no goal in force (cmd_vel left to others).
+    pub idle: AtomicU64,
     /// Scan arrival (slot) → twist publish, ns.
     pub latency: Histogram,
     /// The newest step output published.
@@ -88,12 +94,14 @@ impl CmdVelThread {
                 ros.base_frame.clone(),
             ),
         };
+        let publish_when_idle = ros.publish_when_idle;
         let stop = Arc::new(AtomicBool::new(false));
         let flag = stop.clone();
         let handle = std::thread::Builder::new()
             .name("convoi-cmd-vel".into())
             .spawn(move || {
                 let mut first = Some(on_first_plan);
+                let mut trailing_zeros = 0u32;
                 let mut last_stamp = Stamp::ZERO;
                 let mut last_scan = None;
                 // A panic here still ends in the zero twists below; a panic
@@ -105,6 +113,25 @@ impl CmdVelThread {
                         let Some(out) = mailbox.wait(Duration::from_millis(100)).copied() else {
                             continue;
                         };
+                        // Ready once a step saw fresh inputs (planned, or no goal yet).
+                        use crate::pipeline::control::ControlStatus::{NoGoal, Planned};
+                        if matches!(out.output.status, Planned(_) | NoGoal)
+                            && let Some(f) = first.take()
+                        {
+                            f();
+                        }
+                        // cmd_vel is convoi's only while a goal is in force
+                        // (then a few zero twists): teleop and twist_mux can
+                        // share it. With ros.publish_when_idle, every period.
+                        if out.output.goal.is_some() || publish_when_idle {
+                            trailing_zeros = IDLE_ZEROS;
+                        } else if trailing_zeros > 0 {
+                            trailing_zeros -= 1;
+                        } else {
+                            stats.idle.fetch_add(1, Ordering::Relaxed);
+                            stats.last.store(Some(Arc::new(out)));
+                            continue;
+                        }
                         let ok = publisher.publish(out.stamp, out.output.command);
                         last_stamp = out.stamp;
                         if let Some(r) = &recorder {
@@ -122,12 +149,6 @@ impl CmdVelThread {
                         {
                             last_scan = Some(t);
                             stats.latency.record(t.elapsed().as_nanos() as u64);
-                        }
-                        use crate::pipeline::control::ControlStatus::{NoGoal, Planned};
-                        if matches!(out.output.status, Planned(_) | NoGoal)
-                            && let Some(f) = first.take()
-                        {
-                            f();
                         }
                         stats.last.store(Some(Arc::new(out)));
                     }

@@ -44,6 +44,7 @@ pub fn describe(status: ControlStatus) -> &'static str {
         }) => "driving on the reference path",
         ControlStatus::Planned(PlanOutcome::Drive { .. }) => "driving toward the goal",
         ControlStatus::Planned(_) => "no admissible velocity",
+        ControlStatus::TurningToGoal { .. } => "at the goal, turning to its heading",
         ControlStatus::NoGoal => "waiting for a goal",
         ControlStatus::BadGoal => "stopped: the goal is not a finite point",
         ControlStatus::Stale(StaleInput::Scan) => "stopped: no recent scan",
@@ -104,7 +105,7 @@ pub fn status_json(s: &StatusSources<'_>, now: Stamp) -> serde_json::Value {
         "scan_problem": scan_problem,
         "odometry_problem": odometry_problem,
         "cmd_vel": {"v": v, "w": w},
-        "goal": s.slots.goal.load().as_deref().map(|g| [g.value.0, g.value.1]),
+        "goal": s.slots.goal.load().as_deref().map(|g| [g.value.position.0, g.value.position.1]),
         "context": context,
         "input_age_s": {
             "scan": age(now, s.slots.scan.load().as_deref().map(|x| x.stamp)),
@@ -126,6 +127,7 @@ pub fn status_json(s: &StatusSources<'_>, now: Stamp) -> serde_json::Value {
             "step_us": s.control.step_time.summary(),
         },
         "cmd_vel_published": s.cmd_vel.published.load(Ordering::Relaxed),
+        "cmd_vel_idle": s.cmd_vel.idle.load(Ordering::Relaxed),
         "scan_to_cmd_vel_us": latency,
         "reference": reference_json(s.reference),
         "queries": s.reference.map(|r| serde_json::json!({

@@ -288,7 +288,9 @@ impl SensorFaults {
     /// [`Self::goal_msg`] through the robot's conversion into `slots`.
     pub fn put_goal(&mut self, t: f64, stamp: Stamp, goal: (f64, f64), slots: &InputSlots) {
         if let Some(msg) = self.goal_msg(t, stamp, goal) {
-            let result = ingest::put_goal(slots, &self.ros, &msg).map(|_| ());
+            // A scenario's goal is a point: any heading at it will do.
+            let result =
+                ingest::put_goal(slots, &self.ros, &msg, ingest::GoalYaw::Ignore).map(|_| ());
             self.refuse(t, "goal", result);
         }
     }

@@ -278,17 +278,28 @@ pub fn goal_from_msg(
     base_frame: &str,
     robot: Option<Pose2>,
 ) -> Result<(Stamp, (f64, f64)), ConvertError> {
+    let (stamp, g) = goal_pose_from_msg(msg, odom_frame, base_frame, robot)?;
+    Ok((stamp, (g.x, g.y)))
+}
+
+/// [`goal_from_msg`] with the goal's heading: the goal pose in the odom frame.
+pub fn goal_pose_from_msg(
+    msg: &PoseStamped,
+    odom_frame: &str,
+    base_frame: &str,
+    robot: Option<Pose2>,
+) -> Result<(Stamp, Pose2), ConvertError> {
     let stamp = stamp(&msg.header)?;
     let p = pose2(&msg.pose, "PoseStamped.pose")?;
     let frame = msg.header.frame_id.as_str();
     if frame == odom_frame {
-        return Ok((stamp, (p.x, p.y)));
+        return Ok((stamp, p));
     }
     match robot {
         Some(robot) if frame == base_frame => {
-            let g = robot.transform_point(nalgebra::Point2::new(p.x, p.y));
-            let goal = in_bounds("PoseStamped.pose in the odom frame", g.x, g.y)?;
-            Ok((stamp, goal))
+            let g = robot.compose(p);
+            in_bounds("PoseStamped.pose in the odom frame", g.x, g.y)?;
+            Ok((stamp, g))
         }
         _ => Err(ConvertError::Frame {
             field: "header.frame_id",
@@ -485,6 +496,24 @@ pub fn transform_pose(t: &TransformStamped) -> Result<(Pose2, f64, f64, f64), Co
     let pitch = (2.0 * (w * y - z * x)).clamp(-1.0, 1.0).asin();
     let yaw = (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z));
     Ok((Pose2::new(tr.x, tr.y, yaw), tr.z, roll, pitch))
+}
+
+/// A transform as the isometry tf2 means (`parent_T_child`: maps points of
+/// the child frame into the parent), its quaternion normalised; a
+/// transform that is not finite or has no rotation is refused.
+pub fn transform_isometry(t: &TransformStamped) -> Result<nalgebra::Isometry3<f64>, ConvertError> {
+    let tr = t.transform.translation;
+    let q = t.transform.rotation;
+    let n = (q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w).sqrt();
+    if !(n.is_finite() && n > 1e-9 && tr.x.is_finite() && tr.y.is_finite() && tr.z.is_finite()) {
+        return Err(ConvertError::NotFinite("TransformStamped.transform"));
+    }
+    let rotation =
+        nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q.w, q.x, q.y, q.z));
+    Ok(nalgebra::Isometry3::from_parts(
+        nalgebra::Translation3::new(tr.x, tr.y, tr.z),
+        rotation,
+    ))
 }
 
 #[cfg(test)]
