@@ -179,6 +179,7 @@ def golden_values():
                 ),
             ]
         ),
+        "rosgraph_msgs/msg/Clock": m.Clock(clock=t(12, 500000000)),
     }
 
 

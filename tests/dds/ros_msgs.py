@@ -207,6 +207,14 @@ class TFMessage(IdlStruct, typename="tf2_msgs::msg::dds_::TFMessage_"):
     transforms: t.sequence[TransformStamped] = field(default_factory=list)
 
 
+# rosgraph_msgs
+
+
+@dataclass
+class Clock(IdlStruct, typename="rosgraph_msgs::msg::dds_::Clock_"):
+    clock: Time = field(default_factory=Time)
+
+
 TYPES = {
     "builtin_interfaces/msg/Time": Time,
     "std_msgs/msg/Header": Header,
@@ -230,6 +238,7 @@ TYPES = {
     "nav_msgs/msg/Odometry": Odometry,
     "nav_msgs/msg/Path": Path,
     "tf2_msgs/msg/TFMessage": TFMessage,
+    "rosgraph_msgs/msg/Clock": Clock,
 }
 
 

@@ -3,6 +3,11 @@
 //! time and drives its robot with the cmd_vel it receives — so `convoi run`
 //! (or RViz, Foxglove, any ROS 2 node) can be tried without a robot.
 //!
+//! As a robot with a localiser it can also publish map → odom on `/tf`
+//! (`--map-offset`, `--map-jump`, the goal in map with `--goal-frame map`);
+//! as a simulator, `/clock` with every stamp in sim time (`--sim-time`);
+//! `--no-goal` leaves the goal to whoever tests it.
+//!
 //! It ends at `--duration`, at the goal (`--exit-at-goal`) or on SIGTERM,
 //! SIGINT, SIGHUP or SIGQUIT, and in each case prints its summary and
 //! writes `--report`. With `--exit-at-goal` the exit code says whether the
@@ -14,7 +19,9 @@ use convoi_core::config::{ImageTransport, PlatformConfig};
 use convoi_daemon::robot::ros_now;
 use convoi_daemon::robot::signals::StopSignals;
 use convoi_daemon::simulation;
-use convoi_daemon::simulation::serve::{Ended, RobotFaults, ServeOptions, Server};
+use convoi_daemon::simulation::serve::{
+    Ended, GoalFrame, MapJump, MapOffset, MapToOdom, RobotFaults, ServeOptions, Server,
+};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -49,6 +56,33 @@ pub struct SimServeArgs {
     /// and camera kinds of docs/faults.md). Added to the scenario's own `faults`.
     #[arg(long = "fault", value_name = "KIND[=VALUE]@START[-END]")]
     pub faults: Vec<convoi_sim::faults::Fault>,
+    /// Publish no goal at all (a test or an action client sends its own).
+    #[arg(long, conflicts_with = "goal_frame")]
+    pub no_goal: bool,
+    /// The frame the goal is published in: `odom`, or `map` (the same
+    /// place in the world through map → odom, published then even without
+    /// `--map-offset`). Sent once, latched, and again only when a goal
+    /// fault changes it.
+    #[arg(long, value_enum)]
+    pub goal_frame: Option<GoalFrame>,
+    /// Publish map → odom on `/tf` every step (as AMCL or a SLAM node
+    /// does), odom at X,Y,YAW in map (metres, radians).
+    #[arg(long, value_name = "X,Y,YAW", allow_hyphen_values = true)]
+    pub map_offset: Option<MapOffset>,
+    /// A localisation correction: map → odom jumps by DX,DY,DYAW at sim
+    /// time T and stays so (repeatable; implies map → odom, from 0,0,0
+    /// without `--map-offset`). The world does not move.
+    #[arg(
+        long = "map-jump",
+        value_name = "DX,DY,DYAW@T",
+        allow_hyphen_values = true
+    )]
+    pub map_jumps: Vec<MapJump>,
+    /// Simulated time at RATE times real time (0.5: half speed): every
+    /// stamp is sim time from 0, and `/clock` is published every step (for
+    /// nodes with `use_sim_time`).
+    #[arg(long, value_name = "RATE")]
+    pub sim_time: Option<f64>,
 }
 
 /// Runs the simulator as a ROS 2 robot.
@@ -63,12 +97,20 @@ pub fn run(args: &SimServeArgs) -> Result<ExitCode> {
         }
     };
     let ros = platform.ros.clone();
+    let goal_frame = args.goal_frame.unwrap_or_default();
+    let map =
+        (args.map_offset.is_some() || !args.map_jumps.is_empty() || goal_frame == GoalFrame::Map)
+            .then(|| {
+                let offset = args.map_offset.map(|o| o.0).unwrap_or_default();
+                MapToOdom::new(offset, args.map_jumps.clone())
+            });
     let options = ServeOptions {
-        seed: args.seed,
-        duration: args.duration,
         exit_at_goal: args.exit_at_goal,
-        render_scale: args.render_scale,
-        clock: ros_now,
+        sim_time: args.sim_time,
+        no_goal: args.no_goal,
+        goal_frame,
+        map: map.clone(),
+        ..ServeOptions::new(args.seed, args.duration, args.render_scale, ros_now)
     };
     let mut server = Server::start(scenario.clone(), platform, options)?;
     // A stop signal ends the loop; the summary and the report are written.
@@ -80,7 +122,18 @@ pub fn run(args: &SimServeArgs) -> Result<ExitCode> {
         server.domain(),
         ros.scan_topic,
         ros.odom_topic,
-        ros.goal_topic,
+        if args.no_goal {
+            "no goal (--no-goal)".to_string()
+        } else {
+            format!(
+                "{} in {}",
+                ros.goal_topic,
+                match goal_frame {
+                    GoalFrame::Odom => ros.odom_frame.as_str(),
+                    GoalFrame::Map => "map",
+                }
+            )
+        },
         match ros.image_transport {
             ImageTransport::Raw => format!(", {}", ros.image_topic),
             ImageTransport::Compressed => format!(", {}", ros.compressed_image_topic()),
@@ -88,6 +141,25 @@ pub fn run(args: &SimServeArgs) -> Result<ExitCode> {
         },
         ros.cmd_vel_topic
     );
+    if let Some(map) = &map {
+        let o = map.at(0.0);
+        let jumps: Vec<String> = map.jumps().iter().map(|j| j.to_string()).collect();
+        println!(
+            "convoi sim serve: map -> {} on /tf at ({}, {}, {} rad){}",
+            ros.odom_frame,
+            o.x,
+            o.y,
+            o.yaw,
+            if jumps.is_empty() {
+                String::new()
+            } else {
+                format!(", jumps injected on purpose: {}", jumps.join(", "))
+            }
+        );
+    }
+    if let Some(rate) = args.sim_time {
+        println!("convoi sim serve: sim time from 0 at {rate} x real time, on /clock");
+    }
     let faults = RobotFaults::new(&scenario, &args.faults)?;
     if !faults.faults().is_empty() {
         let list: Vec<String> = faults.faults().iter().map(|f| f.to_string()).collect();

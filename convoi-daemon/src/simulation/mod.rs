@@ -14,6 +14,7 @@ mod record;
 mod run;
 pub mod scenarios;
 pub mod serve;
+mod serve_map;
 mod serve_report;
 mod summary;
 

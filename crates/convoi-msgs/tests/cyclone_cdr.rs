@@ -79,6 +79,7 @@ fn cases() -> Vec<Case> {
         Odometry,
         Path,
         TfMessage,
+        Clock,
     )
 }
 

@@ -266,6 +266,12 @@ impl RosNode {
             })
     }
 
+    /// How many readers `publisher` (advertised by this node) has matched:
+    /// every reader, volatile or not, that gets what it publishes from now on.
+    pub fn subscription_count<M: RosMessage>(&self, publisher: &Publisher<M>) -> usize {
+        publisher.get_subscription_count(&self.node)
+    }
+
     /// Advertises `name` with `qos`.
     pub fn publisher<M: RosMessage>(
         &mut self,
@@ -365,6 +371,8 @@ mod tests {
                 1,
             ),
             (Qos::Latched, 1),
+            (Qos::tf(), 100),
+            (Qos::clock(), 1),
         ];
         for (qos, depth) in cases {
             let policies = qos.topic_policies();
@@ -384,5 +392,19 @@ mod tests {
                 QosPolicies::from(&qos.profile()).history()
             );
         }
+        // /tf as tf2_ros offers it: reliable, volatile, keep last 100.
+        let tf = QosPolicies::from(&Qos::tf().profile());
+        assert!(matches!(
+            tf.reliability(),
+            Some(ros2_client::dds::rustdds::policy::Reliability::Reliable { .. })
+        ));
+        assert_eq!(
+            tf.durability(),
+            Some(ros2_client::dds::rustdds::policy::Durability::Volatile)
+        );
+        assert_eq!(
+            tf.history(),
+            Some(ros2_client::dds::rustdds::policy::History::KeepLast { depth: 100 })
+        );
     }
 }

@@ -9,6 +9,7 @@ mod builtin;
 mod fixed;
 mod geometry;
 mod nav;
+mod rosgraph;
 mod sensor;
 mod std_msgs;
 mod tf2;
@@ -19,6 +20,7 @@ pub use geometry::{
     TwistStamped, TwistWithCovariance, Vector3,
 };
 pub use nav::{Odometry, Path};
+pub use rosgraph::Clock;
 pub use sensor::{CameraInfo, CompressedImage, Image, LaserScan, RegionOfInterest};
 pub use std_msgs::{Header, StringMsg};
 pub use tf2::TfMessage;
@@ -93,4 +95,5 @@ ros_message!(
     Odometry => "nav_msgs" / "Odometry" : "std_msgs/Header header\nstring child_frame_id\ngeometry_msgs/PoseWithCovariance pose\ngeometry_msgs/TwistWithCovariance twist",
     Path => "nav_msgs" / "Path" : "std_msgs/Header header\ngeometry_msgs/PoseStamped[] poses",
     TfMessage => "tf2_msgs" / "TFMessage" : "geometry_msgs/TransformStamped[] transforms",
+    Clock => "rosgraph_msgs" / "Clock" : "builtin_interfaces/Time clock",
 );
