@@ -17,13 +17,12 @@ pub const MAP_FRAME: &str = "map";
 /// Largest |x| or |y| of an offset or a jump, metres.
 const MAX_METRES: f64 = 10_000.0;
 
-/// `X,Y,YAW` (metres, radians): three finite numbers, x and y within ±10 km.
-fn pose_of(text: &str, what: &str) -> Result<Pose2, String> {
+/// `X,Y,YAW` (metres, radians): three finite numbers, x and y within ±10 km;
+/// `form` is how the flag writes them, for the error.
+fn pose_of(text: &str, what: &str, form: &str) -> Result<Pose2, String> {
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
     let [x, y, yaw] = parts[..] else {
-        return Err(format!(
-            "{what} `{text}`: write X,Y,YAW (metres, radians), e.g. 1.5,-2,0.3"
-        ));
+        return Err(format!("{what} `{text}`: write {form}, e.g. 1.5,-2,0.3"));
     };
     let number = |t: &str| -> Result<f64, String> {
         t.parse::<f64>()
@@ -48,7 +47,7 @@ impl FromStr for MapOffset {
     type Err = String;
 
     fn from_str(s: &str) -> Result<Self, String> {
-        pose_of(s, "--map-offset").map(Self)
+        pose_of(s, "--map-offset", "X,Y,YAW (metres, radians)").map(Self)
     }
 }
 
@@ -69,7 +68,11 @@ impl FromStr for MapJump {
         let (by, at) = s.split_once('@').ok_or_else(|| {
             format!("--map-jump `{s}`: write DX,DY,DYAW@T (metres, radians, sim seconds)")
         })?;
-        let by = pose_of(by, "--map-jump")?;
+        let by = pose_of(
+            by,
+            "--map-jump",
+            "DX,DY,DYAW@T (metres, radians, sim seconds)",
+        )?;
         let at = at
             .trim()
             .parse::<f64>()
