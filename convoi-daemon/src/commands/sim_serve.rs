@@ -56,7 +56,8 @@ pub struct SimServeArgs {
     /// and camera kinds of docs/faults.md). Added to the scenario's own `faults`.
     #[arg(long = "fault", value_name = "KIND[=VALUE]@START[-END]")]
     pub faults: Vec<convoi_sim::faults::Fault>,
-    /// Publish no goal at all (a test or an action client sends its own).
+    /// Publish no goal at all (a test or an action client sends its own;
+    /// `--exit-at-goal` and the report still mean the scenario's goal).
     #[arg(long, conflicts_with = "goal_frame")]
     pub no_goal: bool,
     /// The frame the goal is published in: `odom`, or `map` (the same
