@@ -521,4 +521,55 @@ mod tests {
         // No reversing below min_linear_velocity = 0.
         assert_eq!(l.apply(Command { v: -0.2, w: 0.0 }, rest).v, 0.0);
     }
+
+    #[test]
+    fn at_a_goal_with_a_heading_the_robot_turns_in_place_until_it_faces_it() {
+        let (mut c, slots) = setup();
+        let id = slots.new_goal_id();
+        // At the position (0.1 m off), facing 90° away from the goal's heading.
+        slots.put_goal_pose(
+            Stamp::from_secs_f64(0.0),
+            Goal {
+                position: (0.1, 0.0),
+                yaw: Some(std::f64::consts::FRAC_PI_2),
+                id,
+            },
+        );
+        let out = c.step(Stamp::from_secs_f64(0.0), &slots);
+        let ControlStatus::TurningToGoal { yaw_error } = out.status else {
+            panic!("{out:?}");
+        };
+        assert!((yaw_error - std::f64::consts::FRAC_PI_2).abs() < 1e-9);
+        assert_eq!(out.goal, Some(id));
+        assert!(
+            out.command.v.abs() < 1e-12 && out.command.w > 0.0,
+            "{out:?}"
+        );
+        // Facing it: reached.
+        slots.put_odom(
+            Stamp::from_secs_f64(0.05),
+            Odometry {
+                pose: Pose2::new(0.0, 0.0, std::f64::consts::FRAC_PI_2 - 0.1),
+                v: 0.0,
+                w: 0.0,
+            },
+        );
+        let out = c.step(Stamp::from_secs_f64(0.05), &slots);
+        assert_eq!(out.status, ControlStatus::Planned(PlanOutcome::GoalReached));
+        assert_eq!(out.command, Command::default());
+    }
+
+    #[test]
+    fn a_speed_cap_holds_from_the_next_step() {
+        let (mut c, slots) = setup();
+        slots.put_goal(Stamp::from_secs_f64(0.0), (8.0, 0.0));
+        // Already at 0.2 m/s (odometry); capped at 0.1 m/s: at once, not after braking.
+        slots.put_speed_cap(Some(0.1));
+        for k in 0..5 {
+            let out = c.step(Stamp::from_secs_f64(0.1 * k as f64), &slots);
+            assert!(out.command.v <= 0.1 + 1e-12, "{k}: {out:?}");
+        }
+        slots.put_speed_cap(None);
+        assert_eq!(slots.speed_cap(), None);
+    }
 }

@@ -97,6 +97,12 @@ impl Configured {
         );
         let memory = realtime_grant::lock_memory(platform.realtime.lock_memory);
         let mut node = open_node(&runtime, &platform, domain, interfaces)?;
+        if platform.ros.use_sim_time {
+            super::clock::subscribe_clock(&mut node, runtime.handle())?;
+            tracing::info!(
+                "ROS time is sim time: /clock (ros.use_sim_time); no input is trusted before the first /clock"
+            );
+        }
         if platform.ros.extrinsics == Extrinsics::TfStatic {
             extrinsics_from_tf(&mut node, &mut platform)?;
         }

@@ -80,7 +80,11 @@ pub fn subscribe_inputs(
         rec(node, &ros.scan_topic),
         {
             let (slots, counters) = (slots.clone(), counters.clone());
+            let clock = super::clock::StampCheck::default();
             move |msg| {
+                if let Ok(stamp) = convert::stamp(&msg.header) {
+                    clock.check("scan", stamp);
+                }
                 crate::pipeline::ingest::put_scan(&slots, &section, msg)?;
                 counters.scans.fetch_add(1, Ordering::Relaxed);
                 Ok(())
@@ -101,7 +105,11 @@ pub fn subscribe_inputs(
             // The odometry's transform on /tf, so a viewer of the recording
             // (or the live view) can place the scan and the paths.
             let tf = recorder.cloned();
+            let clock = super::clock::StampCheck::default();
             move |msg| {
+                if let Ok(stamp) = convert::stamp(&msg.header) {
+                    clock.check("odometry", stamp);
+                }
                 crate::pipeline::ingest::put_odom(&slots, &section, &msg)?;
                 if let Some(h) = &tf {
                     let t = crate::robot::ros_now().0.max(0) as u64;

@@ -14,14 +14,7 @@ use futures::StreamExt;
 use std::collections::HashSet;
 use std::sync::atomic::Ordering;
 use std::sync::{Arc, Mutex, PoisonError};
-use std::time::Duration;
 use tokio::runtime::Handle;
-
-/// The QoS tf2_ros's listener subscribes `/tf` with.
-pub const TF_QOS: Qos = Qos::Reliable {
-    depth: 100,
-    max_blocking: Duration::ZERO,
-};
 
 /// The transform tree the robot side shares: filled here, read by the goal task.
 pub type SharedTf = Arc<Mutex<TfBuffer>>;
@@ -34,7 +27,7 @@ pub fn listen(
     counters: Arc<InputCounters>,
     rt: &Handle,
 ) -> Result<(), NodeError> {
-    let dynamic = node.subscribe::<TfMessage>(&ros.tf_topic, TF_QOS)?;
+    let dynamic = node.subscribe::<TfMessage>(&ros.tf_topic, Qos::tf())?;
     let fixed = node.subscribe::<TfMessage>(&ros.tf_static_topic, Qos::Latched)?;
     pump(
         rt,
