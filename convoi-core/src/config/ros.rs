@@ -56,8 +56,11 @@ pub struct RosSection {
     /// The robot's body frame (REP 105).
     pub base_frame: String,
     /// The frame the scans are stamped with; other frames are dropped.
+    /// Empty: the frame of the first scan, its mount `base_frame → frame`
+    /// from `/tf_static` or `/tf` (the `[lidar]` mount when TF has none).
     pub lidar_frame: String,
     /// The frame the images are stamped with; other frames are dropped.
+    /// Empty: as for `lidar_frame`, with the `[camera]` mount as fallback.
     pub camera_frame: String,
     /// Where the lidar and camera poses come from: `config` (`[lidar]`,
     /// `[camera]`) or `tf_static` (base_frame → lidar_frame / camera_frame on
@@ -308,8 +311,6 @@ pub(crate) fn check_ros(r: &RosSection, k: &mut Checker) {
     for (key, name) in [
         ("ros.odom_frame", &r.odom_frame),
         ("ros.base_frame", &r.base_frame),
-        ("ros.lidar_frame", &r.lidar_frame),
-        ("ros.camera_frame", &r.camera_frame),
     ] {
         k.non_empty(key, name);
     }

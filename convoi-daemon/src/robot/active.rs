@@ -16,6 +16,7 @@ use super::reference_loop::{ReferenceLoop, ReferenceStats};
 use super::signals::StopSignals;
 use super::systemd::{Notifier, spawn_watchdog, watchdog_interval};
 use super::tf_listener::{self, SharedTf};
+use super::sensor_frames::frames_from_tf;
 use super::tf_static::extrinsics_from_tf;
 use super::{panic_stop, ros_now};
 use crate::pipeline::clip_perception::ClipPerception;
@@ -106,6 +107,18 @@ impl Configured {
         if platform.ros.extrinsics == Extrinsics::TfStatic {
             extrinsics_from_tf(&mut node, &mut platform)?;
         }
+        // The transform tree (/tf, /tf_static), from now on; sensor frames
+        // left empty in the config are learnt from it.
+        let counters = Arc::new(InputCounters::default());
+        let tf: SharedTf = Arc::new(Mutex::new(TfBuffer::default()));
+        tf_listener::listen(
+            &mut node,
+            &platform.ros,
+            tf.clone(),
+            counters.clone(),
+            runtime.handle(),
+        )?;
+        frames_from_tf(&mut node, &mut platform, &tf)?;
 
         let camera = platform.ros.image_transport != ImageTransport::None;
         let clip = load_clip(&platform, &base, &catalogue, &mut notes);
@@ -113,7 +126,6 @@ impl Configured {
         tracing::info!(mode = mode.as_str(), notes = ?notes, "mode {mode}");
 
         let slots = Arc::new(InputSlots::new(platform.robot.max_linear_velocity));
-        let counters = Arc::new(InputCounters::default());
         let (recorder, handle) = start_recording(
             &node,
             &platform,
@@ -128,16 +140,8 @@ impl Configured {
         if mode != Mode::Convoi {
             inputs.image_transport = ImageTransport::None;
         }
-        // The transform tree, and the goal task that brings goals from any
-        // frame into odom through it and judges them on the control steps.
-        let tf: SharedTf = Arc::new(Mutex::new(TfBuffer::default()));
-        tf_listener::listen(
-            &mut node,
-            &platform.ros,
-            tf.clone(),
-            counters.clone(),
-            runtime.handle(),
-        )?;
+        // The goal task brings goals from any frame into odom through the
+        // transform tree and judges them on the control steps.
         let cmd_stats = Arc::new(CmdVelStats::default());
         let goals = goals::spawn(
             runtime.handle(),

@@ -26,6 +26,7 @@ pub mod preflight;
 mod realtime_grant;
 mod recording;
 pub mod reference_loop;
+mod sensor_frames;
 pub mod signals;
 pub mod status;
 pub mod systemd;
