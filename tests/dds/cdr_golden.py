@@ -179,6 +179,9 @@ def golden_values():
                 ),
             ]
         ),
+        "builtin_interfaces/msg/Duration": m.Duration(sec=-2, nanosec=750000000),
+        "std_msgs/msg/Empty": m.Empty(),
+        "nav2_msgs/msg/SpeedLimit": m.SpeedLimit(header=hdr("map"), percentage=True, speed_limit=42.5),
     }
 
 

@@ -207,6 +207,28 @@ class TFMessage(IdlStruct, typename="tf2_msgs::msg::dds_::TFMessage_"):
     transforms: t.sequence[TransformStamped] = field(default_factory=list)
 
 
+# Added for Nav2 (#23): builtin_interfaces/Duration, std_msgs/Empty (the IDL's
+# one placeholder member) and nav2_msgs/SpeedLimit.
+
+
+@dataclass
+class Duration(IdlStruct, typename="builtin_interfaces::msg::dds_::Duration_"):
+    sec: t.int32 = 0
+    nanosec: t.uint32 = 0
+
+
+@dataclass
+class Empty(IdlStruct, typename="std_msgs::msg::dds_::Empty_"):
+    structure_needs_at_least_one_member: t.uint8 = 0
+
+
+@dataclass
+class SpeedLimit(IdlStruct, typename="nav2_msgs::msg::dds_::SpeedLimit_"):
+    header: Header = field(default_factory=Header)
+    percentage: bool = False
+    speed_limit: t.float64 = 0.0
+
+
 TYPES = {
     "builtin_interfaces/msg/Time": Time,
     "std_msgs/msg/Header": Header,
@@ -230,6 +252,9 @@ TYPES = {
     "nav_msgs/msg/Odometry": Odometry,
     "nav_msgs/msg/Path": Path,
     "tf2_msgs/msg/TFMessage": TFMessage,
+    "builtin_interfaces/msg/Duration": Duration,
+    "std_msgs/msg/Empty": Empty,
+    "nav2_msgs/msg/SpeedLimit": SpeedLimit,
 }
 
 

@@ -79,6 +79,9 @@ fn cases() -> Vec<Case> {
         Odometry,
         Path,
         TfMessage,
+        Duration,
+        Empty,
+        SpeedLimit,
     )
 }
 

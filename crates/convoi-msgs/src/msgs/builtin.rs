@@ -1,4 +1,4 @@
-//! `builtin_interfaces`: time as the ROS IDL writes it.
+//! `builtin_interfaces`: time and durations as the ROS IDL writes them.
 
 use serde::{Deserialize, Serialize};
 
@@ -19,6 +19,27 @@ impl Time {
     }
 
     /// From integer nanoseconds since the epoch; `None` outside the range of `int32 sec`.
+    pub fn from_nanos(ns: i64) -> Option<Self> {
+        let sec = i32::try_from(ns.div_euclid(1_000_000_000)).ok()?;
+        Some(Self {
+            sec,
+            nanosec: ns.rem_euclid(1_000_000_000) as u32,
+        })
+    }
+}
+
+/// `builtin_interfaces/msg/Duration`: `int32 sec`, `uint32 nanosec` (the
+/// span is `sec + nanosec / 10⁹`, `nanosec` in `0..1_000_000_000`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Default, Serialize, Deserialize)]
+pub struct Duration {
+    /// Whole seconds (negative for a negative span).
+    pub sec: i32,
+    /// Nanoseconds added to `sec`, `0..1_000_000_000`.
+    pub nanosec: u32,
+}
+
+impl Duration {
+    /// From integer nanoseconds; `None` outside the range of `int32 sec`.
     pub fn from_nanos(ns: i64) -> Option<Self> {
         let sec = i32::try_from(ns.div_euclid(1_000_000_000)).ok()?;
         Some(Self {

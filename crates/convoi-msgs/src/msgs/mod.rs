@@ -5,42 +5,60 @@
 //! Field names are the IDL's too, so the same structs read the JSON the test
 //! peers write.
 
+mod action;
 mod builtin;
 mod fixed;
 mod geometry;
 mod nav;
+mod nav2;
 mod sensor;
 mod std_msgs;
 mod tf2;
 
-pub use builtin::Time;
+pub use action::{RosAction, action_type_name};
+pub use builtin::{Duration, Time};
 pub use geometry::{
     Point, Pose, PoseStamped, PoseWithCovariance, Quaternion, Transform, TransformStamped, Twist,
     TwistStamped, TwistWithCovariance, Vector3,
 };
 pub use nav::{Odometry, Path};
+pub use nav2::{
+    FollowPath, FollowPathFeedback, FollowPathGoal, FollowPathResult, NavigateToPose,
+    NavigateToPoseFeedback, NavigateToPoseGoal, NavigateToPoseResult, SpeedLimit,
+};
 pub use sensor::{CameraInfo, CompressedImage, Image, LaserScan, RegionOfInterest};
-pub use std_msgs::{Header, StringMsg};
+pub use std_msgs::{Empty, Header, StringMsg};
 pub use tf2::TfMessage;
 
 /// A message type with its ROS name.
 pub trait RosMessage: serde::Serialize + serde::de::DeserializeOwned + 'static {
     /// The package, e.g. `sensor_msgs`.
     const PACKAGE: &'static str;
-    /// The type, e.g. `LaserScan`.
+    /// The type, e.g. `LaserScan` (an action's messages: `NavigateToPose_Goal`).
     const NAME: &'static str;
     /// Its `.msg` definition (the fields in the IDL's order; nested types
     /// of other packages written `package/Type`, of its own package `Type`).
     const DEFINITION: &'static str;
+    /// The interface kind the type is declared in: `msg` for a message,
+    /// `action` for the goal, result and feedback of an action (see
+    /// [`RosAction`]).
+    const INTERFACE: &'static str = "msg";
 
-    /// `sensor_msgs/msg/LaserScan`: the name `ros2 bag` and MCAP schemas use.
+    /// `sensor_msgs/msg/LaserScan` (`nav2_msgs/action/NavigateToPose_Goal`):
+    /// the name `ros2 bag` and MCAP schemas use.
     fn type_name() -> String {
-        format!("{}/msg/{}", Self::PACKAGE, Self::NAME)
+        format!("{}/{}/{}", Self::PACKAGE, Self::INTERFACE, Self::NAME)
     }
 
-    /// `sensor_msgs::msg::dds_::LaserScan_`: the DDS type name.
+    /// `sensor_msgs::msg::dds_::LaserScan_`
+    /// (`nav2_msgs::action::dds_::NavigateToPose_Goal_`): the DDS type name.
     fn dds_type_name() -> String {
-        format!("{}::msg::dds_::{}_", Self::PACKAGE, Self::NAME)
+        format!(
+            "{}::{}::dds_::{}_",
+            Self::PACKAGE,
+            Self::INTERFACE,
+            Self::NAME
+        )
     }
 }
 
@@ -93,4 +111,7 @@ ros_message!(
     Odometry => "nav_msgs" / "Odometry" : "std_msgs/Header header\nstring child_frame_id\ngeometry_msgs/PoseWithCovariance pose\ngeometry_msgs/TwistWithCovariance twist",
     Path => "nav_msgs" / "Path" : "std_msgs/Header header\ngeometry_msgs/PoseStamped[] poses",
     TfMessage => "tf2_msgs" / "TFMessage" : "geometry_msgs/TransformStamped[] transforms",
+    Duration => "builtin_interfaces" / "Duration" : "int32 sec\nuint32 nanosec",
+    Empty => "std_msgs" / "Empty" : "",
+    SpeedLimit => "nav2_msgs" / "SpeedLimit" : "std_msgs/Header header\nbool percentage\nfloat64 speed_limit",
 );
