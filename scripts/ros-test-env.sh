@@ -68,7 +68,7 @@ if [ "$(cat "$ROS_STAMP" 2>/dev/null)" != "$ROS_WANT" ]; then
     grep -rl '/opt/python/' "$ROS_VENV"/share/*/cmake/ 2>/dev/null | while read -r f; do
         sed -i -e "s#/opt/python/cp[0-9]*-cp[0-9]*/include/python[0-9.]*#$ros_py_inc#g" \
             -e "s#/opt/python/cp[0-9]*-cp[0-9]*/lib/python[0-9.]*/site-packages/numpy/_core/include#$ros_np_inc#g" "$f"
-    done
+    done || true
     # The interfaces, each a package of its own on the wheels' packages.
     rm -rf "$ROS_PREFIX" "$ROS_VENV/build"
     for ros_pkg in tf2_msgs nav2_msgs; do
