@@ -180,6 +180,9 @@ def golden_values():
             ]
         ),
         "rosgraph_msgs/msg/Clock": m.Clock(clock=t(12, 500000000)),
+        "builtin_interfaces/msg/Duration": m.Duration(sec=-2, nanosec=750000000),
+        "std_msgs/msg/Empty": m.Empty(),
+        "nav2_msgs/msg/SpeedLimit": m.SpeedLimit(header=hdr("map"), percentage=True, speed_limit=42.5),
     }
 
 

@@ -215,6 +215,28 @@ class Clock(IdlStruct, typename="rosgraph_msgs::msg::dds_::Clock_"):
     clock: Time = field(default_factory=Time)
 
 
+# Added for Nav2 (#23): builtin_interfaces/Duration, std_msgs/Empty (the IDL's
+# one placeholder member) and nav2_msgs/SpeedLimit.
+
+
+@dataclass
+class Duration(IdlStruct, typename="builtin_interfaces::msg::dds_::Duration_"):
+    sec: t.int32 = 0
+    nanosec: t.uint32 = 0
+
+
+@dataclass
+class Empty(IdlStruct, typename="std_msgs::msg::dds_::Empty_"):
+    structure_needs_at_least_one_member: t.uint8 = 0
+
+
+@dataclass
+class SpeedLimit(IdlStruct, typename="nav2_msgs::msg::dds_::SpeedLimit_"):
+    header: Header = field(default_factory=Header)
+    percentage: bool = False
+    speed_limit: t.float64 = 0.0
+
+
 TYPES = {
     "builtin_interfaces/msg/Time": Time,
     "std_msgs/msg/Header": Header,
@@ -239,6 +261,9 @@ TYPES = {
     "nav_msgs/msg/Path": Path,
     "tf2_msgs/msg/TFMessage": TFMessage,
     "rosgraph_msgs/msg/Clock": Clock,
+    "builtin_interfaces/msg/Duration": Duration,
+    "std_msgs/msg/Empty": Empty,
+    "nav2_msgs/msg/SpeedLimit": SpeedLimit,
 }
 
 

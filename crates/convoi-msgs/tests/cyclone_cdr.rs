@@ -80,6 +80,9 @@ fn cases() -> Vec<Case> {
         Path,
         TfMessage,
         Clock,
+        Duration,
+        Empty,
+        SpeedLimit,
     )
 }
 
