@@ -108,6 +108,17 @@ pub struct Ended {
     pub elapsed_s: f64,
 }
 
+/// A goal started.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Started {
+    /// Its number.
+    pub ticket: u64,
+    /// The goal it replaced, ended as preempted.
+    pub preempted: Option<Ended>,
+    /// It is the goal in force sent again by the topic: nothing changed.
+    pub repeated: bool,
+}
+
 /// How the goal in force is going, for an action's feedback.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GoalProgress {
@@ -164,6 +175,9 @@ impl GoalManager {
 
     /// `odom_T_frame`, fresh enough at `now`.
     fn odom_from(&self, frame: &str, tf: &TfBuffer, now: Stamp) -> Result<Pose2, TfError> {
+        if frame == self.odom_frame {
+            return Ok(Pose2::default());
+        }
         let iso = tf.lookup_fresh(&self.odom_frame, frame, now, self.tolerance_s)?;
         Ok(planar(&iso))
     }
@@ -273,7 +287,7 @@ impl GoalManager {
         now: Stamp,
         tf: &TfBuffer,
         slots: &InputSlots,
-    ) -> Result<(u64, Option<Ended>), GoalFailure> {
+    ) -> Result<Started, GoalFailure> {
         if !request.pose.is_finite()
             || request
                 .route
@@ -281,6 +295,21 @@ impl GoalManager {
                 .any(|p| !(p.0.is_finite() && p.1.is_finite()))
         {
             return Err(GoalFailure::InvalidPath("a pose that is not finite".into()));
+        }
+        // The same goal again from the topic (a publisher that repeats it)
+        // is the goal in force, not a new one.
+        if let Some(a) = &self.active
+            && request.origin == GoalOrigin::Topic
+            && a.request.origin == GoalOrigin::Topic
+            && a.request.frame == request.frame
+            && a.request.pose == request.pose
+            && a.request.honour_yaw == request.honour_yaw
+        {
+            return Ok(Started {
+                ticket: a.ticket,
+                preempted: None,
+                repeated: true,
+            });
         }
         let (request, odom_t) = self.in_force(request, tf, now)?;
         let preempted = self.end(Outcome::Preempted, now, slots);
@@ -293,7 +322,11 @@ impl GoalManager {
             started: now,
             plan_less_since: None,
         });
-        Ok((ticket, preempted))
+        Ok(Started {
+            ticket,
+            preempted,
+            repeated: false,
+        })
     }
 
     /// Replaces the route (and goal pose) of goal `ticket` without a stop,

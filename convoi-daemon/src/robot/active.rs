@@ -13,10 +13,10 @@ use super::outputs::{CmdVelStats, CmdVelThread, Outputs};
 use super::realtime_grant;
 use super::recording::start_recording;
 use super::reference_loop::{ReferenceLoop, ReferenceStats};
+use super::sensor_frames::frames_from_tf;
 use super::signals::StopSignals;
 use super::systemd::{Notifier, spawn_watchdog, watchdog_interval};
 use super::tf_listener::{self, SharedTf};
-use super::sensor_frames::frames_from_tf;
 use super::tf_static::extrinsics_from_tf;
 use super::{panic_stop, ros_now};
 use crate::pipeline::clip_perception::ClipPerception;
@@ -164,6 +164,7 @@ impl Configured {
             TopicGoals {
                 handle: goals.clone(),
                 honour_yaw: !platform.goal.ignore_yaw,
+                max_linear_velocity: platform.robot.max_linear_velocity,
             },
         )?;
         // Other writers on the topics convoi reads and on its cmd_vel, from discovery.

@@ -8,7 +8,9 @@
 use super::clock::ros_now;
 use super::outputs::CmdVelStats;
 use super::tf_listener::SharedTf;
-use crate::pipeline::goals::{Ended, GoalFailure, GoalManager, GoalOrigin, GoalRequest, Outcome};
+use crate::pipeline::goals::{
+    Ended, GoalFailure, GoalManager, GoalOrigin, GoalRequest, Outcome, Started,
+};
 use crate::pipeline::slots::InputSlots;
 use convoi_core::config::PlatformConfig;
 use convoi_core::frames::Pose2;
@@ -173,7 +175,13 @@ async fn run(
                         let started = manager.start(request, now, &tf, &inputs.slots);
                         drop(tf);
                         match started {
-                            Ok((ticket, preempted)) => {
+                            Ok(Started { ticket, repeated: true, .. }) => {
+                                // The goal in force, sent again by the topic.
+                                if let Some(r) = reply {
+                                    let _ = r.send(Ok(ticket));
+                                }
+                            }
+                            Ok(Started { ticket, preempted, .. }) => {
                                 if let Some(p) = preempted {
                                     finish(p, &mut waiting);
                                 }

@@ -41,6 +41,8 @@ pub struct TopicGoals {
     pub handle: super::goals::GoalTaskHandle,
     /// Whether a goal's heading is turned to (not `goal.ignore_yaw`).
     pub honour_yaw: bool,
+    /// The platform's top speed, which a percentage speed limit scales.
+    pub max_linear_velocity: f64,
 }
 
 /// Where an input is recorded.
@@ -131,8 +133,8 @@ pub fn subscribe_inputs(
 
     // Goals: RViz and Foxglove publish reliable (Foxglove also transient-local);
     // a best-effort reader matches both. Each goal goes to the goal task, in
-    // its own frame; the same goal again (a publisher that repeats it) is
-    // not a new goal.
+    // its own frame (the same goal again, from a publisher that repeats it,
+    // is not a new goal there).
     let goal = node.subscribe::<msgs::PoseStamped>(&ros.goal_topic, Qos::SensorData)?;
     pump(
         rt,
@@ -142,14 +144,9 @@ pub fn subscribe_inputs(
         rec(node, &ros.goal_topic),
         {
             let counters = counters.clone();
-            let mut last: Option<(String, msgs::Pose)> = None;
+            let goals = goals.clone();
             move |msg| {
                 let request = super::goals::topic_goal(&msg, goals.honour_yaw)?;
-                let key = (msg.header.frame_id.clone(), msg.pose);
-                if last.as_ref() == Some(&key) {
-                    return Ok(());
-                }
-                last = Some(key);
                 let sent = goals.handle.send(super::goals::GoalCommand::Start {
                     request,
                     reply: None,
@@ -162,6 +159,47 @@ pub fn subscribe_inputs(
                     ));
                 }
                 counters.goals.fetch_add(1, Ordering::Relaxed);
+                Ok(())
+            }
+        },
+    );
+
+    // Nav2's speed filter publishes reliable, volatile, depth 10, on change only.
+    let speed = node.subscribe::<msgs::SpeedLimit>(
+        &ros.speed_limit_topic,
+        Qos::Reliable {
+            depth: 10,
+            max_blocking: std::time::Duration::ZERO,
+        },
+    )?;
+    pump(
+        rt,
+        speed,
+        "speed_limit",
+        counters.clone(),
+        rec(node, &ros.speed_limit_topic),
+        {
+            let slots = slots.clone();
+            let v_max = goals.max_linear_velocity;
+            move |msg| {
+                let limit = convoi_core::goal::SpeedLimit {
+                    percentage: msg.percentage,
+                    limit: msg.speed_limit,
+                };
+                let cap = limit
+                    .cap(v_max)
+                    .map_err(|e| IngestError::new(IngestErrorKind::NotFinite, e.to_string()))?;
+                if slots.speed_cap() != cap {
+                    match cap {
+                        Some(c) => tracing::info!(
+                            "speed limit {c:.2} m/s (speed_limit {}{})",
+                            msg.speed_limit,
+                            if msg.percentage { " %" } else { " m/s" }
+                        ),
+                        None => tracing::info!("speed limit lifted (the platform's {v_max} m/s)"),
+                    }
+                }
+                slots.put_speed_cap(cap);
                 Ok(())
             }
         },

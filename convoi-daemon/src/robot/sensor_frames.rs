@@ -79,7 +79,13 @@ pub(super) fn frames_from_tf(
                 let p = convoi_core::tf::planar(&iso);
                 let l = &mut platform.lidar;
                 (l.x, l.y, l.yaw_deg) = (p.x, p.y, p.yaw.to_degrees());
-                tracing::info!(frame, "lidar frame {frame:?} from its scans, its mount {base} → {frame} from TF: ({:.3}, {:.3}) m, {:.1}°", p.x, p.y, p.yaw.to_degrees());
+                tracing::info!(
+                    frame,
+                    "lidar frame {frame:?} from its scans, its mount {base} → {frame} from TF: ({:.3}, {:.3}) m, {:.1}°",
+                    p.x,
+                    p.y,
+                    p.yaw.to_degrees()
+                );
             }
             None => tracing::warn!(
                 frame,
@@ -89,7 +95,8 @@ pub(super) fn frames_from_tf(
         }
         platform.ros.lidar_frame = frame;
     }
-    if platform.ros.camera_frame.is_empty() && platform.ros.image_transport != ImageTransport::None {
+    if platform.ros.camera_frame.is_empty() && platform.ros.image_transport != ImageTransport::None
+    {
         let deadline = Instant::now() + timeout;
         let frame = match platform.ros.image_transport {
             ImageTransport::Compressed => first_frame::<msgs::CompressedImage>(
@@ -115,9 +122,15 @@ pub(super) fn frames_from_tf(
                 (c.x, c.y, c.z) = (t.x, t.y, t.z);
                 (c.roll_deg, c.pitch_deg, c.yaw_deg) =
                     (roll.to_degrees(), pitch.to_degrees(), yaw.to_degrees());
-                tracing::info!(frame, "camera frame {frame:?} from its images, its mount {base} → {frame} from TF");
+                tracing::info!(
+                    frame,
+                    "camera frame {frame:?} from its images, its mount {base} → {frame} from TF"
+                );
             }
-            Some(_) => tracing::info!(frame, "camera frame {frame:?} from its images ([camera] homography is calibrated: its mount is not needed)"),
+            Some(_) => tracing::info!(
+                frame,
+                "camera frame {frame:?} from its images ([camera] homography is calibrated: its mount is not needed)"
+            ),
             None => tracing::warn!(
                 frame,
                 "camera frame {frame:?} from its images, but no transform {base} → {frame} in TF: the [camera] mount of the config is used"

@@ -69,10 +69,11 @@ fn slot_goal(slots: &InputSlots) -> Goal {
 #[test]
 fn a_goal_in_map_is_brought_into_odom_every_period_and_stays_put_in_map() {
     let (mut m, mut tf, slots) = setup();
-    let (ticket, preempted) = m
+    let started = m
         .start(in_map(13.0, 5.0, 0.5), s(0.1), &tf, &slots)
         .unwrap();
-    assert_eq!(preempted, None);
+    assert_eq!(started.preempted, None);
+    let ticket = started.ticket;
     let g = slot_goal(&slots);
     assert_eq!(g.id, ticket);
     assert!(
@@ -157,12 +158,14 @@ fn a_frame_that_cannot_be_reached_refuses_or_aborts_naming_both_frames() {
 #[test]
 fn a_new_goal_preempts_and_a_cancel_stops() {
     let (mut m, tf, slots) = setup();
-    let (first, _) = m
+    let first = m
         .start(in_map(13.0, 5.0, 0.0), s(0.1), &tf, &slots)
-        .unwrap();
-    let (second, preempted) = m
+        .unwrap()
+        .ticket;
+    let started = m
         .start(in_map(14.0, 5.0, 0.0), s(0.2), &tf, &slots)
         .unwrap();
+    let (second, preempted) = (started.ticket, started.preempted);
     assert_ne!(first, second);
     let preempted = preempted.expect("the first goal ended");
     assert_eq!(
@@ -178,9 +181,10 @@ fn a_new_goal_preempts_and_a_cancel_stops() {
 #[test]
 fn no_admissible_motion_or_no_progress_fails_the_goal() {
     let (mut m, mut tf, slots) = setup();
-    let (t, _) = m
+    let t = m
         .start(in_map(13.0, 5.0, 0.0), s(0.0), &tf, &slots)
-        .unwrap();
+        .unwrap()
+        .ticket;
     let blocked = ControlStatus::Planned(PlanOutcome::NoAdmissible {
         command: Command::default(),
         policy: NoAdmissiblePolicy::Stop,
@@ -207,9 +211,10 @@ fn no_admissible_motion_or_no_progress_fails_the_goal() {
     // Driving but standing still (a blocked corridor): no progress after 10 s.
     tf.set_transform("map", "odom", s(10.0), iso(10.0, 5.0, 0.0), false)
         .unwrap();
-    let (t, _) = m
+    let t = m
         .start(in_map(13.0, 5.0, 0.0), s(10.0), &tf, &slots)
-        .unwrap();
+        .unwrap()
+        .ticket;
     let driving = ControlStatus::Planned(PlanOutcome::Drive {
         command: Command { v: 0.1, w: 0.0 },
         used_reference: false,
@@ -250,7 +255,7 @@ fn a_route_is_the_reference_path_in_odom_and_can_be_replaced_without_a_stop() {
         honour_yaw: false,
         route: vec![(10.0, 5.0), (12.0, 5.0), (12.0, 7.0)],
     };
-    let (t, _) = m.start(request, s(0.1), &tf, &slots).unwrap();
+    let t = m.start(request, s(0.1), &tf, &slots).unwrap().ticket;
     let path = slots
         .reference
         .load_full()
@@ -315,4 +320,28 @@ fn a_goal_in_a_frame_that_moves_with_the_robot_is_taken_in_odom_when_it_comes() 
         (g.position.1 - 2.0).abs() < 1e-9,
         "the robot moved, the goal did not: {g:?}"
     );
+}
+
+#[test]
+fn the_same_topic_goal_again_is_the_goal_in_force() {
+    let (mut m, tf, slots) = setup();
+    let mut request = in_map(13.0, 5.0, 0.0);
+    request.origin = GoalOrigin::Topic;
+    let first = m.start(request.clone(), s(0.1), &tf, &slots).unwrap();
+    let again = m.start(request.clone(), s(0.5), &tf, &slots).unwrap();
+    assert!(!first.repeated && again.repeated);
+    assert_eq!((again.ticket, again.preempted), (first.ticket, None));
+    // An action goal with the same pose is a new goal (bt_navigator preempts).
+    request.origin = GoalOrigin::NavigateToPose;
+    let action = m.start(request, s(0.6), &tf, &slots).unwrap();
+    assert!(!action.repeated && action.preempted.is_some());
+    // A goal in odom needs no transform at all.
+    let mut odom = in_map(1.0, 0.0, 0.0);
+    odom.frame = "odom".into();
+    let (mut m2, empty, slots2) = (
+        GoalManager::new(&parse_platform("").unwrap()),
+        TfBuffer::default(),
+        InputSlots::default(),
+    );
+    assert!(m2.start(odom, s(0.0), &empty, &slots2).is_ok());
 }

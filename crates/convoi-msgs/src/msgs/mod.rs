@@ -10,8 +10,8 @@ mod builtin;
 mod fixed;
 mod geometry;
 mod nav;
-mod rosgraph;
 mod nav2;
+mod rosgraph;
 mod sensor;
 mod std_msgs;
 mod tf2;
@@ -23,11 +23,11 @@ pub use geometry::{
     TwistStamped, TwistWithCovariance, Vector3,
 };
 pub use nav::{Odometry, Path};
-pub use rosgraph::Clock;
 pub use nav2::{
     FollowPath, FollowPathFeedback, FollowPathGoal, FollowPathResult, NavigateToPose,
     NavigateToPoseFeedback, NavigateToPoseGoal, NavigateToPoseResult, SpeedLimit,
 };
+pub use rosgraph::Clock;
 pub use sensor::{CameraInfo, CompressedImage, Image, LaserScan, RegionOfInterest};
 pub use std_msgs::{Empty, Header, StringMsg};
 pub use tf2::TfMessage;
