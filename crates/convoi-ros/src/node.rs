@@ -4,14 +4,15 @@
 //! interfaces pinned when asked. It knows topics and types, not the
 //! pipeline: the daemon wires the streams into its slots.
 
-use crate::msgs::RosMessage;
+use crate::action::{self, ActionServer, ActionServerOptions};
+use crate::msgs::{RosAction, RosMessage};
 use ros2_client::dds::rustdds::policy::ResourceLimits;
 use ros2_client::dds::rustdds::{
     DomainParticipant, DomainParticipantBuilder, GUID, QosPolicies, QosPolicyBuilder, RTPSEntity,
     TopicKind,
 };
 use ros2_client::qos::{Durability, History, Reliability, WhenFull};
-use ros2_client::{MessageTypeName, Name, NodeName, NodeOptions, QosProfile};
+use ros2_client::{ActionTypeName, MessageTypeName, Name, NodeName, NodeOptions, QosProfile};
 use std::net::{IpAddr, SocketAddr};
 use std::time::Duration;
 use thiserror::Error;
@@ -40,6 +41,14 @@ pub enum NodeError {
         /// The node name.
         name: String,
         /// ros2-client's message.
+        message: String,
+    },
+    /// An action server could not be made.
+    #[error("action {action:?}: {message}")]
+    Action {
+        /// The action name.
+        action: String,
+        /// Why.
         message: String,
     },
     /// A topic name ROS does not accept.
@@ -279,6 +288,50 @@ impl RosNode {
                 topic: name.to_string(),
                 message: format!("{e:?}"),
             })
+    }
+}
+
+impl RosNode {
+    /// An action server for action `A` named `name` (relative to the node's
+    /// namespace unless it starts with `/`, like topics), with
+    /// [`ActionServerOptions::default`]; `decide` accepts or rejects each new
+    /// goal. Run its request loop with [`ActionServer::spawn`].
+    pub fn action_server<A: RosAction>(
+        &mut self,
+        name: &str,
+        decide: impl Fn(&A::Goal) -> Result<(), String> + Send + Sync + 'static,
+    ) -> Result<ActionServer<A>, NodeError> {
+        self.action_server_with(name, ActionServerOptions::default(), decide)
+    }
+
+    /// [`action_server`](Self::action_server) with `options`.
+    pub fn action_server_with<A: RosAction>(
+        &mut self,
+        name: &str,
+        options: ActionServerOptions,
+        decide: impl Fn(&A::Goal) -> Result<(), String> + Send + Sync + 'static,
+    ) -> Result<ActionServer<A>, NodeError> {
+        let resolved = self.resolve(name);
+        let action_error = |message: String| NodeError::Action {
+            action: resolved.clone(),
+            message,
+        };
+        let parsed = Name::parse(&resolved).map_err(|e| action_error(e.to_string()))?;
+        let endpoints = self
+            .node
+            .create_action_server(
+                options.service_mapping,
+                &parsed,
+                &ActionTypeName::new(A::PACKAGE, A::NAME),
+                action::default_qos(),
+            )
+            .map_err(|e| action_error(format!("{e:?}")))?;
+        Ok(ActionServer::new(
+            resolved.clone(),
+            endpoints,
+            options,
+            Box::new(decide),
+        ))
     }
 }
 

@@ -5,6 +5,7 @@
 //! Field names are the IDL's too, so the same structs read the JSON the test
 //! peers write.
 
+mod action;
 mod builtin;
 mod fixed;
 mod geometry;
@@ -13,6 +14,7 @@ mod sensor;
 mod std_msgs;
 mod tf2;
 
+pub use action::RosAction;
 pub use builtin::Time;
 pub use geometry::{
     Point, Pose, PoseStamped, PoseWithCovariance, Quaternion, Transform, TransformStamped, Twist,

@@ -1,0 +1,56 @@
+//! The action messages as ros2-client carries them: convoi's message types
+//! wrapped for ros2-client's `Message` trait, goal ids and stamps converted,
+//! and the cancel request's goal info read out (ros2-client keeps that field
+//! private).
+
+use super::goals::GoalId;
+use crate::cdr;
+use ros2_client::action::CancelGoalRequest;
+use ros2_client::builtin_interfaces::Time;
+use ros2_client::unique_identifier_msgs::UUID;
+use serde::{Deserialize, Serialize};
+
+/// A convoi message as ros2-client takes it: the same bytes on the wire
+/// (`serde(transparent)`), with ros2-client's `Message` trait, which convoi
+/// cannot implement on convoi-msgs' types (orphan rule). Clients made with
+/// ros2-client (the tests) use it too.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct Wire<T>(pub T);
+
+impl<T: Serialize + serde::de::DeserializeOwned> ros2_client::Message for Wire<T> {}
+
+/// ros2-client's UUID of `id`.
+pub fn uuid(id: GoalId) -> UUID {
+    UUID {
+        uuid: uuid::Uuid::from_bytes(id.0),
+    }
+}
+
+/// The goal id of ros2-client's UUID.
+pub fn goal_id(uuid: UUID) -> GoalId {
+    GoalId(uuid.uuid.into_bytes())
+}
+
+/// ROS time from nanoseconds since the epoch.
+pub fn time(ns: i64) -> Time {
+    Time::from_nanos(ns)
+}
+
+/// `action_msgs/GoalInfo` as on the wire.
+#[derive(Debug, Deserialize)]
+struct WireGoalInfo {
+    goal_id: [u8; 16],
+    sec: i32,
+    nanosec: u32,
+}
+
+/// The goal id and stamp (ns since the epoch) of a cancel request, read
+/// through its CDR bytes: ros2-client keeps `goal_info` private.
+pub fn cancel_target(request: &CancelGoalRequest) -> Result<(GoalId, i64), String> {
+    let bytes = cdr::encode(request).map_err(|e| e.to_string())?;
+    let info: WireGoalInfo =
+        cdr::decode(&bytes, "action_msgs/srv/CancelGoal_Request").map_err(|e| e.to_string())?;
+    let ns = i64::from(info.sec) * 1_000_000_000 + i64::from(info.nanosec);
+    Ok((GoalId(info.goal_id), ns))
+}

@@ -1,0 +1,462 @@
+//! The action server against ros2-client's `ActionClient` in one process over
+//! loopback: a toy `Count` action accepted, given feedback and ended each way
+//! a Nav2 server ends goals (succeeded, rejected, canceled, preempted), with
+//! results asked for before and after the end, and the status array.
+
+use convoi_ros::action::{ActionEvent, ActionServer, GoalId, GoalState, Wire};
+use convoi_ros::msgs::{RosAction, RosMessage};
+use convoi_ros::node::{NodeConfig, RosNode};
+use futures::StreamExt;
+use ros2_client::action::{ActionClientQosPolicies, GoalStatusEnum};
+use ros2_client::action_msgs::CancelGoalResponseEnum;
+use ros2_client::builtin_interfaces::Time;
+use ros2_client::dds::rustdds::DomainParticipantBuilder;
+use ros2_client::dds::{ActionClient, Context, Node, ServiceMapping};
+use ros2_client::qos::{Durability, History, Reliability, WhenFull};
+use ros2_client::unique_identifier_msgs::UUID;
+use ros2_client::{ActionTypeName, Name, NodeName, NodeOptions, QosProfile};
+use serde::{Deserialize, Serialize};
+use std::net::{IpAddr, Ipv4Addr};
+use std::time::Duration;
+use tokio::time::{sleep, timeout};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct CountGoal {
+    target: i32,
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+struct CountResult {
+    reached: i32,
+    message: String,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct CountFeedback {
+    current: i32,
+}
+
+impl RosMessage for CountGoal {
+    const PACKAGE: &'static str = "convoi_test";
+    const NAME: &'static str = "Count_Goal";
+    const DEFINITION: &'static str = "int32 target";
+}
+impl RosMessage for CountResult {
+    const PACKAGE: &'static str = "convoi_test";
+    const NAME: &'static str = "Count_Result";
+    const DEFINITION: &'static str = "int32 reached\nstring message";
+}
+impl RosMessage for CountFeedback {
+    const PACKAGE: &'static str = "convoi_test";
+    const NAME: &'static str = "Count_Feedback";
+    const DEFINITION: &'static str = "int32 current";
+}
+
+struct Count;
+impl RosAction for Count {
+    const PACKAGE: &'static str = "convoi_test";
+    const NAME: &'static str = "Count";
+    type Goal = CountGoal;
+    type Result = CountResult;
+    type Feedback = CountFeedback;
+}
+
+type Client = ActionClient<Wire<CountGoal>, Wire<CountResult>, Wire<CountFeedback>>;
+
+/// Every wait of these tests is bounded by this (generous: a busy 2-core machine).
+const WAIT: Duration = Duration::from_secs(30);
+
+fn loopback() -> IpAddr {
+    IpAddr::V4(Ipv4Addr::LOCALHOST)
+}
+
+/// A domain of its own for test `index` (0..8), apart from the daemon's
+/// tests (150 and up) and from another run of these tests.
+fn domain(index: u16) -> u16 {
+    assert!(index < 8);
+    110 + (std::process::id() % 4) as u16 * 8 + index
+}
+
+struct Peers {
+    rt: tokio::runtime::Runtime,
+    server: ActionServer<Count>,
+    _server_node: RosNode,
+    client: Client,
+    _client_node: Node,
+}
+
+/// A server of `/name` (rejecting negative targets) with its request loop
+/// running, and a ros2-client action client matched to it.
+fn peers(index: u16, name: &str) -> Peers {
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap();
+    let d = domain(index);
+    let mut server_node = RosNode::new(&NodeConfig {
+        domain_id: d,
+        namespace: "/".into(),
+        name: "count_server".into(),
+        interfaces: vec![loopback()],
+    })
+    .unwrap();
+    let spinner = server_node.spinner().unwrap();
+    rt.spawn(spinner.spin());
+    let server = server_node
+        .action_server::<Count>(name, |goal: &CountGoal| {
+            if goal.target < 0 {
+                Err(format!("cannot count to {}", goal.target))
+            } else {
+                Ok(())
+            }
+        })
+        .unwrap();
+    server.spawn(rt.handle()).unwrap();
+    assert!(server.spawn(rt.handle()).is_err(), "one loop only");
+
+    let participant = DomainParticipantBuilder::new(d)
+        .with_only_networks([loopback()])
+        .build()
+        .unwrap();
+    let context = Context::from_domain_participant(participant).unwrap();
+    let mut client_node = context
+        .new_node(
+            NodeName::new("/", "count_client").unwrap(),
+            NodeOptions::new().enable_rosout(false),
+        )
+        .unwrap();
+    let spinner = client_node.spinner().unwrap();
+    rt.spawn(spinner.spin());
+    let reliable = |depth| {
+        QosProfile::subscription_default()
+            .reliability(Reliability::Reliable {
+                when_full: WhenFull::Wait(Duration::from_millis(100)),
+            })
+            .history(History::KeepLast { depth })
+    };
+    let client: Client = client_node
+        .create_action_client(
+            ServiceMapping::Enhanced,
+            &Name::parse(&format!("/{name}")).unwrap(),
+            &ActionTypeName::new("convoi_test", "Count"),
+            ActionClientQosPolicies {
+                goal_service: reliable(10),
+                result_service: reliable(10),
+                cancel_service: reliable(10),
+                feedback_subscription: reliable(10),
+                status_subscription: reliable(1).durability(Durability::TransientLocal),
+            },
+        )
+        .unwrap();
+    rt.block_on(async {
+        timeout(WAIT, async {
+            client.goal_client().wait_for_service(&client_node).await;
+            client.cancel_client().wait_for_service(&client_node).await;
+            client.result_client().wait_for_service(&client_node).await;
+        })
+        .await
+        .expect("the client finds the server");
+        // The server's reply writers match the client's readers about then too.
+        sleep(Duration::from_secs(1)).await;
+    });
+    Peers {
+        rt,
+        server,
+        _server_node: server_node,
+        client,
+        _client_node: client_node,
+    }
+}
+
+fn goal_id(uuid: UUID) -> GoalId {
+    GoalId(uuid.uuid.into_bytes())
+}
+
+/// The next event of the server (the daemon's poll, every 20 ms).
+async fn next_event(server: &ActionServer<Count>) -> ActionEvent<CountGoal> {
+    timeout(WAIT, async {
+        loop {
+            if let Some(e) = server.poll_event() {
+                return e;
+            }
+            sleep(Duration::from_millis(20)).await;
+        }
+    })
+    .await
+    .expect("an event")
+}
+
+/// Waits until the status array shows `uuid` as `want`.
+async fn status_shows(client: &Client, uuid: UUID, want: GoalStatusEnum) {
+    let stream = client.status_stream(uuid);
+    futures::pin_mut!(stream);
+    timeout(WAIT, async {
+        loop {
+            match stream.next().await {
+                Some(Ok(s)) if s.status == want => return,
+                Some(_) => {}
+                None => panic!("status stream ended"),
+            }
+        }
+    })
+    .await
+    .unwrap_or_else(|_| panic!("status {want:?} never seen"));
+}
+
+async fn send_goal(client: &Client, target: i32) -> (UUID, bool) {
+    let (id, response) = timeout(WAIT, client.async_send_goal(Wire(CountGoal { target })))
+        .await
+        .expect("goal answered in time")
+        .expect("goal answered");
+    (id, response.accepted)
+}
+
+#[test]
+fn accepted_goal_gets_feedback_and_its_result_before_and_after_the_end() {
+    let p = peers(0, "count_succeed");
+    p.rt.block_on(async {
+        let (uuid, accepted) = send_goal(&p.client, 3).await;
+        assert!(accepted);
+        let id = goal_id(uuid);
+        assert_eq!(
+            next_event(&p.server).await,
+            ActionEvent::NewGoal {
+                id,
+                goal: CountGoal { target: 3 }
+            }
+        );
+        assert_eq!(p.server.state(id), Some(GoalState::Executing));
+        status_shows(&p.client, uuid, GoalStatusEnum::Executing).await;
+
+        // The result is asked for right after acceptance, and waits.
+        let result = p.client.async_request_result(uuid);
+        futures::pin_mut!(result);
+        assert!(
+            timeout(Duration::from_millis(500), &mut result)
+                .await
+                .is_err(),
+            "no result before the goal ends"
+        );
+
+        // Feedback (volatile: published until the client has seen one).
+        let feedback = p.client.feedback_stream(uuid);
+        futures::pin_mut!(feedback);
+        let got = timeout(WAIT, async {
+            loop {
+                p.server.feedback(id, CountFeedback { current: 2 }).unwrap();
+                if let Ok(Some(Ok(f))) = timeout(Duration::from_millis(200), feedback.next()).await
+                {
+                    return f;
+                }
+            }
+        })
+        .await
+        .expect("feedback arrives");
+        assert_eq!(got, Wire(CountFeedback { current: 2 }));
+
+        let done = CountResult {
+            reached: 3,
+            message: "done".into(),
+        };
+        p.server.succeed(id, done.clone()).unwrap();
+        let (status, result) = timeout(WAIT, result).await.unwrap().unwrap();
+        assert_eq!(
+            (status, result),
+            (GoalStatusEnum::Succeeded, Wire(done.clone()))
+        );
+        status_shows(&p.client, uuid, GoalStatusEnum::Succeeded).await;
+
+        // Asked for after the end: kept.
+        let late = timeout(WAIT, p.client.async_request_result(uuid))
+            .await
+            .unwrap()
+            .unwrap();
+        assert_eq!(late, (GoalStatusEnum::Succeeded, Wire(done)));
+        // An unknown goal: STATUS_UNKNOWN at once.
+        let unknown = timeout(WAIT, p.client.async_request_result(UUID::new_random()))
+            .await
+            .unwrap()
+            .unwrap();
+        assert_eq!(
+            unknown,
+            (GoalStatusEnum::Unknown, Wire(CountResult::default()))
+        );
+
+        // Commands on an ended goal are refused.
+        assert!(p.server.feedback(id, CountFeedback { current: 4 }).is_err());
+        assert!(p.server.abort(id, CountResult::default()).is_err());
+        assert_eq!(p.server.counters().dds_errors, 0);
+    });
+}
+
+#[test]
+fn a_goal_the_decider_refuses_is_rejected() {
+    let p = peers(1, "count_reject");
+    p.rt.block_on(async {
+        let (uuid, accepted) = send_goal(&p.client, -1).await;
+        assert!(!accepted);
+        let (_, accepted) = send_goal(&p.client, 1).await;
+        assert!(accepted);
+        // Only the accepted goal reaches the daemon.
+        match next_event(&p.server).await {
+            ActionEvent::NewGoal { goal, .. } => assert_eq!(goal.target, 1),
+            other => panic!("{other:?}"),
+        }
+        assert!(p.server.poll_event().is_none());
+        assert_eq!(p.server.state(goal_id(uuid)), None);
+    });
+}
+
+#[test]
+fn a_canceled_goal_ends_canceled_and_cancel_errors_say_why() {
+    let p = peers(2, "count_cancel");
+    p.rt.block_on(async {
+        let (uuid, accepted) = send_goal(&p.client, 5).await;
+        assert!(accepted);
+        let id = goal_id(uuid);
+        assert!(matches!(
+            next_event(&p.server).await,
+            ActionEvent::NewGoal { .. }
+        ));
+        let result = p.client.async_request_result(uuid);
+        futures::pin_mut!(result);
+        assert!(
+            timeout(Duration::from_millis(200), &mut result)
+                .await
+                .is_err()
+        );
+
+        let cancel = timeout(WAIT, p.client.async_cancel_goal(uuid, Time::ZERO))
+            .await
+            .unwrap()
+            .unwrap();
+        assert_eq!(cancel.return_code, CancelGoalResponseEnum::None);
+        assert_eq!(cancel.goals_canceling.len(), 1);
+        assert_eq!(cancel.goals_canceling[0].goal_id, uuid);
+        assert_eq!(
+            next_event(&p.server).await,
+            ActionEvent::CancelRequested { id }
+        );
+        assert_eq!(p.server.state(id), Some(GoalState::Canceling));
+        status_shows(&p.client, uuid, GoalStatusEnum::Canceling).await;
+
+        let partial = CountResult {
+            reached: 2,
+            message: "canceled".into(),
+        };
+        p.server.canceled(id, partial.clone()).unwrap();
+        let (status, got) = timeout(WAIT, result).await.unwrap().unwrap();
+        assert_eq!((status, got), (GoalStatusEnum::Canceled, Wire(partial)));
+        status_shows(&p.client, uuid, GoalStatusEnum::Canceled).await;
+
+        let again = timeout(WAIT, p.client.async_cancel_goal(uuid, Time::ZERO))
+            .await
+            .unwrap()
+            .unwrap();
+        assert_eq!(again.return_code, CancelGoalResponseEnum::GoalTerminated);
+        assert!(again.goals_canceling.is_empty());
+        let unknown = timeout(
+            WAIT,
+            p.client.async_cancel_goal(UUID::new_random(), Time::ZERO),
+        )
+        .await
+        .unwrap()
+        .unwrap();
+        assert_eq!(unknown.return_code, CancelGoalResponseEnum::UnknownGoal);
+        assert!(p.server.poll_event().is_none());
+
+        // `canceled` needs a cancel request first (rcl's state machine).
+        let (uuid, _) = send_goal(&p.client, 1).await;
+        assert!(matches!(
+            next_event(&p.server).await,
+            ActionEvent::NewGoal { .. }
+        ));
+        assert!(
+            p.server
+                .canceled(goal_id(uuid), CountResult::default())
+                .is_err()
+        );
+        p.server
+            .abort(goal_id(uuid), CountResult::default())
+            .unwrap();
+    });
+}
+
+#[test]
+fn a_preempted_goal_is_aborted_as_nav2_does_and_the_new_one_succeeds() {
+    let p = peers(3, "count_preempt");
+    p.rt.block_on(async {
+        let (first, _) = send_goal(&p.client, 10).await;
+        assert!(matches!(
+            next_event(&p.server).await,
+            ActionEvent::NewGoal { .. }
+        ));
+        let first_result = p.client.async_request_result(first);
+        futures::pin_mut!(first_result);
+        assert!(
+            timeout(Duration::from_millis(200), &mut first_result)
+                .await
+                .is_err()
+        );
+
+        let (second, accepted) = send_goal(&p.client, 20).await;
+        assert!(accepted, "a new goal preempts, it is not rejected");
+        let ActionEvent::NewGoal { id, goal } = next_event(&p.server).await else {
+            panic!("a new goal")
+        };
+        assert_eq!((id, goal.target), (goal_id(second), 20));
+        assert_eq!(
+            p.server.active_goals(),
+            vec![goal_id(first), goal_id(second)]
+        );
+        // The daemon preempts: the old goal aborts with an empty result
+        // (nav2_util::SimpleActionServer::accept_pending_goal).
+        p.server
+            .abort(goal_id(first), CountResult::default())
+            .unwrap();
+        let (status, result) = timeout(WAIT, first_result).await.unwrap().unwrap();
+        assert_eq!(
+            (status, result),
+            (GoalStatusEnum::Aborted, Wire(CountResult::default()))
+        );
+
+        let done = CountResult {
+            reached: 20,
+            message: String::new(),
+        };
+        p.server.succeed(goal_id(second), done.clone()).unwrap();
+        let (status, result) = timeout(WAIT, p.client.async_request_result(second))
+            .await
+            .unwrap()
+            .unwrap();
+        assert_eq!((status, result), (GoalStatusEnum::Succeeded, Wire(done)));
+
+        // Both stay in the status array until their results expire.
+        let stream = p.client.all_statuses_stream();
+        futures::pin_mut!(stream);
+        let both = timeout(WAIT, async {
+            loop {
+                if let Some(Ok(a)) = stream.next().await {
+                    let list: Vec<_> = a
+                        .status_list
+                        .iter()
+                        .map(|s| (s.goal_info.goal_id, s.status))
+                        .collect();
+                    if list.len() == 2 && list[1].1 == GoalStatusEnum::Succeeded {
+                        return list;
+                    }
+                }
+            }
+        })
+        .await
+        .expect("the final status array");
+        assert_eq!(
+            both,
+            vec![
+                (first, GoalStatusEnum::Aborted),
+                (second, GoalStatusEnum::Succeeded)
+            ]
+        );
+    });
+}
