@@ -11,6 +11,7 @@ use ros2_client::action::{ActionClientQosPolicies, GoalStatusEnum};
 use ros2_client::action_msgs::CancelGoalResponseEnum;
 use ros2_client::builtin_interfaces::Time;
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
+use ros2_client::dds::rustdds::policy::Durability as DdsDurability;
 use ros2_client::dds::{ActionClient, Context, Node, ServiceMapping};
 use ros2_client::qos::{Durability, History, Reliability, WhenFull};
 use ros2_client::unique_identifier_msgs::UUID;
@@ -83,6 +84,7 @@ struct Peers {
     _server_node: RosNode,
     client: Client,
     _client_node: Node,
+    client_context: Context,
 }
 
 /// A server of `/name` (rejecting negative targets) with its request loop
@@ -166,6 +168,7 @@ fn peers(index: u16, name: &str) -> Peers {
         _server_node: server_node,
         client,
         _client_node: client_node,
+        client_context: context,
     }
 }
 
@@ -459,4 +462,81 @@ fn a_preempted_goal_is_aborted_as_nav2_does_and_the_new_one_succeeds() {
             ]
         );
     });
+}
+
+#[test]
+fn the_server_names_and_types_its_topics_as_rmw_does() {
+    let p = peers(4, "count_names");
+    let mut writers: Vec<(String, String, Option<DdsDurability>)> = p
+        .client_context
+        .domain_participant()
+        .discovered_writers()
+        .into_iter()
+        .map(|w| w.publication_topic_data)
+        .filter(|t| t.topic_name.contains("/count_names/"))
+        .map(|t| (t.topic_name, t.type_name, t.durability))
+        .collect();
+    writers.sort();
+    let volatile = Some(DdsDurability::Volatile);
+    let expected = [
+        (
+            "rr/count_names/_action/cancel_goalReply",
+            "action_msgs::srv::dds_::CancelGoal_Response_",
+            volatile,
+        ),
+        (
+            "rr/count_names/_action/get_resultReply",
+            "convoi_test::action::dds_::Count_GetResult_Response_",
+            volatile,
+        ),
+        (
+            "rr/count_names/_action/send_goalReply",
+            "convoi_test::action::dds_::Count_SendGoal_Response_",
+            volatile,
+        ),
+        (
+            "rt/count_names/_action/feedback",
+            "convoi_test::action::dds_::Count_FeedbackMessage_",
+            volatile,
+        ),
+        (
+            "rt/count_names/_action/status",
+            "action_msgs::msg::dds_::GoalStatusArray_",
+            Some(DdsDurability::TransientLocal),
+        ),
+    ];
+    let expected: Vec<_> = expected
+        .iter()
+        .map(|(t, ty, d)| (t.to_string(), ty.to_string(), *d))
+        .collect();
+    assert_eq!(writers, expected);
+
+    let mut readers: Vec<(String, String)> = p
+        .client_context
+        .domain_participant()
+        .discovered_readers()
+        .into_iter()
+        .map(|r| r.subscription_topic_data)
+        .filter(|t| t.topic_name().starts_with("rq/count_names/"))
+        .map(|t| (t.topic_name().to_string(), t.type_name().to_string()))
+        .collect();
+    readers.sort();
+    assert_eq!(
+        readers,
+        vec![
+            (
+                "rq/count_names/_action/cancel_goalRequest".to_string(),
+                "action_msgs::srv::dds_::CancelGoal_Request_".to_string()
+            ),
+            (
+                "rq/count_names/_action/get_resultRequest".to_string(),
+                "convoi_test::action::dds_::Count_GetResult_Request_".to_string()
+            ),
+            (
+                "rq/count_names/_action/send_goalRequest".to_string(),
+                "convoi_test::action::dds_::Count_SendGoal_Request_".to_string()
+            ),
+        ]
+    );
+    assert_eq!(p.server.name(), "/count_names");
 }

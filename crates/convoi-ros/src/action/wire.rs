@@ -54,3 +54,22 @@ pub fn cancel_target(request: &CancelGoalRequest) -> Result<(GoalId, i64), Strin
     let ns = i64::from(info.sec) * 1_000_000_000 + i64::from(info.nanosec);
     Ok((GoalId(info.goal_id), ns))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_cancel_request_is_read_through_its_bytes() {
+        let id = [7u8; 16];
+        // action_msgs/srv/CancelGoal_Request: goal_info (uuid, stamp).
+        let bytes = cdr::encode(&(id, 12i32, 345u32)).unwrap();
+        let request: CancelGoalRequest = cdr::decode(&bytes, "CancelGoal_Request").unwrap();
+        assert_eq!(
+            cancel_target(&request).unwrap(),
+            (GoalId(id), 12_000_000_345)
+        );
+        assert_eq!(goal_id(uuid(GoalId(id))), GoalId(id));
+        assert_eq!(time(12_000_000_345).to_nanos(), 12_000_000_345);
+    }
+}
