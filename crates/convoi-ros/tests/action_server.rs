@@ -3,7 +3,7 @@
 //! a Nav2 server ends goals (succeeded, rejected, canceled, preempted), with
 //! results asked for before and after the end, and the status array.
 
-use convoi_ros::action::{ActionEvent, ActionServer, GoalId, GoalState, Wire};
+use convoi_ros::action::{ActionEvent, ActionServer, ActionServerOptions, GoalId, GoalState, Wire};
 use convoi_ros::msgs::{RosAction, RosMessage};
 use convoi_ros::node::{NodeConfig, RosNode};
 use futures::StreamExt;
@@ -90,6 +90,11 @@ struct Peers {
 /// A server of `/name` (rejecting negative targets) with its request loop
 /// running, and a ros2-client action client matched to it.
 fn peers(index: u16, name: &str) -> Peers {
+    peers_with(index, name, ActionServerOptions::default())
+}
+
+/// [`peers`] with server `options`.
+fn peers_with(index: u16, name: &str, options: ActionServerOptions) -> Peers {
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
@@ -106,7 +111,7 @@ fn peers(index: u16, name: &str) -> Peers {
     let spinner = server_node.spinner().unwrap();
     rt.spawn(spinner.spin());
     let server = server_node
-        .action_server::<Count>(name, |goal: &CountGoal| {
+        .action_server_with::<Count>(name, options, |goal: &CountGoal| {
             if goal.target < 0 {
                 Err(format!("cannot count to {}", goal.target))
             } else {
@@ -539,4 +544,38 @@ fn the_server_names_and_types_its_topics_as_rmw_does() {
         ]
     );
     assert_eq!(p.server.name(), "/count_names");
+}
+
+#[test]
+fn a_goal_whose_event_finds_the_queue_full_is_aborted_and_counted() {
+    let options = ActionServerOptions {
+        event_capacity: 1,
+        ..ActionServerOptions::default()
+    };
+    let p = peers_with(5, "count_full", options);
+    p.rt.block_on(async {
+        let (first, accepted) = send_goal(&p.client, 1).await;
+        assert!(accepted);
+        // The daemon has not polled: no room for the second goal's event.
+        let (second, accepted) = send_goal(&p.client, 2).await;
+        assert!(accepted);
+        let (status, result) = timeout(WAIT, p.client.async_request_result(second))
+            .await
+            .unwrap()
+            .unwrap();
+        assert_eq!(
+            (status, result),
+            (GoalStatusEnum::Aborted, Wire(CountResult::default()))
+        );
+        assert_eq!(p.server.counters().dropped_events, 1);
+        assert_eq!(
+            p.server.poll_event(),
+            Some(ActionEvent::NewGoal {
+                id: goal_id(first),
+                goal: CountGoal { target: 1 }
+            })
+        );
+        assert!(p.server.poll_event().is_none());
+        assert_eq!(p.server.active_goals(), vec![goal_id(first)]);
+    });
 }
