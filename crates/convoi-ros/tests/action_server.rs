@@ -299,6 +299,13 @@ fn accepted_goal_gets_feedback_and_its_result_before_and_after_the_end() {
 }
 
 #[test]
+fn the_server_can_move_to_the_daemons_goal_manager_thread() {
+    fn send_sync<T: Send + Sync + 'static>() {}
+    send_sync::<ActionServer<Count>>();
+    send_sync::<ActionEvent<CountGoal>>();
+}
+
+#[test]
 fn a_goal_the_decider_refuses_is_rejected() {
     let p = peers(1, "count_reject");
     p.rt.block_on(async {

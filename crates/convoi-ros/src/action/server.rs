@@ -118,9 +118,11 @@ pub struct ActionServerOptions {
     /// Jazzy default), `Cyclone` for rmw_cyclonedds.
     pub service_mapping: ServiceMapping,
     /// How long a finished goal's result is kept (from its end). 900 s is
-    /// Humble's rcl default (Jazzy's rcl_action lowered it to 10 s); longer
-    /// is safe since [`max_finished_goals`](Self::max_finished_goals) bounds
-    /// the count.
+    /// what Nav2 Jazzy's bt_navigator gives `navigate_to_pose`
+    /// (`action_server_result_timeout`) and Humble's rcl default; Jazzy's
+    /// rcl_action default, which the controller server's `follow_path`
+    /// keeps, is 10 s. Longer is safe: [`max_finished_goals`](Self::max_finished_goals)
+    /// bounds the count.
     pub result_timeout: Duration,
     /// Finished goals (results, status entries) kept at most.
     pub max_finished_goals: usize,
