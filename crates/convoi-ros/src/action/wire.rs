@@ -72,4 +72,36 @@ mod tests {
         assert_eq!(goal_id(uuid(GoalId(id))), GoalId(id));
         assert_eq!(time(12_000_000_345).to_nanos(), 12_000_000_345);
     }
+
+    #[derive(Debug, Clone, Serialize, Deserialize)]
+    struct Reached {
+        reached: i32,
+        message: String,
+    }
+
+    /// The bytes are the IDL's: `Wire` adds nothing, fields in order, CDR
+    /// alignment (int8 status, 3 bytes padding, then the result).
+    #[test]
+    fn action_messages_have_the_idl_layout() {
+        use ros2_client::action::{GetResultResponse, GoalStatusEnum, SendGoalRequest};
+        let response = GetResultResponse {
+            status: GoalStatusEnum::Succeeded,
+            result: Wire(Reached {
+                reached: 3,
+                message: "ok".into(),
+            }),
+        };
+        let mut want = vec![0, 1, 0, 0, 4, 0, 0, 0, 3, 0, 0, 0, 3, 0, 0, 0];
+        want.extend_from_slice(b"ok\0");
+        assert_eq!(cdr::encode(&response).unwrap(), want);
+
+        let request = SendGoalRequest {
+            goal_id: uuid(GoalId([9; 16])),
+            goal: Wire(5i32),
+        };
+        let mut want = vec![0, 1, 0, 0];
+        want.extend_from_slice(&[9; 16]);
+        want.extend_from_slice(&[5, 0, 0, 0]);
+        assert_eq!(cdr::encode(&request).unwrap(), want);
+    }
 }
