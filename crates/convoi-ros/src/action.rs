@@ -25,6 +25,7 @@
 //! ```
 
 pub mod goals;
+mod requests;
 mod server;
 pub mod wire;
 

@@ -24,27 +24,18 @@
 //! polls it ([`ActionServerOptions::poll_period`]). Its cancel request type
 //! keeps the goal info private: it is read through its CDR bytes.
 
-use super::goals::{
-    AcceptRefusal, CancelCode, GoalEnd, GoalId, GoalLimits, GoalRefusal, GoalState, GoalTable,
-    ResultAnswer,
-};
+use super::goals::{GoalEnd, GoalId, GoalLimits, GoalRefusal, GoalState, GoalTable};
 use super::wire::{self, Wire};
 use crate::msgs::RosAction;
-use ros2_client::action::{
-    ActionServerQosPolicies, CancelGoalResponse, GetResultResponse, GoalInfo, GoalStatusEnum,
-    SendGoalResponse,
-};
-use ros2_client::action_msgs::{CancelGoalResponseEnum, GoalStatus, GoalStatusArray};
-use ros2_client::builtin_interfaces::Time;
+use ros2_client::action::ActionServerQosPolicies;
 use ros2_client::dds::ServiceMapping;
 use ros2_client::qos::{Durability, History, Reliability, WhenFull};
 use ros2_client::{QosProfile, RmwRequestId};
 use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 use thiserror::Error;
-use tracing::{debug, info, warn};
 
 type Endpoints<A> = ros2_client::dds::ActionServer<
     Wire<<A as RosAction>::Goal>,
@@ -189,17 +180,19 @@ pub struct ActionCounters {
     pub dds_errors: u64,
 }
 
-struct Inner<A: RosAction> {
-    dds: Endpoints<A>,
-    goals: GoalTable<A::Result, RmwRequestId>,
-    events: VecDeque<ActionEvent<A::Goal>>,
-    counters: ActionCounters,
+/// The state behind the lock: the endpoints, the goals, the daemon's events.
+pub(super) struct Inner<A: RosAction> {
+    pub(super) dds: Endpoints<A>,
+    pub(super) goals: GoalTable<A::Result, RmwRequestId>,
+    pub(super) events: VecDeque<ActionEvent<A::Goal>>,
+    pub(super) counters: ActionCounters,
 }
 
-struct Shared<A: RosAction> {
-    name: String,
-    options: ActionServerOptions,
-    decide: GoalDecider<A::Goal>,
+/// What the handle and the request loop share.
+pub(super) struct Shared<A: RosAction> {
+    pub(super) name: String,
+    pub(super) options: ActionServerOptions,
+    pub(super) decide: GoalDecider<A::Goal>,
     inner: Mutex<Inner<A>>,
 }
 
@@ -221,25 +214,6 @@ impl<A: RosAction> std::fmt::Debug for ActionServer<A> {
         f.debug_struct("ActionServer")
             .field("name", &self.shared.name)
             .finish_non_exhaustive()
-    }
-}
-
-/// Requests of each service handled per [`ActionServer::process_requests`].
-const BATCH: usize = 32;
-
-fn now_ns() -> i64 {
-    Time::now().to_nanos()
-}
-
-fn status_enum(code: i8) -> GoalStatusEnum {
-    match code {
-        1 => GoalStatusEnum::Accepted,
-        2 => GoalStatusEnum::Executing,
-        3 => GoalStatusEnum::Canceling,
-        4 => GoalStatusEnum::Succeeded,
-        5 => GoalStatusEnum::Canceled,
-        6 => GoalStatusEnum::Aborted,
-        _ => GoalStatusEnum::Unknown,
     }
 }
 
@@ -369,7 +343,7 @@ impl<A: RosAction> ActionServer<A> {
 }
 
 impl<A: RosAction> Shared<A> {
-    fn lock(&self) -> MutexGuard<'_, Inner<A>> {
+    pub(super) fn lock(&self) -> MutexGuard<'_, Inner<A>> {
         // A panic elsewhere while holding the lock leaves consistent data
         // (every change is a single step): go on with it.
         self.inner.lock().unwrap_or_else(|e| e.into_inner())
@@ -399,225 +373,6 @@ impl<A: RosAction> Shared<A> {
                 action: self.name.clone(),
                 message: "result or status not sent".into(),
             }),
-        }
-    }
-
-    fn process_requests(&self) -> usize {
-        let mut inner = self.lock();
-        if inner.goals.expire(Instant::now()) {
-            inner.publish_status(&self.name);
-        }
-        let mut handled = 0;
-        for _ in 0..BATCH {
-            match inner.dds.receive_goal() {
-                Ok(Some((req_id, request))) => {
-                    handled += 1;
-                    let id = wire::goal_id(request.goal_id);
-                    self.new_goal(&mut inner, req_id, id, request.goal.0);
-                }
-                Ok(None) => break,
-                Err(e) => {
-                    handled += 1;
-                    inner.counters.dds_errors += 1;
-                    warn!(action = %self.name, "unreadable goal request: {e:?}");
-                }
-            }
-        }
-        for _ in 0..BATCH {
-            match inner.dds.receive_cancel_request() {
-                Ok(Some((req_id, request))) => {
-                    handled += 1;
-                    match wire::cancel_target(&request) {
-                        Ok((id, stamp)) => self.cancel(&mut inner, req_id, id, stamp),
-                        Err(e) => {
-                            inner.counters.dds_errors += 1;
-                            warn!(action = %self.name, "unreadable cancel request: {e}");
-                        }
-                    }
-                }
-                Ok(None) => break,
-                Err(e) => {
-                    handled += 1;
-                    inner.counters.dds_errors += 1;
-                    warn!(action = %self.name, "unreadable cancel request: {e:?}");
-                }
-            }
-        }
-        for _ in 0..BATCH {
-            match inner.dds.receive_result_request() {
-                Ok(Some((req_id, request))) => {
-                    handled += 1;
-                    let id = wire::goal_id(request.goal_id);
-                    inner.result_request(&self.name, req_id, id);
-                }
-                Ok(None) => break,
-                Err(e) => {
-                    handled += 1;
-                    inner.counters.dds_errors += 1;
-                    warn!(action = %self.name, "unreadable result request: {e:?}");
-                }
-            }
-        }
-        handled
-    }
-
-    fn new_goal(&self, inner: &mut Inner<A>, req_id: RmwRequestId, id: GoalId, goal: A::Goal) {
-        let stamp = now_ns();
-        let verdict = (self.decide)(&goal).and_then(|()| {
-            inner.goals.accept(id, stamp).map_err(|r| match r {
-                AcceptRefusal::Duplicate => "duplicate goal id".to_string(),
-                AcceptRefusal::TooMany => "too many active goals".to_string(),
-            })
-        });
-        let accepted = verdict.is_ok();
-        let response = SendGoalResponse {
-            accepted,
-            stamp: if accepted {
-                wire::time(stamp)
-            } else {
-                Time::ZERO
-            },
-        };
-        if let Err(e) = inner.dds.send_goal_response(req_id, response) {
-            inner.counters.dds_errors += 1;
-            warn!(action = %self.name, goal = %id, "goal response not sent: {e}");
-        }
-        match verdict {
-            Err(reason) => info!(action = %self.name, goal = %id, "goal rejected: {reason}"),
-            Ok(()) => {
-                info!(action = %self.name, goal = %id, "goal accepted");
-                inner.publish_status(&self.name);
-                if inner.events.len() < self.options.event_capacity {
-                    inner.events.push_back(ActionEvent::NewGoal { id, goal });
-                } else {
-                    inner.counters.dropped_events += 1;
-                    warn!(action = %self.name, goal = %id, "event queue full: goal aborted");
-                    let _ = inner.finish(&self.name, id, GoalEnd::Aborted, A::Result::default());
-                }
-            }
-        }
-    }
-
-    fn cancel(&self, inner: &mut Inner<A>, req_id: RmwRequestId, id: GoalId, stamp: i64) {
-        let outcome = inner.goals.cancel(id, stamp);
-        let return_code = match outcome.code {
-            CancelCode::None => CancelGoalResponseEnum::None,
-            CancelCode::Rejected => CancelGoalResponseEnum::Rejected,
-            CancelCode::UnknownGoal => CancelGoalResponseEnum::UnknownGoal,
-            CancelCode::GoalTerminated => CancelGoalResponseEnum::GoalTerminated,
-        };
-        debug!(action = %self.name, goal = %id, ?return_code, "cancel request");
-        let response = CancelGoalResponse {
-            return_code,
-            goals_canceling: outcome
-                .canceling
-                .iter()
-                .map(|(id, stamp)| GoalInfo {
-                    goal_id: wire::uuid(*id),
-                    stamp: wire::time(*stamp),
-                })
-                .collect(),
-        };
-        if !outcome.canceling.is_empty() {
-            inner.publish_status(&self.name);
-        }
-        if let Err(e) = inner.dds.send_cancel_response(req_id, response) {
-            inner.counters.dds_errors += 1;
-            warn!(action = %self.name, goal = %id, "cancel response not sent: {e}");
-        }
-        for (goal, _) in outcome.canceling {
-            info!(action = %self.name, goal = %goal, "goal canceling");
-            if inner.events.len() < self.options.event_capacity {
-                inner
-                    .events
-                    .push_back(ActionEvent::CancelRequested { id: goal });
-            } else {
-                inner.counters.dropped_events += 1;
-                warn!(action = %self.name, goal = %goal, "event queue full: goal canceled");
-                let _ = inner.finish(&self.name, goal, GoalEnd::Canceled, A::Result::default());
-            }
-        }
-    }
-}
-
-impl<A: RosAction> Inner<A> {
-    /// Ends the goal, answers the result requests that waited and publishes
-    /// the status array; whether DDS took all of it.
-    fn finish(
-        &mut self,
-        name: &str,
-        id: GoalId,
-        end: GoalEnd,
-        result: A::Result,
-    ) -> Result<bool, GoalRefusal> {
-        let (code, waiting) = self.goals.finish(id, end, result.clone(), Instant::now())?;
-        info!(action = %name, goal = %id, ?end, "goal ended");
-        let mut sent = true;
-        for req_id in waiting {
-            sent &= self.send_result(name, req_id, code, result.clone());
-        }
-        sent &= self.publish_status(name);
-        Ok(sent)
-    }
-
-    fn result_request(&mut self, name: &str, req_id: RmwRequestId, id: GoalId) {
-        match self.goals.result_request(id, req_id) {
-            ResultAnswer::Now(code, result) => {
-                self.send_result(name, req_id, code, result);
-            }
-            ResultAnswer::Unknown => {
-                debug!(action = %name, goal = %id, "result request for an unknown goal");
-                self.send_result(name, req_id, 0, A::Result::default());
-            }
-            ResultAnswer::Later => {}
-            ResultAnswer::Dropped => {
-                self.counters.dropped_result_requests += 1;
-                warn!(action = %name, goal = %id, "too many result requests: one dropped");
-            }
-        }
-    }
-
-    fn send_result(
-        &mut self,
-        name: &str,
-        req_id: RmwRequestId,
-        code: i8,
-        result: A::Result,
-    ) -> bool {
-        let response = GetResultResponse {
-            status: status_enum(code),
-            result: Wire(result),
-        };
-        match self.dds.send_result(req_id, response) {
-            Ok(()) => true,
-            Err(e) => {
-                self.counters.dds_errors += 1;
-                warn!(action = %name, "result not sent: {e}");
-                false
-            }
-        }
-    }
-
-    fn publish_status(&mut self, name: &str) -> bool {
-        let status_list = self
-            .goals
-            .statuses()
-            .into_iter()
-            .map(|(id, stamp, code)| GoalStatus {
-                goal_info: GoalInfo {
-                    goal_id: wire::uuid(id),
-                    stamp: wire::time(stamp),
-                },
-                status: status_enum(code),
-            })
-            .collect();
-        match self.dds.send_goal_statuses(GoalStatusArray { status_list }) {
-            Ok(()) => true,
-            Err(e) => {
-                self.counters.dds_errors += 1;
-                warn!(action = %name, "status not published: {e}");
-                false
-            }
         }
     }
 }
