@@ -1,7 +1,9 @@
 //! The action server against ros2-client's `ActionClient` in one process over
 //! loopback: a toy `Count` action accepted, given feedback and ended each way
 //! a Nav2 server ends goals (succeeded, rejected, canceled, preempted), with
-//! results asked for before and after the end, and the status array.
+//! results asked for before and after the end, and the status array; and
+//! against an independent client on Cyclone DDS (tests/dds/action_client.py,
+//! rmw_cyclonedds's wire format; needs scripts/dds-test-env.sh).
 
 use convoi_ros::action::{ActionEvent, ActionServer, ActionServerOptions, GoalId, GoalState, Wire};
 use convoi_ros::msgs::{RosAction, RosMessage};
@@ -585,4 +587,99 @@ fn a_goal_whose_event_finds_the_queue_full_is_aborted_and_counted() {
         assert!(p.server.poll_event().is_none());
         assert_eq!(p.server.active_goals(), vec![goal_id(first)]);
     });
+}
+
+/// `$var`, or a failure saying what to run (a skip with
+/// `CONVOI_SKIP_MISSING_TEST_ENV=1`).
+fn required_env(var: &str) -> Option<std::path::PathBuf> {
+    match std::env::var_os(var) {
+        Some(v) if !v.is_empty() => Some(v.into()),
+        _ if std::env::var_os("CONVOI_SKIP_MISSING_TEST_ENV").is_some_and(|v| v == "1") => {
+            eprintln!("{var} is not set: skipped (CONVOI_SKIP_MISSING_TEST_ENV=1)");
+            None
+        }
+        _ => panic!(
+            "{var} is not set: run ./scripts/test-all, or `source scripts/dds-test-env.sh` in \
+             the repository root; CONVOI_SKIP_MISSING_TEST_ENV=1 skips instead"
+        ),
+    }
+}
+
+#[test]
+fn a_cyclone_dds_client_in_rmw_cyclonedds_format_gets_feedback_statuses_and_results() {
+    let (Some(python), Some(peers_dir)) = (
+        required_env("CONVOI_DDS_PYTHON"),
+        required_env("CONVOI_DDS_PEER_DIR"),
+    ) else {
+        return;
+    };
+    let options = ActionServerOptions {
+        service_mapping: ServiceMapping::Cyclone,
+        ..ActionServerOptions::default()
+    };
+    let p = peers_with(6, "count_cyclone", options);
+    let report =
+        std::env::temp_dir().join(format!("convoi-action-cyclone-{}.json", std::process::id()));
+    let _ = std::fs::remove_file(&report);
+    let cyclone_config = format!("file://{}", peers_dir.join("cyclone-lo.xml").display());
+    let mut child = std::process::Command::new(python)
+        .env("CYCLONEDDS_URI", cyclone_config)
+        .arg(peers_dir.join("action_client.py"))
+        .args([
+            "--domain",
+            &domain(6).to_string(),
+            "--action",
+            "/count_cyclone",
+        ])
+        .args(["--target", "3", "--timeout", "30", "--report"])
+        .arg(&report)
+        .spawn()
+        .expect("start the Cyclone client");
+    let done = CountResult {
+        reached: 3,
+        message: "done".into(),
+    };
+    p.rt.block_on(async {
+        let ActionEvent::NewGoal { id, goal } = next_event(&p.server).await else {
+            panic!("a new goal")
+        };
+        assert_eq!(goal.target, 3);
+        for current in 1..=20 {
+            p.server.feedback(id, CountFeedback { current }).unwrap();
+            sleep(Duration::from_millis(100)).await;
+        }
+        p.server.succeed(id, done.clone()).unwrap();
+    });
+    let status = (0..600)
+        .find_map(|_| match child.try_wait() {
+            Ok(Some(s)) => Some(s),
+            _ => {
+                std::thread::sleep(Duration::from_millis(100));
+                None
+            }
+        })
+        .unwrap_or_else(|| {
+            let _ = child.kill();
+            panic!("the Cyclone client did not end in 60 s")
+        });
+    let text = std::fs::read_to_string(&report).expect("the client's report");
+    let r: serde_json::Value = serde_json::from_str(&text).unwrap();
+    eprintln!("Cyclone client's report: {r}");
+    assert!(status.success(), "client failed: {r}");
+    assert_eq!(r["matched"], true, "{r}");
+    assert_eq!(r["accepted"], true, "{r}");
+    let feedback = r["feedback"].as_array().unwrap();
+    assert!(!feedback.is_empty(), "{r}");
+    assert!(
+        feedback
+            .iter()
+            .all(|f| (1..=20).contains(&f.as_i64().unwrap()))
+    );
+    let result = serde_json::json!({"status": 4, "reached": 3, "message": "done"});
+    // Asked for while executing (answered at the end) and after the end.
+    assert_eq!(r["results"], serde_json::json!([result, result]), "{r}");
+    let statuses = r["statuses"].as_array().unwrap();
+    assert_eq!(statuses.last(), Some(&serde_json::json!(4)), "{r}");
+    assert!(statuses.contains(&serde_json::json!(2)), "{r}");
+    let _ = std::fs::remove_file(&report);
 }
