@@ -6,18 +6,18 @@
 //! Nav2 client notices:
 //! - `send_result_response` waits until a result request for the goal
 //!   arrives, blocking whoever ends the goal, and answers only that one
-//!   request; results are not kept for later requests (finished goals are
-//!   flushed from its map on the next new goal), and a request for an unknown
-//!   goal is never answered. Here results are kept ([`GoalLimits`]), every
-//!   request is answered at once or when the goal ends, an unknown goal gets
-//!   `STATUS_UNKNOWN`, as rclcpp_action does.
-//! - `abort_executing_goal` sends no result at all; the status array is not
-//!   published on reject or cancel rejection, and goals that end are dropped
-//!   from it at once instead of staying in it until their result expires.
+//!   request; results are not kept for later requests, and a request for an
+//!   unknown goal is never answered. Here every request is answered at once
+//!   or when the goal ends, results are kept ([`GoalLimits`]), an unknown
+//!   goal gets `STATUS_UNKNOWN`, as rclcpp_action does.
+//! - `abort_executing_goal` sends no result, and `send_result_response`
+//!   then refuses the aborted goal: its client never gets one.
+//! - finished goals leave the status array whenever the next new goal is
+//!   taken (`get_new_goal`), not when their result expires.
 //! - its cancel answers are `ERROR_REJECTED` for an unknown or ended goal
-//!   (not `ERROR_UNKNOWN_GOAL_ID` / `ERROR_GOAL_TERMINATED`) and its
-//!   stamp filter is "before", not rcl's "at or before".
-//! - its `receive_new_goal` drops duplicate goal ids without any answer.
+//!   (not `ERROR_UNKNOWN_GOAL_ID` / `ERROR_GOAL_TERMINATED`) and its stamp
+//!   filter is "before", not rcl's "at or before".
+//! - `receive_new_goal` drops a duplicate goal id without an answer.
 //!
 //! ros2-client's synchronous `ActionServer` has no async receive, and its
 //! accessors borrow it mutably one endpoint at a time, so the request loop
