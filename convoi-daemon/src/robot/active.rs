@@ -3,6 +3,7 @@
 //! the publishers, the control and cmd_vel threads, the watchdog and the
 //! reference loop (see [`daemon`](super::daemon)).
 
+use super::actions::ActionBridge;
 use super::configured::Configured;
 use super::conflicts;
 use super::daemon::Mode;
@@ -43,10 +44,8 @@ pub struct Active {
     pub(super) notes: Vec<String>,
     pub(super) reference: Option<ReferenceLoop>,
     pub(super) reference_stats: Arc<ReferenceStats>,
-    /// The goal task (its handle keeps it running).
+    /// The goal task.
     pub(super) goals: GoalTaskHandle,
-    /// The transform tree.
-    pub(super) tf: SharedTf,
     pub(super) watchdog: Option<JoinHandle<()>>,
     /// Tells the watchdog to stop.
     pub(super) stop: Arc<AtomicBool>,
@@ -143,6 +142,7 @@ impl Configured {
         // The goal task brings goals from any frame into odom through the
         // transform tree and judges them on the control steps.
         let cmd_stats = Arc::new(CmdVelStats::default());
+        let actions = ActionBridge::create(&mut node, &platform, runtime.handle())?;
         let goals = goals::spawn(
             runtime.handle(),
             &platform,
@@ -151,6 +151,7 @@ impl Configured {
                 tf: tf.clone(),
                 cmd_vel: cmd_stats.clone(),
             },
+            Some(actions),
             std::time::Duration::from_secs_f64(1.0 / platform.planner.rate_hz),
         );
         subscribe_inputs(
@@ -279,7 +280,6 @@ impl Configured {
             reference,
             reference_stats,
             goals,
-            tf,
             watchdog,
             stop,
             granted,

@@ -106,6 +106,9 @@ impl Active {
         tracing::info!("{signal}: deactivating");
         let _ = self.notifier.send("STOPPING=1");
         self.stop.store(true, Ordering::Relaxed);
+        // The goal in force ends as canceled (an action client gets its result).
+        self.goals
+            .send(super::goals::GoalCommand::Cancel { ticket: None });
         if let Some(r) = self.reference {
             r.stop();
         }

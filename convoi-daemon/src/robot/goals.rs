@@ -5,6 +5,7 @@
 //! step. Every outcome is one INFO line: reached, failed (why), canceled,
 //! preempted.
 
+use super::actions::ActionBridge;
 use super::clock::ros_now;
 use super::outputs::CmdVelStats;
 use super::tf_listener::SharedTf;
@@ -82,13 +83,16 @@ pub fn spawn(
     rt: &Handle,
     platform: &PlatformConfig,
     inputs: GoalTaskInputs,
+    actions: Option<ActionBridge>,
     period: Duration,
 ) -> GoalTaskHandle {
     let (tx, rx) = mpsc::channel(QUEUE);
     let manager = GoalManager::new(platform);
     let odom_frame = platform.ros.odom_frame.clone();
     let base_frame = platform.ros.base_frame.clone();
-    rt.spawn(run(manager, inputs, rx, period, odom_frame, base_frame));
+    rt.spawn(run(
+        manager, actions, inputs, rx, period, odom_frame, base_frame,
+    ));
     GoalTaskHandle { tx }
 }
 
@@ -116,9 +120,16 @@ pub fn log_ended(e: &Ended) {
     }
 }
 
-/// Logs how a goal ended and tells whoever waits for it.
-fn finish(ended: Ended, waiting: &mut Option<(u64, oneshot::Sender<Ended>)>) {
+/// Logs how a goal ended and tells whoever waits for it (its action client too).
+fn finish(
+    ended: Ended,
+    waiting: &mut Option<(u64, oneshot::Sender<Ended>)>,
+    actions: &mut Option<ActionBridge>,
+) {
     log_ended(&ended);
+    if let Some(a) = actions.as_mut() {
+        a.ended(&ended);
+    }
     if let Some((ticket, tx)) = waiting.take() {
         if ticket == ended.ticket {
             let _ = tx.send(ended);
@@ -130,6 +141,7 @@ fn finish(ended: Ended, waiting: &mut Option<(u64, oneshot::Sender<Ended>)>) {
 
 async fn run(
     mut manager: GoalManager,
+    mut actions: Option<ActionBridge>,
     inputs: GoalTaskInputs,
     mut rx: mpsc::Receiver<GoalCommand>,
     period: Duration,
@@ -158,10 +170,16 @@ async fn run(
                     );
                     let _ = tf.set_transform(&odom_frame, &base_frame, o.stamp, iso, false);
                 }
+                // The actions' new goals and cancels (their results sent there).
+                if let Some(a) = actions.as_mut() {
+                    for e in a.poll(&mut manager, now, &tf, &inputs.slots) {
+                        log_ended(&e);
+                    }
+                }
                 let step = inputs.cmd_vel.last.load();
                 if let Some(ended) = manager.period(now, &tf, &inputs.slots, step.as_deref()) {
                     drop(tf);
-                    finish(ended, &mut waiting);
+                    finish(ended, &mut waiting, &mut actions);
                 }
             }
             command = rx.recv() => {
@@ -183,7 +201,7 @@ async fn run(
                             }
                             Ok(Started { ticket, preempted, .. }) => {
                                 if let Some(p) = preempted {
-                                    finish(p, &mut waiting);
+                                    finish(p, &mut waiting, &mut actions);
                                 }
                                 tracing::info!(
                                     goal = ticket,
@@ -214,14 +232,14 @@ async fn run(
                                 e
                             });
                             if let Some(e) = ended {
-                                finish(e, &mut waiting);
+                                finish(e, &mut waiting, &mut actions);
                             }
                         }
                     }
                     GoalCommand::Cancel { ticket } => {
                         drop(tf);
                         if let Some(e) = manager.cancel(ticket, now, &inputs.slots) {
-                            finish(e, &mut waiting);
+                            finish(e, &mut waiting, &mut actions);
                         }
                     }
                 }

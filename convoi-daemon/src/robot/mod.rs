@@ -10,6 +10,7 @@
 //! ([`signals`]) or a panic in any thread ([`panic_stop`]) ends in zero
 //! twists and closed files.
 
+pub mod actions;
 mod active;
 pub mod clock;
 mod configured;
