@@ -262,8 +262,10 @@ impl ControlLoop {
         }
         self.planner.set_speed_cap(inputs.speed_cap());
         let g = pose.inverse_transform_point(Point2::new(gx, gy));
+        // The reference task's path, else a follow_path goal's route.
         let reference = inputs.reference.load();
-        match reference.as_deref() {
+        let route = inputs.route.load();
+        match reference.as_deref().or(route.as_deref()) {
             Some(path) => path.in_robot_frame(pose, &mut self.reference_robot),
             None => self.reference_robot.clear(),
         }

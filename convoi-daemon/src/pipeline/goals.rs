@@ -243,7 +243,12 @@ impl GoalManager {
             },
         );
         if !request.route.is_empty() {
-            let points = request
+            let robot = slots
+                .odom
+                .load()
+                .as_deref()
+                .map_or(Pose2::default(), |o| o.value.pose);
+            let odom_route: Vec<(f64, f64)> = request
                 .route
                 .iter()
                 .map(|&(x, y)| {
@@ -251,13 +256,9 @@ impl GoalManager {
                     (p.x, p.y)
                 })
                 .collect();
-            slots.put_reference(Some(ReferencePath {
-                points,
-                capture_pose: slots
-                    .odom
-                    .load()
-                    .as_deref()
-                    .map_or(Pose2::default(), |o| o.value.pose),
+            slots.put_route(Some(ReferencePath {
+                points: route_window(&odom_route, (robot.x, robot.y)),
+                capture_pose: robot,
                 context: request.origin.name().into(),
                 extrapolated: 0,
             }));
@@ -268,7 +269,7 @@ impl GoalManager {
         let a = self.active.take()?;
         slots.clear_goal();
         if !a.request.route.is_empty() {
-            slots.put_reference(None);
+            slots.put_route(None);
         }
         Some(Ended {
             ticket: a.ticket,
@@ -451,6 +452,43 @@ impl GoalManager {
             speed,
         })
     }
+}
+
+/// Route points the control step is given at most: its reference buffer
+/// holds 64 without allocating, and 60 points 0.25 m apart reach 15 m ahead.
+pub const ROUTE_POINTS: usize = 60;
+
+/// Points of a route this far apart at least (a Nav2 path has one every 5 cm).
+const ROUTE_SPACING: f64 = 0.25;
+
+/// The stretch of `route` ahead of the robot at `from`: from the point
+/// nearest it, thinned to [`ROUTE_SPACING`], at most [`ROUTE_POINTS`], the
+/// route's end kept when it is within reach.
+pub fn route_window(route: &[(f64, f64)], from: (f64, f64)) -> Vec<(f64, f64)> {
+    let dist = |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).hypot(a.1 - b.1);
+    let Some(nearest) =
+        (0..route.len()).min_by(|&i, &j| dist(route[i], from).total_cmp(&dist(route[j], from)))
+    else {
+        return Vec::new();
+    };
+    let mut out: Vec<(f64, f64)> = Vec::with_capacity(ROUTE_POINTS);
+    for &p in &route[nearest..] {
+        if out.len() == ROUTE_POINTS {
+            return out;
+        }
+        if out.last().is_none_or(|&q| dist(p, q) >= ROUTE_SPACING) {
+            out.push(p);
+        }
+    }
+    if let Some(&end) = route.last()
+        && out.last() != Some(&end)
+    {
+        if out.len() == ROUTE_POINTS {
+            out.pop();
+        }
+        out.push(end);
+    }
+    out
 }
 
 /// The length of `route` from its point nearest `from` to its end, plus

@@ -63,8 +63,12 @@ pub struct InputSlots {
     speed_cap: AtomicU64,
     /// The number of the last goal given out.
     goal_ids: AtomicU64,
-    /// The reference path the planner follows (odom frame), if any.
+    /// The reference path the planner follows (odom frame), if any: the
+    /// reference task's (the VLM's answers, extrapolated).
     pub reference: ArcSwapOption<ReferencePath>,
+    /// The route of a `follow_path` goal (odom frame): the reference path
+    /// while the reference task has none.
+    pub route: ArcSwapOption<ReferencePath>,
     /// The odometry jump every odometry message so far has not settled
     /// from, if any ([`JumpGuard`] on each message as it is put).
     pub odom_jump: ArcSwapOption<Jump>,
@@ -100,6 +104,7 @@ impl InputSlots {
             speed_cap: AtomicU64::new(f64::INFINITY.to_bits()),
             goal_ids: AtomicU64::new(0),
             reference: ArcSwapOption::empty(),
+            route: ArcSwapOption::empty(),
             odom_jump: ArcSwapOption::empty(),
             history: Mutex::new((
                 OdometryHistory::new(ODOMETRY_HISTORY),
@@ -164,6 +169,11 @@ impl InputSlots {
     pub fn put_goal_pose(&self, stamp: Stamp, goal: Goal) {
         self.retired
             .keep(self.goal.swap(Some(stamped(stamp, goal))));
+    }
+
+    /// Replaces (or with `None` clears) the route.
+    pub fn put_route(&self, route: Option<ReferencePath>) {
+        self.retired.keep(self.route.swap(route.map(Arc::new)));
     }
 
     /// Caps |v| at `cap` m/s from the next control step on (`None`: the platform's limits).

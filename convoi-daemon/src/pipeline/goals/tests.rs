@@ -256,10 +256,7 @@ fn a_route_is_the_reference_path_in_odom_and_can_be_replaced_without_a_stop() {
         route: vec![(10.0, 5.0), (12.0, 5.0), (12.0, 7.0)],
     };
     let t = m.start(request, s(0.1), &tf, &slots).unwrap().ticket;
-    let path = slots
-        .reference
-        .load_full()
-        .expect("the route is the reference");
+    let path = slots.route.load_full().expect("the route is the reference");
     assert_eq!(path.points, vec![(0.0, 0.0), (2.0, 0.0), (2.0, 2.0)]);
     assert_eq!(slot_goal(&slots).yaw, None);
     let p = m.progress(s(0.1), &tf, &slots).unwrap();
@@ -278,12 +275,9 @@ fn a_route_is_the_reference_path_in_odom_and_can_be_replaced_without_a_stop() {
         .unwrap();
     assert!(replaced);
     assert_eq!(slot_goal(&slots).id, t);
-    assert_eq!(slots.reference.load_full().unwrap().points[2], (2.0, -2.0));
+    assert_eq!(slots.route.load_full().unwrap().points[2], (2.0, -2.0));
     m.cancel(None, s(0.3), &slots).unwrap();
-    assert!(
-        slots.reference.load().is_none(),
-        "the route's reference goes with it"
-    );
+    assert!(slots.route.load().is_none(), "the route goes with it");
 }
 
 #[test]
@@ -344,4 +338,18 @@ fn the_same_topic_goal_again_is_the_goal_in_force() {
         InputSlots::default(),
     );
     assert!(m2.start(odom, s(0.0), &empty, &slots2).is_ok());
+}
+
+#[test]
+fn a_long_route_is_given_to_the_control_step_as_a_bounded_window_ahead() {
+    // A Nav2 path: a point every 5 cm for 40 m.
+    let route: Vec<(f64, f64)> = (0..=800).map(|i| (i as f64 * 0.05, 0.0)).collect();
+    let w = route_window(&route, (10.02, 0.3));
+    assert_eq!(w.len(), ROUTE_POINTS);
+    assert_eq!(w[0], (10.0, 0.0), "from the nearest point");
+    assert!(w.windows(2).all(|p| (p[1].0 - p[0].0) >= 0.25 - 1e-9));
+    // Near its end the end itself is kept.
+    let w = route_window(&route, (39.0, 0.0));
+    assert_eq!(w.last(), Some(&(40.0, 0.0)));
+    assert!(route_window(&[], (0.0, 0.0)).is_empty());
 }
