@@ -330,15 +330,14 @@ impl GoalManager {
         })
     }
 
-    /// Replaces the route (and goal pose) of goal `ticket` without a stop,
+    /// Replaces the route (and goal pose, in `route`'s frame; its origin
+    /// and heading rule stay the goal's) of goal `ticket` without a stop,
     /// as Nav2's navigator sends a new path on the same goal; `false` when
     /// that goal is not in force.
     pub fn replace_route(
         &mut self,
         ticket: u64,
-        frame: String,
-        pose: Pose2,
-        route: Vec<(f64, f64)>,
+        route: GoalRequest,
         now: Stamp,
         tf: &TfBuffer,
         slots: &InputSlots,
@@ -347,9 +346,9 @@ impl GoalManager {
             return Ok(false);
         };
         let mut request = a.request.clone();
-        request.frame = frame;
-        request.pose = pose;
-        request.route = route;
+        request.frame = route.frame;
+        request.pose = route.pose;
+        request.route = route.route;
         let (request, odom_t) = self.in_force(request, tf, now)?;
         self.put(&request, ticket, odom_t, now, slots);
         if let Some(a) = self.active.as_mut() {
@@ -386,9 +385,7 @@ impl GoalManager {
         };
         let request = a.request.clone();
         self.put(&request, ticket, odom_t, now, slots);
-        let Some(step) = step.filter(|s| s.output.goal == Some(ticket)) else {
-            return None;
-        };
+        let step = step.filter(|s| s.output.goal == Some(ticket))?;
         match step.output.status {
             ControlStatus::Planned(PlanOutcome::GoalReached) => {
                 return self.end(Outcome::Reached, now, slots);

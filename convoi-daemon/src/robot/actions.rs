@@ -199,15 +199,7 @@ impl ActionBridge {
                         .filter(|(_, r)| r.origin == GoalOrigin::FollowPath)
                         .map(|(t, _)| t);
                     if let (Some(ticket), Ok(r)) = (running, &request) {
-                        match manager.replace_route(
-                            ticket,
-                            r.frame.clone(),
-                            r.pose,
-                            r.route.clone(),
-                            now,
-                            tf,
-                            slots,
-                        ) {
+                        match manager.replace_route(ticket, r.clone(), now, tf, slots) {
                             Ok(true) => {
                                 if let Some((_, old)) =
                                     self.goals.insert(ticket, (Server::Follow, id))
@@ -251,7 +243,7 @@ impl ActionBridge {
             }
         }
         self.periods += 1;
-        if self.periods % FEEDBACK_EVERY == 0 {
+        if self.periods.is_multiple_of(FEEDBACK_EVERY) {
             self.feedback(manager, now, tf, slots);
         }
         ended

@@ -9,7 +9,7 @@ use super::conflicts;
 use super::daemon::Mode;
 use super::daemon_errors::ActivateError;
 use super::goals::{self, GoalTaskHandle, GoalTaskInputs};
-use super::inputs::{InputCounters, TopicGoals, subscribe_inputs};
+use super::inputs::{InputCounters, InputRecording, TopicGoals, subscribe_inputs};
 use super::outputs::{CmdVelStats, CmdVelThread, Outputs};
 use super::realtime_grant;
 use super::recording::start_recording;
@@ -160,8 +160,10 @@ impl Configured {
             slots.clone(),
             counters.clone(),
             runtime.handle(),
-            handle.as_ref(),
-            platform.record.images || live.is_some(),
+            InputRecording {
+                recorder: handle.as_ref(),
+                images: platform.record.images || live.is_some(),
+            },
             TopicGoals {
                 handle: goals.clone(),
                 honour_yaw: !platform.goal.ignore_yaw,

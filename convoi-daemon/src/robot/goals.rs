@@ -14,7 +14,6 @@ use crate::pipeline::goals::{
 };
 use crate::pipeline::slots::InputSlots;
 use convoi_core::config::PlatformConfig;
-use convoi_core::frames::Pose2;
 use convoi_core::time::Stamp;
 use std::sync::{Arc, PoisonError};
 use std::time::Duration;
@@ -36,16 +35,13 @@ pub enum GoalCommand {
         /// Where to say how it ended.
         ended: Option<oneshot::Sender<Ended>>,
     },
-    /// A new route for goal `ticket`, without a stop.
+    /// A new route for goal `ticket`, without a stop (`route`'s frame,
+    /// pose and points).
     ReplaceRoute {
         /// The goal.
         ticket: u64,
-        /// The route's frame.
-        frame: String,
-        /// Its last pose.
-        pose: Pose2,
-        /// Its points.
-        route: Vec<(f64, f64)>,
+        /// The new route.
+        route: GoalRequest,
     },
     /// Cancel goal `ticket` (`None`: whatever is in force).
     Cancel {
@@ -223,8 +219,8 @@ async fn run(
                             }
                         }
                     }
-                    GoalCommand::ReplaceRoute { ticket, frame, pose, route } => {
-                        let replaced = manager.replace_route(ticket, frame, pose, route, now, &tf, &inputs.slots);
+                    GoalCommand::ReplaceRoute { ticket, route } => {
+                        let replaced = manager.replace_route(ticket, route, now, &tf, &inputs.slots);
                         drop(tf);
                         if let Err(why) = replaced {
                             let ended = manager.cancel(Some(ticket), now, &inputs.slots).map(|mut e| {

@@ -34,6 +34,15 @@ pub struct InputCounters {
     pub conflicts: super::conflicts::ConflictCounts,
 }
 
+/// What of the inputs is recorded.
+#[derive(Clone, Copy)]
+pub struct InputRecording<'a> {
+    /// The recorder (`None`: nothing is).
+    pub recorder: Option<&'a RecorderHandle>,
+    /// Whether camera images are (they are large).
+    pub images: bool,
+}
+
 /// Where the goal topic's goals go.
 #[derive(Debug, Clone)]
 pub struct TopicGoals {
@@ -61,10 +70,13 @@ pub fn subscribe_inputs(
     slots: Arc<InputSlots>,
     counters: Arc<InputCounters>,
     rt: &Handle,
-    recorder: Option<&RecorderHandle>,
-    record_images: bool,
+    recording: InputRecording<'_>,
     goals: TopicGoals,
 ) -> Result<(), NodeError> {
+    let InputRecording {
+        recorder,
+        images: record_images,
+    } = recording;
     let rec = |node: &RosNode, topic: &str| {
         recorder.map(|h| Recording {
             handle: h.clone(),

@@ -262,17 +262,14 @@ fn a_route_is_the_reference_path_in_odom_and_can_be_replaced_without_a_stop() {
     let p = m.progress(s(0.1), &tf, &slots).unwrap();
     assert!((p.distance_remaining - 4.0).abs() < 1e-9, "{p:?}");
     // A new path on the same goal: same number, new reference, goal kept.
-    let replaced = m
-        .replace_route(
-            t,
-            "map".into(),
-            Pose2::new(12.0, 3.0, 0.0),
-            vec![(10.0, 5.0), (12.0, 5.0), (12.0, 3.0)],
-            s(0.2),
-            &tf,
-            &slots,
-        )
-        .unwrap();
+    let new_route = GoalRequest {
+        origin: GoalOrigin::FollowPath,
+        frame: "map".into(),
+        pose: Pose2::new(12.0, 3.0, 0.0),
+        honour_yaw: false,
+        route: vec![(10.0, 5.0), (12.0, 5.0), (12.0, 3.0)],
+    };
+    let replaced = m.replace_route(t, new_route, s(0.2), &tf, &slots).unwrap();
     assert!(replaced);
     assert_eq!(slot_goal(&slots).id, t);
     assert_eq!(slots.route.load_full().unwrap().points[2], (2.0, -2.0));
