@@ -30,6 +30,10 @@ pub struct GoalSection {
     /// A transform on the way from the goal's frame to odom older than this
     /// (seconds) rejects or aborts the goal, naming both frames.
     pub transform_tolerance_s: f64,
+    /// A `follow_path` goal with a VLM: the VLM's answered path is followed
+    /// while every point of it lies within this many metres of the route,
+    /// else the route is.
+    pub route_corridor: f64,
 }
 
 impl Default for GoalSection {
@@ -41,6 +45,7 @@ impl Default for GoalSection {
             progress_time_s: 10.0,
             no_valid_control_s: 5.0,
             transform_tolerance_s: 1.0,
+            route_corridor: 1.5,
         }
     }
 }
@@ -70,6 +75,12 @@ pub(crate) fn check_goal(g: &GoalSection, k: &mut Checker) {
         g.no_valid_control_s,
         Excl(0.0),
         Incl(3600.0),
+    );
+    k.range(
+        "goal.route_corridor",
+        g.route_corridor,
+        Excl(0.0),
+        Incl(100.0),
     );
     k.range(
         "goal.transform_tolerance_s",

@@ -2,6 +2,7 @@
 //! reference path in the robot frame, one DWA step (Q2 while a reference point
 //! lies ahead, Q1 otherwise), or zero velocity when an input is stale.
 
+use super::goals::within_corridor;
 use super::slots::{Goal, InputSlots};
 use convoi_core::config::PlatformConfig;
 use convoi_core::goal::{GoalCheck, GoalChecker, rotate_in_place};
@@ -89,6 +90,7 @@ pub struct ControlLoop {
     goal_checker: GoalChecker,
     period: f64,
     a_w: f64,
+    route_corridor: f64,
 }
 
 /// The platform's velocity and acceleration limits, applied to every
@@ -151,6 +153,7 @@ impl ControlLoop {
             ),
             period,
             a_w: r.max_angular_acceleration,
+            route_corridor: platform.goal.route_corridor,
         }
     }
 
@@ -262,10 +265,20 @@ impl ControlLoop {
         }
         self.planner.set_speed_cap(inputs.speed_cap());
         let g = pose.inverse_transform_point(Point2::new(gx, gy));
-        // The reference task's path, else a follow_path goal's route.
+        // The reference task's path while it stays near a follow_path goal's
+        // route (goal.route_corridor), else the route.
         let reference = inputs.reference.load();
         let route = inputs.route.load();
-        match reference.as_deref().or(route.as_deref()) {
+        let followed = match (reference.as_deref(), route.as_deref()) {
+            (Some(r), Some(route))
+                if !within_corridor(&r.points, &route.points, self.route_corridor) =>
+            {
+                Some(route)
+            }
+            (Some(r), _) => Some(r),
+            (None, route) => route,
+        };
+        match followed {
             Some(path) => path.in_robot_frame(pose, &mut self.reference_robot),
             None => self.reference_robot.clear(),
         }

@@ -488,6 +488,50 @@ pub fn route_window(route: &[(f64, f64)], from: (f64, f64)) -> Vec<(f64, f64)> {
     out
 }
 
+/// Whether every point of `path` lies within `corridor` metres of the
+/// polyline `route` (a VLM's answered path that stays near a follow_path
+/// route is followed; one that leaves it is not). Allocates nothing.
+pub fn within_corridor(path: &[(f64, f64)], route: &[(f64, f64)], corridor: f64) -> bool {
+    let to_segment = |p: (f64, f64), a: (f64, f64), b: (f64, f64)| {
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        let len2 = dx * dx + dy * dy;
+        let t = if len2 > 0.0 {
+            (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / len2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        (p.0 - a.0 - t * dx).hypot(p.1 - a.1 - t * dy)
+    };
+    path.iter().all(|&p| match route {
+        [] => false,
+        [only] => (p.0 - only.0).hypot(p.1 - only.1) <= corridor,
+        _ => route
+            .windows(2)
+            .any(|w| to_segment(p, w[0], w[1]) <= corridor),
+    })
+}
+
+/// The goal the reference task steers its queries by: with a route in
+/// force, the first route point past the one nearest the robot at `from`
+/// that is beyond `d_thresh` of it (its
+/// last point when none is that far), else the goal's position.
+pub fn query_goal(slots: &InputSlots, from: (f64, f64), d_thresh: f64) -> Option<(f64, f64)> {
+    if let Some(route) = slots.route.load().as_deref() {
+        let d = |p: &(f64, f64)| (p.0 - from.0).hypot(p.1 - from.1);
+        let nearest = (0..route.points.len())
+            .min_by(|&i, &j| d(&route.points[i]).total_cmp(&d(&route.points[j])))
+            .unwrap_or(0);
+        let beyond = route.points[nearest..]
+            .iter()
+            .find(|p| d(p) > d_thresh)
+            .or(route.points.last());
+        if let Some(&p) = beyond {
+            return Some(p);
+        }
+    }
+    slots.goal.load().as_deref().map(|g| g.value.position)
+}
+
 /// The length of `route` from its point nearest `from` to its end, plus
 /// the way to that point (`None` for no route).
 fn route_remaining(route: &[(f64, f64)], from: (f64, f64)) -> Option<f64> {

@@ -267,8 +267,10 @@ impl ReferenceTask {
             );
         }
         let last = self.path.as_ref().and_then(|p| p.last_point_distance(pose));
-        // A path whose end is within d_row of the goal already leads there.
-        let goal = slots.goal.load().as_deref().map(|g| g.value.position);
+        // A path whose end is within d_row of the goal already leads there
+        // (with a follow_path route, the goal is the route's stretch ahead).
+        let goal =
+            super::goals::query_goal(slots, (pose.x, pose.y), self.platform.reference.d_thresh);
         let path_reaches_goal = match (self.path.as_ref().and_then(|p| p.points.last()), goal) {
             (Some(&(x, y)), Some((gx, gy))) => {
                 (x - gx).hypot(y - gy) < self.platform.marking.row_spacing

@@ -350,3 +350,31 @@ fn a_long_route_is_given_to_the_control_step_as_a_bounded_window_ahead() {
     assert_eq!(w.last(), Some(&(40.0, 0.0)));
     assert!(route_window(&[], (0.0, 0.0)).is_empty());
 }
+
+#[test]
+fn a_vlm_path_near_the_route_is_followed_and_queries_steer_by_the_route_ahead() {
+    let route = [(0.0, 0.0), (10.0, 0.0), (10.0, 10.0)];
+    assert!(within_corridor(&[(2.0, 0.8), (9.5, 3.0)], &route, 1.0));
+    assert!(
+        !within_corridor(&[(2.0, 0.8), (5.0, 4.0)], &route, 1.0),
+        "cuts the corner"
+    );
+    assert!(!within_corridor(&[(1.0, 0.0)], &[], 1.0));
+    let slots = InputSlots::default();
+    slots.put_goal(s(0.0), (10.0, 10.0));
+    assert_eq!(
+        query_goal(&slots, (0.0, 0.0), 4.0),
+        Some((10.0, 10.0)),
+        "no route: the goal"
+    );
+    slots.put_route(Some(ReferencePath {
+        points: route_window(&route, (0.0, 0.0)),
+        capture_pose: Pose2::default(),
+        context: "follow_path".into(),
+        extrapolated: 0,
+    }));
+    // The first route point more than d_thresh = 4 m away: the corner.
+    assert_eq!(query_goal(&slots, (0.0, 0.0), 4.0), Some((10.0, 0.0)));
+    // Past the corner, the route's end.
+    assert_eq!(query_goal(&slots, (10.0, 7.0), 4.0), Some((10.0, 10.0)));
+}
