@@ -36,6 +36,14 @@ pub fn error_code(why: &GoalFailure) -> u16 {
     }
 }
 
+/// How an action goal ends.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum End {
+    Succeed,
+    Abort,
+    Cancel,
+}
+
 /// Which server a goal came through.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Server {
@@ -108,38 +116,50 @@ impl ActionBridge {
         let Some((server, id)) = self.goals.remove(&e.ticket) else {
             return;
         };
-        let (code, msg) = match &e.outcome {
-            Outcome::Reached | Outcome::Canceled => (0, String::new()),
-            Outcome::Preempted => (0, "preempted by a newer goal".to_string()),
-            Outcome::Failed(why) => (error_code(why), why.to_string()),
+        let (end, code, msg) = match &e.outcome {
+            Outcome::Reached => (End::Succeed, 0, String::new()),
+            Outcome::Canceled => (End::Cancel, 0, String::new()),
+            Outcome::Preempted => (End::Abort, 0, "preempted by a newer goal".to_string()),
+            Outcome::Failed(why) => (End::Abort, error_code(why), why.to_string()),
         };
-        let result = match server {
+        self.send_end(server, id, end, code, msg);
+    }
+
+    /// Ends action goal `id` of `server` with a result of `code` and `msg`
+    /// (a cancel the protocol does not allow, without a cancel request,
+    /// becomes an abort).
+    fn send_end(&self, server: Server, id: GoalId, end: End, code: u16, msg: String) {
+        fn finish<A: convoi_ros::msgs::RosAction>(
+            s: &ActionServer<A>,
+            id: GoalId,
+            end: End,
+            r: A::Result,
+        ) -> Result<(), convoi_ros::action::ActionError> {
+            match end {
+                End::Succeed => s.succeed(id, r),
+                End::Abort => s.abort(id, r),
+                End::Cancel => s.canceled(id, r.clone()).or_else(|_| s.abort(id, r)),
+            }
+        }
+        let sent = match server {
             Server::Navigate => self.navigate.as_ref().map(|s| {
                 let r = NavigateToPoseResult {
                     error_code: code,
-                    error_msg: msg.clone(),
+                    error_msg: msg,
                 };
-                match &e.outcome {
-                    Outcome::Reached => s.succeed(id, r),
-                    Outcome::Canceled => s.canceled(id, r.clone()).or_else(|_| s.abort(id, r)),
-                    _ => s.abort(id, r),
-                }
+                finish(s, id, end, r)
             }),
             Server::Follow => self.follow.as_ref().map(|s| {
                 let r = FollowPathResult {
                     error_code: code,
-                    error_msg: msg.clone(),
+                    error_msg: msg,
                     ..FollowPathResult::default()
                 };
-                match &e.outcome {
-                    Outcome::Reached => s.succeed(id, r),
-                    Outcome::Canceled => s.canceled(id, r.clone()).or_else(|_| s.abort(id, r)),
-                    _ => s.abort(id, r),
-                }
+                finish(s, id, end, r)
             }),
         };
-        if let Some(Err(err)) = result {
-            tracing::warn!("action result of goal {}: {err}", e.ticket);
+        if let Some(Err(err)) = sent {
+            tracing::warn!("action result: {err}");
         }
     }
 
@@ -203,24 +223,26 @@ impl ActionBridge {
                             Ok(true) => {
                                 if let Some((_, old)) =
                                     self.goals.insert(ticket, (Server::Follow, id))
-                                    && let Some(s) = &self.follow
                                 {
-                                    let _ = s.abort(old, FollowPathResult::default());
+                                    self.send_end(
+                                        Server::Follow,
+                                        old,
+                                        End::Abort,
+                                        0,
+                                        String::new(),
+                                    );
                                 }
                                 continue;
                             }
                             Ok(false) => {}
                             Err(why) => {
-                                if let Some(s) = &self.follow {
-                                    let _ = s.abort(
-                                        id,
-                                        FollowPathResult {
-                                            error_code: error_code(&why),
-                                            error_msg: why.to_string(),
-                                            ..FollowPathResult::default()
-                                        },
-                                    );
-                                }
+                                self.send_end(
+                                    Server::Follow,
+                                    id,
+                                    End::Abort,
+                                    error_code(&why),
+                                    why.to_string(),
+                                );
                                 tracing::info!("follow_path: new path refused: {why}");
                                 continue;
                             }
@@ -293,31 +315,7 @@ impl ActionBridge {
             }
             Err(why) => {
                 tracing::info!("goal aborted ({}, at once): {why}", origin.name());
-                let (code, msg) = (error_code(&why), why.to_string());
-                let sent = match server {
-                    Server::Navigate => self.navigate.as_ref().map(|s| {
-                        s.abort(
-                            id,
-                            NavigateToPoseResult {
-                                error_code: code,
-                                error_msg: msg,
-                            },
-                        )
-                    }),
-                    Server::Follow => self.follow.as_ref().map(|s| {
-                        s.abort(
-                            id,
-                            FollowPathResult {
-                                error_code: code,
-                                error_msg: msg,
-                                ..FollowPathResult::default()
-                            },
-                        )
-                    }),
-                };
-                if let Some(Err(e)) = sent {
-                    tracing::warn!("action result: {e}");
-                }
+                self.send_end(server, id, End::Abort, error_code(&why), why.to_string());
             }
         }
     }
@@ -340,18 +338,7 @@ impl ActionBridge {
                 ended.push(e);
             }
             // Not (or no longer) the manager's: canceled all the same.
-            None => {
-                let _ = match server {
-                    Server::Navigate => self
-                        .navigate
-                        .as_ref()
-                        .map(|s| s.canceled(id, NavigateToPoseResult::default())),
-                    Server::Follow => self
-                        .follow
-                        .as_ref()
-                        .map(|s| s.canceled(id, FollowPathResult::default())),
-                };
-            }
+            None => self.send_end(server, id, End::Cancel, 0, String::new()),
         }
     }
 
