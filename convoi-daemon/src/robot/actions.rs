@@ -413,3 +413,67 @@ fn route_request(
         route,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use convoi_ros::msgs::{Path, Pose};
+
+    fn pose_at(x: f64, y: f64) -> PoseStamped {
+        let mut p = PoseStamped::default();
+        p.pose.position.x = x;
+        p.pose.position.y = y;
+        p.pose.orientation.w = 1.0;
+        p
+    }
+
+    #[test]
+    fn a_path_is_a_route_to_its_last_pose_or_an_invalid_path() {
+        let mut path = Path::default();
+        path.header.frame_id = "map".into();
+        assert_eq!(
+            route_request(&path, true).map(|_| ()),
+            Err(GoalFailure::InvalidPath("the path has no poses".into()))
+        );
+        path.poses = vec![pose_at(0.0, 0.0), pose_at(2.0, 0.0), pose_at(2.0, 2.0)];
+        let r = route_request(&path, true).unwrap();
+        assert_eq!((r.frame.as_str(), r.route.len()), ("map", 3));
+        assert_eq!((r.pose.x, r.pose.y), (2.0, 2.0));
+        path.poses[1].pose = Pose {
+            position: convoi_ros::msgs::Point {
+                x: f64::NAN,
+                y: 0.0,
+                z: 0.0,
+            },
+            ..Pose::default()
+        };
+        let e = route_request(&path, true).map(|_| ()).unwrap_err();
+        assert_eq!(error_code(&e), FollowPathResult::INVALID_PATH);
+        assert!(e.to_string().contains("poses[1]"), "{e}");
+    }
+
+    #[test]
+    fn failures_carry_follow_paths_error_codes() {
+        let stale = GoalFailure::Transform(convoi_core::tf::TfError::Stale {
+            target: "odom".into(),
+            source_frame: "map".into(),
+            age_s: 2.0,
+            tolerance_s: 1.0,
+        });
+        assert_eq!(error_code(&stale), 102);
+        let stuck = GoalFailure::NoProgress {
+            radius: 0.5,
+            waited_s: 10.1,
+        };
+        assert_eq!(error_code(&stuck), 105);
+        assert_eq!(error_code(&GoalFailure::NoValidControl { for_s: 5.0 }), 106);
+        assert_eq!(
+            duration(1.25),
+            Duration {
+                sec: 1,
+                nanosec: 250_000_000
+            }
+        );
+        assert_eq!(duration(-3.0), Duration { sec: 0, nanosec: 0 });
+    }
+}
