@@ -68,6 +68,7 @@ Events (every line has "t", seconds since start, and "event"):
   {"event": "goal_sent", "n": 1, "goal_id": HEX, "goal": {...}}
   {"event": "goal_accepted" | "goal_rejected", "n": 1, "goal_id": HEX, "stamp": {...}}
   {"event": "feedback", "n": 1, "goal_id": HEX, "feedback": {all fields}}
+  {"event": "cancel_sent", "n": 1}                        the cancel request goes out
   {"event": "cancel_response", "n": 1, "return_code": INT, "goals_canceling": [HEX]}
   {"event": "result", "n": 1, "goal_id": HEX, "status": INT, "status_name": "SUCCEEDED",
    "error_code": INT, "error_msg": STR}
@@ -378,6 +379,7 @@ class Peer:
             since = now() - first["accepted_at"]
             if a.cancel_after is not None and not self.cancel_sent and since >= a.cancel_after:
                 self.cancel_sent = True
+                emit("cancel_sent", n=1)
                 fut = first["handle"].cancel_goal_async()
                 fut.add_done_callback(lambda f: emit(
                     "cancel_response", n=1, return_code=f.result().return_code,

@@ -4,6 +4,7 @@
 pub mod bag;
 pub mod dds;
 pub mod http;
+pub mod netns;
 
 use std::path::{Path, PathBuf};
 
