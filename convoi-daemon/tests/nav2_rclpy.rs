@@ -497,6 +497,10 @@ fn navigate_to_pose_in_map_through_a_map_jump() {
     let drive = t(result) - accepted;
     assert!(drive > 4.0, "the jump came while driving: {drive:.1} s");
     let gap = times.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
+    eprintln!(
+        "{} feedback in {drive:.1} s, the longest gap {gap:.3} s",
+        peer.all("feedback").len()
+    );
     assert!(
         gap <= 1.0 && peer.all("feedback").len() as f64 >= drive,
         "feedback: {} in {drive:.1} s, the longest gap {gap:.2} s\n{summary}",
@@ -558,6 +562,7 @@ fn follow_path_drives_an_l_by_its_corner() {
         .iter()
         .map(|p| (p.0 - 3.0).hypot(p.1))
         .fold(f64::INFINITY, f64::min);
+    eprintln!("passed {corner:.3} m from the corner");
     assert!(
         corner <= 0.5,
         "the robot passed {corner:.2} m from the corner (3, 0): {:?}",
@@ -605,6 +610,10 @@ fn a_cancel_stops_the_robot_within_a_period() {
         .iter()
         .find(|&&(at, v, w)| at >= cancel && v == 0.0 && w == 0.0)
         .unwrap_or_else(|| panic!("no zero twist after the cancel at {cancel}: {twists:?}"));
+    eprintln!(
+        "the cancel to the first zero twist: {:.3} s",
+        zero.0 - cancel
+    );
     assert!(
         zero.0 - cancel <= 0.3,
         "the first zero twist came {:.3} s after the cancel: {twists:?}",
@@ -772,6 +781,7 @@ fn a_speed_limit_of_half_caps_every_twist() {
     assert!(limit < goal, "{}", end.log);
     let twists = peer.twists();
     let fastest = twists.iter().map(|tw| tw.1.abs()).fold(0.0, f64::max);
+    eprintln!("the fastest of {} twists: {fastest} m/s", twists.len());
     assert!(
         fastest <= cap + 1e-9 && fastest > 0.6 * cap,
         "the fastest twist {fastest} m/s, the cap {cap} m/s: {twists:?}"
