@@ -150,6 +150,7 @@ pub struct GoalManager {
     tolerance_s: f64,
     no_valid_control_s: f64,
     progress_radius: f64,
+    progress_time_s: f64,
     progress: ProgressChecker,
     active: Option<Active>,
 }
@@ -163,6 +164,7 @@ impl GoalManager {
             tolerance_s: g.transform_tolerance_s,
             no_valid_control_s: g.no_valid_control_s,
             progress_radius: g.progress_radius,
+            progress_time_s: g.progress_time_s,
             progress: ProgressChecker::new(g.progress_radius, g.progress_time_s),
             active: None,
         }
@@ -413,7 +415,19 @@ impl GoalManager {
             }
             _ => self.active.as_mut()?.plan_less_since = None,
         }
-        let pose = slots.odom.load().as_deref().map(|o| o.value.pose)?;
+        let Some(pose) = slots.odom.load().as_deref().map(|o| o.value.pose) else {
+            // No odometry at all: no progress can be made (or seen).
+            let waited_s = now.seconds_since(self.active.as_ref()?.started);
+            if waited_s > self.progress_time_s {
+                let radius = self.progress_radius;
+                return self.end(
+                    Outcome::Failed(GoalFailure::NoProgress { radius, waited_s }),
+                    now,
+                    slots,
+                );
+            }
+            return None;
+        };
         if let Err(waited_s) = self.progress.check(pose, now) {
             let radius = self.progress_radius;
             return self.end(

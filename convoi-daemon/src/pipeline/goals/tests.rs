@@ -378,3 +378,34 @@ fn a_vlm_path_near_the_route_is_followed_and_queries_steer_by_the_route_ahead() 
     // Past the corner, the route's end.
     assert_eq!(query_goal(&slots, (10.0, 7.0), 4.0), Some((10.0, 10.0)));
 }
+
+#[test]
+fn a_goal_without_any_odometry_fails_as_no_progress() {
+    let platform = parse_platform("").unwrap();
+    let (mut m, slots) = (GoalManager::new(&platform), InputSlots::default());
+    let mut request = in_map(1.0, 0.0, 0.0);
+    request.frame = "odom".into();
+    let t = m
+        .start(request, s(0.0), &TfBuffer::default(), &slots)
+        .unwrap()
+        .ticket;
+    let driving = ControlStatus::Stale(crate::pipeline::control::StaleInput::Odometry);
+    let mut ended = None;
+    for k in 0..120 {
+        let now = s(0.1 * k as f64);
+        if let Some(e) = m.period(
+            now,
+            &TfBuffer::default(),
+            &slots,
+            Some(&step(now, t, driving)),
+        ) {
+            ended = Some(e);
+            break;
+        }
+    }
+    let e = ended.expect("it ends");
+    assert!(
+        matches!(e.outcome, Outcome::Failed(GoalFailure::NoProgress { .. })),
+        "{e:?}"
+    );
+}
