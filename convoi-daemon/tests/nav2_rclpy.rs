@@ -18,8 +18,9 @@
 
 mod common;
 
+use common::dds::set_key;
 use common::netns::Netns;
-use common::{Reap, in_section, loopback_config, test_env_path};
+use common::{Reap, loopback_config, test_env_path};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Child, ExitStatus, Stdio};
@@ -240,22 +241,6 @@ fn config(dir: &Path, edit: impl FnOnce(String) -> String) -> PathBuf {
     let text = edit(std::fs::read_to_string(&path).unwrap());
     std::fs::write(&path, text).unwrap();
     path
-}
-
-/// `key = value` of `[section]` set to `value` (the key must be there).
-fn set(text: String, section: &str, key: &str, value: &str) -> String {
-    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
-    let header = format!("[{section}]");
-    let start = lines
-        .iter()
-        .position(|l| *l == header)
-        .unwrap_or_else(|| panic!("no {header} in the platform file"));
-    let line = (start + 1..lines.len())
-        .take_while(|&i| !lines[i].starts_with('['))
-        .find(|&i| lines[i].starts_with(&format!("{key} = ")))
-        .unwrap_or_else(|| panic!("no {key} in {header} of the platform file"));
-    lines[line] = format!("{key} = {value}");
-    lines.join("\n") + "\n"
 }
 
 impl Stack {
@@ -806,7 +791,7 @@ fn use_sim_time_at_half_speed_reaches_the_goal() {
             "0.5,0.5,0",
         ],
         shipped,
-        |t| in_section(&t, "ros", "use_sim_time = true\n"),
+        |t| set_key(&t, "ros", "use_sim_time", "true"),
     ) else {
         return;
     };
@@ -844,14 +829,14 @@ fn a_scan_in_base_scan_with_its_mount_on_tf_static_is_used() {
         ROOM,
         &["--no-goal"],
         |t| {
-            set(
-                set(t, "ros", "lidar_frame", "\"base_scan\""),
+            set_key(
+                &set_key(&t, "ros", "lidar_frame", "\"base_scan\""),
                 "lidar",
                 "x",
                 "0.1",
             )
         },
-        |t| set(t, "ros", "lidar_frame", "\"\""),
+        |t| set_key(&t, "ros", "lidar_frame", "\"\""),
     ) else {
         return;
     };
