@@ -1,10 +1,13 @@
 # Sourced by the test scripts: the npm Foxglove WebSocket client
-# @foxglove/ws-protocol 0.8.0 (FoxgloveClient, subprotocol
-# foxglove.websocket.v1 — what Lichtblick speaks) on the npm `ws` WebSocket,
-# pinned with their dependencies in
+# @foxglove/ws-protocol 0.8.0 (FoxgloveClient; it offers foxglove.websocket.v1
+# — what Lichtblick speaks — or whatever subprotocols the test passes) on the
+# npm `ws` WebSocket, and the ROS 2 CDR writer and message definitions the
+# Foxglove 3D panel publishes with (@foxglove/rosmsg2-serialization,
+# @foxglove/rosmsg-msgs-common), pinned with their dependencies in
 # crates/convoi-live/tests/npm_client/package-lock.json and installed there
 # with `npm ci` (node_modules/ is git-ignored). It is the independent client of
-# crates/convoi-live/tests/npm_client.rs. Needs Node 18 or newer and npm
+# crates/convoi-live/tests/npm_client.rs and convoi-daemon/tests/live_goals.rs.
+# Needs Node 18 or newer and npm
 # (Debian's nodejs and npm are installed when missing). Idempotent: does
 # nothing when the lock file's packages are installed already. Exports
 # CONVOI_LIVE_NODE (node) and CONVOI_LIVE_NPM_CLIENT (client.cjs).
@@ -22,8 +25,10 @@ if [ "$(cat "$LIVE_NPM_STAMP" 2>/dev/null)" != "$LIVE_NPM_LOCK" ]; then
 const v = require("@foxglove/ws-protocol/package.json").version;
 if (v !== "0.8.0") { console.error(`@foxglove/ws-protocol ${v}, not 0.8.0`); process.exit(1); }
 require("@foxglove/ws-protocol");
+require("@foxglove/rosmsg2-serialization");
+require("@foxglove/rosmsg-msgs-common");
 require("ws");
-') || { echo "scripts/live-test-env.sh: @foxglove/ws-protocol 0.8.0 or ws does not load" >&2; return 1; }
+') || { echo "scripts/live-test-env.sh: @foxglove/ws-protocol 0.8.0, the ROS 2 serialization or ws does not load" >&2; return 1; }
     echo "$LIVE_NPM_LOCK" > "$LIVE_NPM_STAMP"
 fi
 CONVOI_LIVE_NODE="$(command -v node)"

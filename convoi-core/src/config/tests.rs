@@ -482,6 +482,25 @@ fn the_live_view_is_off_unless_an_address_is_given() {
 }
 
 #[test]
+fn goals_from_the_live_view_are_off_by_default_and_refused_beyond_loopback() {
+    let default = parse_platform("[live]\nlisten = \"127.0.0.1:8765\"\n").unwrap();
+    assert!(!default.live.accept_goals && !default.live.accept_goals_beyond_loopback);
+    let on = parse_platform("[live]\nlisten = \"127.0.0.1:8765\"\naccept_goals = true\n").unwrap();
+    assert!(on.live.accept_goals);
+    let err =
+        parse_platform("[live]\nlisten = \"0.0.0.0:8765\"\naccept_goals = true\n").unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("live.accept_goals: refused with live.listen = \"0.0.0.0:8765\""),
+        "{err}"
+    );
+    parse_platform(
+        "[live]\nlisten = \"0.0.0.0:8765\"\naccept_goals = true\naccept_goals_beyond_loopback = true\n",
+    )
+    .unwrap();
+}
+
+#[test]
 fn a_degenerate_footprint_is_a_config_error() {
     // Zero area: it passed before and panicked later in the simulator's convex hull.
     for (footprint, says) in [

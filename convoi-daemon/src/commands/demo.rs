@@ -204,8 +204,11 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
     let mcap = out.join("run.mcap");
     let live = match args.live {
         Some(addr) => Some(
-            convoi_daemon::pipeline::live_view::start(addr, "convoi demo")
-                .with_context(|| format!("--live {addr}"))?,
+            convoi_daemon::pipeline::live_view::start(
+                addr,
+                convoi_daemon::pipeline::live_view::options("convoi demo"),
+            )
+            .with_context(|| format!("--live {addr}"))?,
         ),
         None => None,
     };

@@ -29,6 +29,9 @@ pub enum GoalOrigin {
     NavigateToPose,
     /// A `nav2_msgs/action/FollowPath` goal.
     FollowPath,
+    /// A `geometry_msgs/PoseStamped` a viewer of the live view published on
+    /// the goal topic (`live.accept_goals`).
+    LiveView,
 }
 
 impl GoalOrigin {
@@ -38,6 +41,7 @@ impl GoalOrigin {
             GoalOrigin::Topic => "goal topic",
             GoalOrigin::NavigateToPose => "navigate_to_pose",
             GoalOrigin::FollowPath => "follow_path",
+            GoalOrigin::LiveView => "live view",
         }
     }
 }

@@ -154,6 +154,11 @@ impl Configured {
             Some(actions),
             std::time::Duration::from_secs_f64(1.0 / platform.planner.rate_hz),
         );
+        let topic_goals = TopicGoals {
+            handle: goals.clone(),
+            honour_yaw: !platform.goal.ignore_yaw,
+            max_linear_velocity: platform.robot.max_linear_velocity,
+        };
         subscribe_inputs(
             &mut node,
             &inputs,
@@ -164,12 +169,19 @@ impl Configured {
                 recorder: handle.as_ref(),
                 images: platform.record.images || live.is_some(),
             },
-            TopicGoals {
-                handle: goals.clone(),
-                honour_yaw: !platform.goal.ignore_yaw,
-                max_linear_velocity: platform.robot.max_linear_velocity,
-            },
+            topic_goals.clone(),
         )?;
+        // Goals from the live view's viewers go where the goal topic's go.
+        if let Some(l) = live.as_deref().filter(|_| platform.live.accept_goals) {
+            super::live_goals::accept(
+                l,
+                &platform,
+                topic_goals,
+                handle.clone(),
+                counters.clone(),
+                runtime.handle().clone(),
+            );
+        }
         // Other writers on the topics convoi reads and on its cmd_vel, from discovery.
         let watched = conflicts::watched_topics(&node, &inputs, &counters.conflicts)?;
         conflicts::watch(

@@ -105,7 +105,7 @@ impl Configured {
         // Last: the live view's port (a port taken is a configuration error too).
         let live = match platform.live.address() {
             Some(addr) => Some(
-                live_view::start(addr, &platform.ros.node_name)
+                live_view::start(addr, super::live_goals::live_options(&platform))
                     .map_err(|source| ConfigureError::Live { addr, source })?,
             ),
             None => None,

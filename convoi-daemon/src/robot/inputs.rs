@@ -77,13 +77,17 @@ pub fn subscribe_inputs(
         recorder,
         images: record_images,
     } = recording;
-    let rec = |node: &RosNode, topic: &str| {
+    // Recorded with the QoS convoi reads them with; the goal as latched, as
+    // the goal tools offer it (a late viewer of the recording or the live
+    // view gets it).
+    let rec_as = |node: &RosNode, topic: &str, qos: Qos| {
         recorder.map(|h| Recording {
             handle: h.clone(),
             topic: node.resolve(topic),
-            qos: Qos::SensorData,
+            qos,
         })
     };
+    let rec = |node: &RosNode, topic: &str| rec_as(node, topic, Qos::SensorData);
     let scan = node.subscribe::<msgs::LaserScan>(&ros.scan_topic, Qos::SensorData)?;
     let section = ros.clone();
     pump(
@@ -153,7 +157,7 @@ pub fn subscribe_inputs(
         goal,
         "goal",
         counters.clone(),
-        rec(node, &ros.goal_topic),
+        rec_as(node, &ros.goal_topic, Qos::Latched),
         {
             let counters = counters.clone();
             let goals = goals.clone();

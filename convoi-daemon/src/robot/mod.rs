@@ -5,7 +5,8 @@
 //! reference task runs on its own thread with the VLM over HTTP
 //! ([`reference_loop`]); systemd learns how it goes ([`systemd`]); the
 //! status topic and STATUS= line say it in words ([`status`]); DDS discovery
-//! tells of other writers on convoi's topics ([`conflicts`]). What the host
+//! tells of other writers on convoi's topics ([`conflicts`]); goals from the
+//! live view's viewers go where the goal topic's go (`live_goals`). What the host
 //! must provide is checked at configure time ([`preflight`]); a stop signal
 //! ([`signals`]) or a panic in any thread ([`panic_stop`]) ends in zero
 //! twists and closed files.
@@ -20,6 +21,7 @@ mod daemon_errors;
 mod deactivated;
 pub mod goals;
 pub mod inputs;
+mod live_goals;
 pub mod log_once;
 pub mod outputs;
 pub mod panic_stop;

@@ -196,12 +196,18 @@ impl Drop for CmdVelThread {
     }
 }
 
-/// The QoS of the outputs: reliable, so that RViz's and Foxglove's default
-/// subscriptions match.
+/// The QoS of the context and status: reliable, so that RViz's and
+/// Foxglove's default subscriptions match.
 const OUTPUT_QOS: Qos = Qos::Reliable {
     depth: 1,
     max_blocking: Duration::from_millis(5),
 };
+
+/// The QoS of the reference path and the marked image: reliable and
+/// transient-local (latched), so that a viewer that comes later — RViz,
+/// foxglove_bridge, the live view — gets the newest at once, and volatile
+/// subscriptions match too. Each output's QoS, in [`Outputs::topics`] order.
+const QOS: [Qos; 4] = [Qos::Latched, Qos::Latched, OUTPUT_QOS, OUTPUT_QOS];
 
 /// The publishers of what the pipeline decided, for people to watch.
 pub struct Outputs {
@@ -216,14 +222,14 @@ pub struct Outputs {
 }
 
 impl Outputs {
-    /// Advertises the path, marked image, context and status topics
-    /// (reliable, so that RViz's and Foxglove's default subscriptions match).
+    /// Advertises the path and marked image (latched), the context and the
+    /// status topics (reliable, so that RViz's and Foxglove's default
+    /// subscriptions match).
     pub fn advertise(
         node: &mut RosNode,
         ros: &RosSection,
         recorder: Option<RecorderHandle>,
     ) -> Result<Self, NodeError> {
-        let qos = OUTPUT_QOS;
         Ok(Self {
             recorder,
             topics: [
@@ -232,22 +238,22 @@ impl Outputs {
                 node.resolve(&ros.context_topic),
                 node.resolve(&ros.status_topic),
             ],
-            path: node.publisher(&ros.path_topic, qos)?,
-            marked: node.publisher(&ros.marked_image_topic, qos)?,
-            context: node.publisher(&ros.context_topic, qos)?,
-            status: node.publisher(&ros.status_topic, qos)?,
+            path: node.publisher(&ros.path_topic, QOS[0])?,
+            marked: node.publisher(&ros.marked_image_topic, QOS[1])?,
+            context: node.publisher(&ros.context_topic, QOS[2])?,
+            status: node.publisher(&ros.status_topic, QOS[3])?,
             odom_frame: ros.odom_frame.clone(),
             camera_frame: ros.camera_frame.clone(),
         })
     }
 
-    /// Records `msg` on output `i` (as published).
+    /// Records `msg` on output `i` (as published, with its QoS).
     fn record<M: msgs::RosMessage + Clone + Send>(&self, i: usize, stamp: Stamp, msg: &M) {
         if let Some(r) = &self.recorder {
             let t = super::ros_now().0.max(0) as u64;
             r.ros(
                 &self.topics[i],
-                OUTPUT_QOS,
+                QOS[i],
                 t,
                 stamp.0.max(0) as u64,
                 msg.clone(),

@@ -146,7 +146,7 @@ impl SimRecorder {
     pub fn marked(&self, t: Stamp, jpeg: &[u8]) {
         self.handle.ros(
             "/convoi/marked_image/compressed",
-            Qos::SensorData,
+            Qos::Latched,
             ns(t),
             ns(t),
             convert::compressed_jpeg(t, CAMERA, jpeg.to_vec()),
@@ -157,7 +157,7 @@ impl SimRecorder {
     pub fn path(&self, t: Stamp, points: &[(f64, f64)]) {
         self.handle.ros(
             "/convoi/reference_path",
-            Qos::SensorData,
+            Qos::Latched,
             ns(t),
             ns(t),
             convert::path_msg(t, ODOM, points),

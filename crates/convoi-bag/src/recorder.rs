@@ -246,8 +246,18 @@ impl Target {
 /// live view). Called on the recorder thread: it must not block.
 pub trait Tap: Send {
     /// A ROS message as CDR (with its encapsulation header), of type
-    /// `type_name` (`package/msg/Type`) whose `.msg` text is `definition`.
-    fn ros(&mut self, topic: &str, type_name: &str, definition: &str, log_time: u64, cdr: &[u8]);
+    /// `type_name` (`package/msg/Type`) whose `.msg` text is `definition`,
+    /// offered with `qos` (the live view keeps the latest message of a
+    /// [`Qos::Latched`] topic for viewers that come later).
+    fn ros(
+        &mut self,
+        topic: &str,
+        type_name: &str,
+        definition: &str,
+        qos: Qos,
+        log_time: u64,
+        cdr: &[u8],
+    );
     /// A JSON record following `schema` (named `schema_name`).
     fn json(&mut self, topic: &str, schema_name: &str, schema: &str, log_time: u64, json: &[u8]);
 }
@@ -469,7 +479,7 @@ fn run(
                                 definitions.entry(type_name.clone()).or_insert_with(|| {
                                     crate::schema::ros2msg(&type_name).unwrap_or_default()
                                 });
-                            tap.ros(&topic, &type_name, definition, log_time, &bytes);
+                            tap.ros(&topic, &type_name, definition, qos, log_time, &bytes);
                         }
                         if to_file {
                             target.write_ros(

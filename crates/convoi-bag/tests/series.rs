@@ -93,21 +93,33 @@ fn a_series_starts_a_new_complete_file_at_its_size_limit() {
 }
 
 #[derive(Clone, Default)]
-struct Seen(Arc<Mutex<Vec<(String, String, usize)>>>);
+struct Seen(Arc<Mutex<Vec<Sighting>>>);
+
+/// What the tap saw of one message: topic, type or schema name, size, and
+/// the QoS of a ROS message (`None` for JSON).
+type Sighting = (String, String, usize, Option<Qos>);
 
 impl Tap for Seen {
-    fn ros(&mut self, topic: &str, type_name: &str, definition: &str, _t: u64, cdr: &[u8]) {
+    fn ros(
+        &mut self,
+        topic: &str,
+        type_name: &str,
+        definition: &str,
+        qos: Qos,
+        _t: u64,
+        cdr: &[u8],
+    ) {
         assert!(definition.contains("float32[] ranges"), "{definition}");
         self.0
             .lock()
             .unwrap()
-            .push((topic.into(), type_name.into(), cdr.len()));
+            .push((topic.into(), type_name.into(), cdr.len(), Some(qos)));
     }
     fn json(&mut self, topic: &str, schema_name: &str, _schema: &str, _t: u64, json: &[u8]) {
         self.0
             .lock()
             .unwrap()
-            .push((topic.into(), schema_name.into(), json.len()));
+            .push((topic.into(), schema_name.into(), json.len(), None));
     }
 }
 
@@ -125,9 +137,12 @@ fn the_tap_sees_every_message_even_without_a_file() {
     )
     .unwrap();
     let h = recorder.handle().unwrap();
-    for i in 0..10u64 {
+    for i in 0..9u64 {
         h.ros("/scan", Qos::SensorData, i, i, scan(i));
     }
+    // The QoS a message was offered with reaches the tap (the live view
+    // latches transient-local topics).
+    h.ros("/scan_latched", Qos::Latched, 9, 9, scan(9));
     h.json(
         "/convoi/decisions",
         "convoi.Decision",
@@ -145,6 +160,11 @@ fn the_tap_sees_every_message_even_without_a_file() {
         seen[0].2,
         convoi_msgs::cdr::encode(&scan(0)).unwrap().len(),
         "the CDR as recorded"
+    );
+    assert_eq!(seen[0].3, Some(Qos::SensorData));
+    assert_eq!(
+        (seen[9].0.as_str(), seen[9].3),
+        ("/scan_latched", Some(Qos::Latched))
     );
     assert_eq!(seen[10].1, "convoi.Decision");
 }

@@ -1,11 +1,14 @@
 //! The server's channels, one per topic, created on a topic's first use,
-//! and who subscribed to each.
+//! who subscribed to each, and a latched channel's latest message.
 
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, RwLock, RwLockReadGuard, RwLockWriteGuard};
+use std::sync::{Arc, Mutex, MutexGuard, RwLock, RwLockReadGuard, RwLockWriteGuard};
+
+use bytes::Bytes;
 
 use crate::protocol::ChannelInfo;
+use crate::queue::Queued;
 use crate::viewer::Viewer;
 
 /// What a topic carries: message encoding and schema. The first publish on a
@@ -20,6 +23,15 @@ pub(crate) struct ChannelSpec<'a> {
     pub schema_encoding: &'static str,
     /// Schema data (text for both encodings used here).
     pub schema_data: &'a str,
+    /// Whether the channel keeps its latest message for each new subscriber.
+    pub latched: bool,
+}
+
+/// A latched channel's latest message.
+#[derive(Debug, Clone)]
+struct Latest {
+    log_time: u64,
+    payload: Bytes,
 }
 
 /// A viewer's subscription to a channel.
@@ -40,6 +52,11 @@ pub(crate) struct Channel {
     pub schema_encoding: &'static str,
     pub schema: String,
     subscribers: RwLock<Vec<Subscriber>>,
+    /// A latched channel's latest message (`None` on other channels). Held
+    /// while a message is handed to the subscribers and while a viewer
+    /// subscribes, so a new subscriber gets each message exactly once:
+    /// through the latest, or handed out after it subscribed.
+    latest: Option<Mutex<Option<Latest>>>,
     /// Set once a mismatched publish was reported, so the log is not flooded.
     mismatch_reported: AtomicBool,
 }
@@ -51,6 +68,10 @@ fn read<T>(lock: &RwLock<T>) -> RwLockReadGuard<'_, T> {
 fn write<T>(lock: &RwLock<T>) -> RwLockWriteGuard<'_, T> {
     lock.write()
         .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+fn locked<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
 }
 
 impl Channel {
@@ -66,11 +87,30 @@ impl Channel {
         }
     }
 
-    /// Calls `each` for every subscriber, under a read lock; returns at once
-    /// (touching nothing else) when there is none.
-    pub fn for_each_subscriber(&self, mut each: impl FnMut(&Subscriber)) {
-        for subscriber in read(&self.subscribers).iter() {
-            each(subscriber);
+    /// Whether the channel keeps its latest message for new subscribers.
+    pub fn is_latched(&self) -> bool {
+        self.latest.is_some()
+    }
+
+    /// Hands `payload` to every subscriber (one shared copy), and on a
+    /// latched channel keeps it as the latest for those that come later.
+    pub fn publish(&self, log_time: u64, payload: Bytes) {
+        let Some(latest) = &self.latest else {
+            self.hand_out(log_time, &payload);
+            return;
+        };
+        let mut latest = locked(latest);
+        self.hand_out(log_time, &payload);
+        *latest = Some(Latest { log_time, payload });
+    }
+
+    fn hand_out(&self, log_time: u64, payload: &Bytes) {
+        for s in read(&self.subscribers).iter() {
+            s.viewer.send_data(Queued {
+                subscription_id: s.subscription_id,
+                log_time,
+                payload: payload.clone(),
+            });
         }
     }
 
@@ -79,11 +119,22 @@ impl Channel {
         !read(&self.subscribers).is_empty()
     }
 
+    /// Subscribes `viewer`; on a latched channel it is sent the latest
+    /// message at once (as a transient-local ROS subscription gets it).
     pub fn subscribe(&self, viewer: Arc<Viewer>, subscription_id: u32) {
+        let latest = self.latest.as_ref().map(locked);
+        if let Some(Some(m)) = latest.as_deref() {
+            viewer.send_data(Queued {
+                subscription_id,
+                log_time: m.log_time,
+                payload: m.payload.clone(),
+            });
+        }
         write(&self.subscribers).push(Subscriber {
             viewer,
             subscription_id,
         });
+        drop(latest);
     }
 
     pub fn unsubscribe(&self, viewer_id: u64, subscription_id: u32) {
@@ -129,7 +180,7 @@ impl ChannelTable {
     /// The channel for `topic`, created on first use, when `created` is
     /// called with it before any other thread can see it. `None` when the
     /// topic already carries another encoding or schema name (reported once
-    /// per topic).
+    /// per topic). The first use also decides whether it is latched.
     pub fn get_or_create(
         &self,
         topic: &str,
@@ -179,6 +230,7 @@ impl ChannelTable {
             schema_encoding: spec.schema_encoding,
             schema: spec.schema_data.to_owned(),
             subscribers: RwLock::new(Vec::new()),
+            latest: spec.latched.then(|| Mutex::new(None)),
             mismatch_reported: AtomicBool::new(false),
         });
         tables.by_topic.insert(topic.to_owned(), channel.clone());
@@ -188,6 +240,7 @@ impl ChannelTable {
             encoding = spec.message_encoding,
             schema = spec.schema_name,
             channel_id = channel.id,
+            latched = spec.latched,
             "live: channel created"
         );
         created(&channel);

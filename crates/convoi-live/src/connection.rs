@@ -17,7 +17,8 @@ use tokio_tungstenite::tungstenite::protocol::frame::coding::CloseCode;
 use tokio_tungstenite::tungstenite::protocol::{CloseFrame, WebSocketConfig};
 use tokio_tungstenite::tungstenite::{self, Message};
 
-use crate::protocol::{self, BadRequest, Level, Request as ClientRequest};
+use crate::client_publish::{ClientChannels, ClientMessage, ViewerReply};
+use crate::protocol::{self, BadRequest, ClientBinary, Level, Request as ClientRequest};
 use crate::shared::{Registered, Shared};
 use crate::viewer::{Outgoing, Viewer};
 
@@ -28,7 +29,8 @@ const MAX_CONNECTIONS: usize = 2 * crate::MAX_VIEWERS;
 const HANDSHAKE_TIMEOUT: Duration = Duration::from_secs(10);
 /// How long a close handshake may take before the connection is cut.
 const CLOSE_GRACE: Duration = Duration::from_millis(1500);
-/// Client messages are small JSON requests; anything bigger is refused.
+/// Client messages are small JSON requests and the messages of client
+/// channels (a goal pose is 100 bytes); anything bigger is refused.
 const MAX_CLIENT_MESSAGE: usize = 1 << 20;
 /// How often the reporter looks at the viewers' drops.
 const REPORT_TICK: Duration = Duration::from_secs(1);
@@ -282,23 +284,21 @@ async fn write_loop(
     }
 }
 
-/// Serves the viewer's requests; returns when it closes (`None`) or the
-/// socket fails.
+/// Serves the viewer's requests and client messages; returns when it
+/// closes (`None`) or the socket fails.
 async fn read_loop(
     stream: &mut (impl Stream<Item = Result<Message, tungstenite::Error>> + Unpin),
     viewer: &Arc<Viewer>,
     shared: &Shared,
 ) -> Option<tungstenite::Error> {
+    let mut client_channels = ClientChannels::default();
     while let Some(message) = stream.next().await {
         match message {
             Ok(Message::Text(text)) => match protocol::parse_request(text.as_str()) {
-                Ok(request) => handle(request, viewer, shared),
+                Ok(request) => handle(request, viewer, shared, &mut client_channels),
                 Err(bad) => bad_request(viewer, &bad),
             },
-            Ok(Message::Binary(_)) => viewer.send_control(protocol::status(
-                Level::Error,
-                "binary client messages (client publishing, service calls) are not supported by this server",
-            )),
+            Ok(Message::Binary(frame)) => client_binary(&frame, viewer, shared, &client_channels),
             Ok(_) => {}
             Err(e) => return Some(e),
         }
@@ -306,14 +306,122 @@ async fn read_loop(
     None
 }
 
+/// Says why client publishing is refused on a server that offers none.
+fn no_client_publishing(shared: &Shared) -> String {
+    let hint = &shared.options.client_publish_hint;
+    if hint.is_empty() {
+        "client publishing is not enabled on this server".into()
+    } else {
+        format!("client publishing is not enabled on this server: {hint}")
+    }
+}
+
+/// A binary frame: a client message on an accepted channel goes to the
+/// handler; anything else is answered with a status error.
+fn client_binary(frame: &[u8], viewer: &Arc<Viewer>, shared: &Shared, channels: &ClientChannels) {
+    let error = |message: &str| {
+        tracing::debug!(
+            viewer = viewer.id,
+            "live: client message refused: {message}"
+        );
+        viewer.send_control(protocol::status(Level::Error, message));
+    };
+    let (channel_id, payload) = match protocol::parse_client_binary(frame) {
+        ClientBinary::MessageData {
+            channel_id,
+            payload,
+        } => (channel_id, payload),
+        ClientBinary::Unsupported(what) => {
+            return error(&format!("{what}: not supported by this server"));
+        }
+    };
+    if shared.options.client_topics.is_empty() {
+        return error(&no_client_publishing(shared));
+    }
+    let Some(channel) = channels.get(channel_id) else {
+        return error(&format!(
+            "client message on channel {channel_id}, which is not advertised (or was refused)"
+        ));
+    };
+    let Some(handler) = shared.client_handler() else {
+        return error(&format!(
+            "{}: this server does not take client messages yet; send again in a moment",
+            channel.topic
+        ));
+    };
+    tracing::debug!(
+        viewer = viewer.id,
+        topic = %channel.topic,
+        bytes = payload.len(),
+        "live: client message"
+    );
+    let message = ClientMessage {
+        topic: channel.topic.clone(),
+        schema_name: channel.schema_name.clone(),
+        payload: payload.to_vec(),
+        from: ViewerReply::new(viewer),
+    };
+    if std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| (handler.0)(message))).is_err() {
+        tracing::error!(viewer = viewer.id, topic = %channel.topic, "live: the client message handler panicked");
+        viewer.send_control(protocol::status(
+            Level::Error,
+            &format!("{}: the server failed to take the message", channel.topic),
+        ));
+    }
+}
+
 fn bad_request(viewer: &Viewer, bad: &BadRequest) {
     tracing::debug!(viewer = viewer.id, "live: bad request: {bad}");
     viewer.send_control(protocol::status(Level::Error, &bad.to_string()));
 }
 
-/// Subscribes and unsubscribes, answering what cannot be done with a status.
-fn handle(request: ClientRequest, viewer: &Arc<Viewer>, shared: &Shared) {
+/// Subscribes and unsubscribes, accepts or refuses client channels,
+/// answering what cannot be done with a status.
+fn handle(
+    request: ClientRequest,
+    viewer: &Arc<Viewer>,
+    shared: &Shared,
+    client_channels: &mut ClientChannels,
+) {
     match request {
+        ClientRequest::Advertise { channels } if shared.options.client_topics.is_empty() => {
+            tracing::debug!(
+                viewer = viewer.id,
+                channels = channels.len(),
+                "live: client advertise refused"
+            );
+            viewer.send_control(protocol::status(
+                Level::Error,
+                &no_client_publishing(shared),
+            ));
+        }
+        ClientRequest::Advertise { channels } => {
+            for c in channels {
+                match client_channels.advertise(c, &shared.options.client_topics) {
+                    Ok(accepted) => tracing::info!(
+                        viewer = viewer.id,
+                        peer = %viewer.peer,
+                        topic = %accepted.topic,
+                        schema = %accepted.schema_name,
+                        "live: the viewer may publish"
+                    ),
+                    Err(why) => {
+                        tracing::debug!(viewer = viewer.id, "live: client channel refused: {why}");
+                        viewer.send_control(protocol::status(Level::Error, &why));
+                    }
+                }
+            }
+        }
+        ClientRequest::Unadvertise { channel_ids } => {
+            for id in channel_ids {
+                if !client_channels.unadvertise(id) {
+                    viewer.send_control(protocol::status(
+                        Level::Warning,
+                        &format!("unadvertise: no client channel {id}"),
+                    ));
+                }
+            }
+        }
         ClientRequest::Subscribe { subscriptions } => {
             for s in subscriptions {
                 let Some(channel) = shared.channels.by_id(s.channel_id) else {

@@ -22,23 +22,32 @@
 //! Foxglove app offers; chosen when offered) and the legacy
 //! `foxglove.websocket.v1` (Lichtblick, `@foxglove/ws-protocol`'s
 //! `FoxgloveClient`): the same wire format, schemas inline in `advertise`.
-//! A client offering neither is refused at the handshake (HTTP 400). The
-//! server offers no optional capabilities: viewers subscribe and receive
-//! `Message Data`; other requests are answered with a `status` error.
+//! A client offering neither is refused at the handshake (HTTP 400).
+//! Viewers subscribe and receive `Message Data`; a latched channel
+//! ([`LiveServer::publish_cdr_latched`]) sends its latest message to each
+//! new subscriber. The one optional capability is `clientPublish`, off
+//! unless [`LiveOptions::client_topics`] names topics: then a client may
+//! advertise a `cdr` channel on one of them and publish, and each message
+//! goes to [`LiveServer::on_client_message`]'s handler. Other requests
+//! (parameters, services, …) are answered with a `status` error.
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 mod channels;
+mod client_publish;
 mod connection;
 pub mod error;
+mod options;
 mod protocol;
 mod queue;
 pub mod server;
 mod shared;
 mod viewer;
 
+pub use client_publish::{ClientMessage, ViewerReply};
 pub use error::LiveError;
+pub use options::{ClientTopic, LiveOptions};
 pub use protocol::{SUBPROTOCOL_SDK_V1, SUBPROTOCOL_WEBSOCKET_V1};
 pub use server::{LiveServer, MAX_VIEWERS};
 pub use viewer::{VIEWER_CONTROL_MESSAGES, VIEWER_QUEUE_BYTES, ViewerStats};

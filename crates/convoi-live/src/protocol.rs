@@ -1,7 +1,9 @@
 //! The Foxglove WebSocket protocol v1 as this server speaks it: the
 //! subprotocols it accepts, the JSON messages it sends (`serverInfo`,
 //! `advertise`, `status`), the client requests it understands (`subscribe`,
-//! `unsubscribe`) and the binary `Message Data` frame.
+//! `unsubscribe`, and the client's `advertise` and `unadvertise` of the
+//! `clientPublish` capability), the binary `Message Data` frame it sends and
+//! the binary `Client Message Data` frame it reads.
 //!
 //! `foxglove.sdk.v1` (what the Foxglove app offers) and the legacy
 //! `foxglove.websocket.v1` (Lichtblick, `@foxglove/ws-protocol`'s
@@ -48,14 +50,31 @@ pub(crate) struct ChannelInfo<'a> {
     pub schema: &'a str,
 }
 
-/// `serverInfo`: no optional capabilities (no client publishing).
-pub(crate) fn server_info(name: &str, session_id: &str) -> String {
+/// The one message encoding clients may publish in (`supportedEncodings`).
+pub(crate) const CLIENT_ENCODING: &str = "cdr";
+
+/// `serverInfo`. With `client_publish`, the `clientPublish` capability and
+/// `supportedEncodings: ["cdr"]` (the spec sets the encodings only when a
+/// client may publish); otherwise no optional capability. `metadata` as
+/// given (`ROS_DISTRO` makes Foxglove and Lichtblick treat the data as ROS 2
+/// and publish with ROS 2 message definitions).
+pub(crate) fn server_info(
+    name: &str,
+    session_id: &str,
+    metadata: &std::collections::BTreeMap<String, String>,
+    client_publish: bool,
+) -> String {
+    let (capabilities, encodings): (&[&str], &[&str]) = if client_publish {
+        (&["clientPublish"], &[CLIENT_ENCODING])
+    } else {
+        (&[], &[])
+    };
     json!({
         "op": "serverInfo",
         "name": name,
-        "capabilities": [],
-        "supportedEncodings": [],
-        "metadata": {},
+        "capabilities": capabilities,
+        "supportedEncodings": encodings,
+        "metadata": metadata,
         "sessionId": session_id,
     })
     .to_string()
@@ -82,6 +101,7 @@ pub(crate) fn advertise<'a>(channels: impl IntoIterator<Item = ChannelInfo<'a>>)
 /// Status levels of the protocol.
 #[derive(Debug, Clone, Copy)]
 pub(crate) enum Level {
+    Info = 0,
     Warning = 1,
     Error = 2,
 }
@@ -99,6 +119,17 @@ pub(crate) struct Subscription {
     pub channel_id: u64,
 }
 
+/// One channel of a client's `advertise` (Client Advertise).
+#[derive(Debug, Deserialize)]
+pub(crate) struct ClientChannelRequest {
+    /// Chosen by the client; names the channel in its `Client Message Data`.
+    pub id: u32,
+    pub topic: String,
+    pub encoding: String,
+    #[serde(rename = "schemaName")]
+    pub schema_name: String,
+}
+
 /// The client requests this server understands.
 #[derive(Debug, Deserialize)]
 #[serde(tag = "op")]
@@ -110,7 +141,19 @@ pub(crate) enum Request {
         #[serde(rename = "subscriptionIds")]
         subscription_ids: Vec<u32>,
     },
+    /// Client Advertise (`clientPublish`).
+    #[serde(rename = "advertise")]
+    Advertise { channels: Vec<ClientChannelRequest> },
+    /// Client Unadvertise (`clientPublish`).
+    #[serde(rename = "unadvertise")]
+    Unadvertise {
+        #[serde(rename = "channelIds")]
+        channel_ids: Vec<u32>,
+    },
 }
+
+/// The ops [`parse_request`] parses.
+const OPS: [&str; 4] = ["subscribe", "unsubscribe", "advertise", "unadvertise"];
 
 /// A client text frame that is not a request this server serves.
 #[derive(Debug, PartialEq, Eq)]
@@ -142,7 +185,7 @@ pub(crate) fn parse_request(text: &str) -> Result<Request, BadRequest> {
     let Some(op) = value.get("op").and_then(Value::as_str).map(cut) else {
         return Err(BadRequest::NotJson("no string \"op\"".into()));
     };
-    if op != "subscribe" && op != "unsubscribe" {
+    if !OPS.contains(&op.as_str()) {
         return Err(BadRequest::Unsupported(op));
     }
     serde_json::from_value(value).map_err(|e| BadRequest::Malformed {
@@ -169,6 +212,35 @@ pub(crate) fn message_data(message: &Queued) -> Vec<u8> {
     frame.extend_from_slice(&message.log_time.to_le_bytes());
     frame.extend_from_slice(&message.payload);
     frame
+}
+
+/// A binary frame from a client.
+#[derive(Debug, PartialEq, Eq)]
+pub(crate) enum ClientBinary<'a> {
+    /// `Client Message Data`: opcode 0x01, channel id (u32 LE), payload.
+    MessageData { channel_id: u32, payload: &'a [u8] },
+    /// Another opcode (0x02 is a service call request), or a frame too short
+    /// for its opcode; named for the status.
+    Unsupported(String),
+}
+
+/// Parses a client's binary frame.
+pub(crate) fn parse_client_binary(frame: &[u8]) -> ClientBinary<'_> {
+    match frame.split_first() {
+        Some((0x01, rest)) => match rest.split_first_chunk::<4>() {
+            Some((id, payload)) => ClientBinary::MessageData {
+                channel_id: u32::from_le_bytes(*id),
+                payload,
+            },
+            None => ClientBinary::Unsupported(format!(
+                "a Client Message Data frame of {} bytes (at least 5: opcode and channel id)",
+                frame.len()
+            )),
+        },
+        Some((0x02, _)) => ClientBinary::Unsupported("service calls (opcode 0x02)".into()),
+        Some((op, _)) => ClientBinary::Unsupported(format!("binary opcode 0x{op:02x}")),
+        None => ClientBinary::Unsupported("an empty binary frame".into()),
+    }
 }
 
 #[cfg(test)]
@@ -203,6 +275,23 @@ mod tests {
             other => panic!("{other:?}"),
         }
         assert!(matches!(parse_request("[1"), Err(BadRequest::NotJson(_))));
+        match parse_request(
+            r#"{"op":"advertise","channels":[{"id":3,"topic":"/goal_pose","encoding":"cdr","schemaName":"geometry_msgs/PoseStamped"}]}"#,
+        ) {
+            Ok(Request::Advertise { channels }) => {
+                let c = &channels[0];
+                assert_eq!((c.id, c.topic.as_str()), (3, "/goal_pose"));
+                assert_eq!(
+                    (c.encoding.as_str(), c.schema_name.as_str()),
+                    ("cdr", "geometry_msgs/PoseStamped")
+                );
+            }
+            other => panic!("{other:?}"),
+        }
+        match parse_request(r#"{"op":"unadvertise","channelIds":[3]}"#) {
+            Ok(Request::Unadvertise { channel_ids }) => assert_eq!(channel_ids, [3]),
+            other => panic!("{other:?}"),
+        }
         assert_eq!(
             parse_request(r#"{"op":"getParameters"}"#).err(),
             Some(BadRequest::Unsupported("getParameters".into()))
@@ -214,5 +303,49 @@ mod tests {
             parse_request(r#"{"op":"subscribe","subscriptions":[{"id":-1,"channelId":2}]}"#),
             Err(BadRequest::Malformed { .. })
         ));
+    }
+
+    #[test]
+    fn client_binary_frames_are_parsed_and_others_named() {
+        assert_eq!(
+            parse_client_binary(&[0x01, 7, 0, 0, 0, 0xaa, 0xbb]),
+            ClientBinary::MessageData {
+                channel_id: 7,
+                payload: &[0xaa, 0xbb]
+            }
+        );
+        assert_eq!(
+            parse_client_binary(&[0x01, 1, 0, 0, 0]),
+            ClientBinary::MessageData {
+                channel_id: 1,
+                payload: &[]
+            }
+        );
+        assert!(
+            matches!(parse_client_binary(&[0x01, 1, 0]), ClientBinary::Unsupported(w) if w.contains("3 bytes"))
+        );
+        assert!(
+            matches!(parse_client_binary(&[0x02, 1]), ClientBinary::Unsupported(w) if w.contains("service"))
+        );
+        assert!(
+            matches!(parse_client_binary(&[0x09]), ClientBinary::Unsupported(w) if w.contains("0x09"))
+        );
+        assert!(matches!(
+            parse_client_binary(&[]),
+            ClientBinary::Unsupported(_)
+        ));
+    }
+
+    #[test]
+    fn server_info_announces_client_publishing_only_when_offered() {
+        let meta =
+            std::collections::BTreeMap::from([("ROS_DISTRO".to_string(), "jazzy".to_string())]);
+        let off: Value = serde_json::from_str(&server_info("n", "1", &meta, false)).unwrap();
+        assert_eq!(off["capabilities"], json!([]));
+        assert_eq!(off["supportedEncodings"], json!([]));
+        assert_eq!(off["metadata"]["ROS_DISTRO"], "jazzy");
+        let on: Value = serde_json::from_str(&server_info("n", "1", &meta, true)).unwrap();
+        assert_eq!(on["capabilities"], json!(["clientPublish"]));
+        assert_eq!(on["supportedEncodings"], json!(["cdr"]));
     }
 }

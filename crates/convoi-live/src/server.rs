@@ -8,8 +8,10 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 use tokio::sync::watch;
 
 use crate::channels::ChannelSpec;
+use crate::client_publish::ClientMessage;
 use crate::connection;
 use crate::error::LiveError;
+use crate::options::LiveOptions;
 use crate::shared::Shared;
 use crate::viewer::ViewerStats;
 
@@ -32,6 +34,13 @@ const DROP_LOG_INTERVAL: Duration = Duration::from_secs(10);
 ///
 /// Channels are created on a topic's first publish and advertised to every
 /// viewer; a viewer receives a topic's messages once it subscribes to it.
+/// A *latched* channel ([`LiveServer::publish_cdr_latched`]) keeps its
+/// latest message and sends it to each viewer right after it subscribes, as
+/// foxglove_bridge does for transient-local ROS topics (`/tf_static`, a
+/// goal): a viewer that comes late still gets it.
+///
+/// Clients publish only where [`LiveOptions::client_topics`] allows (off by
+/// default), to the handler set with [`LiveServer::on_client_message`].
 ///
 /// ### A slow or vanished viewer never slows the caller
 ///
@@ -81,8 +90,15 @@ impl LiveServer {
     /// Starts the server on `addr` (e.g. 127.0.0.1:8765; port 0 = pick one). `name` is shown in Foxglove.
     ///
     /// The server runs on a one-worker tokio runtime of its own, so this may be
-    /// called from any thread, inside an async runtime too.
+    /// called from any thread, inside an async runtime too. No metadata, no
+    /// client publishing: see [`LiveServer::start_with`].
     pub fn start(addr: SocketAddr, name: &str) -> Result<LiveServer, LiveError> {
+        Self::start_with(addr, LiveOptions::named(name))
+    }
+
+    /// Starts the server on `addr` as `options` say (name, `serverInfo`
+    /// metadata, the topics clients may publish on).
+    pub fn start_with(addr: SocketAddr, options: LiveOptions) -> Result<LiveServer, LiveError> {
         let runtime = tokio::runtime::Builder::new_multi_thread()
             .worker_threads(1)
             .thread_name("convoi-live")
@@ -101,7 +117,8 @@ impl LiveServer {
             .duration_since(UNIX_EPOCH)
             .map_or(0, |d| d.as_millis())
             .to_string();
-        let shared = Arc::new(Shared::new(name, session_id));
+        let name = options.name.clone();
+        let shared = Arc::new(Shared::new(options, session_id));
         let (stop, stopped) = watch::channel(false);
         let (done_tx, done_rx) = mpsc::sync_channel(1);
         runtime.spawn(connection::reporter(
@@ -116,7 +133,7 @@ impl LiveServer {
                 let _ = done_tx.send(());
             }
         });
-        tracing::info!(%local_addr, name, "live: Foxglove WebSocket server started");
+        tracing::info!(%local_addr, %name, "live: Foxglove WebSocket server started");
         Ok(LiveServer {
             shared,
             stop: Some(stop),
@@ -152,6 +169,31 @@ impl LiveServer {
             schema_name: type_name,
             schema_encoding: "ros2msg",
             schema_data: definition,
+            latched: false,
+        };
+        self.shared.publish(topic, spec, log_time_ns, cdr);
+    }
+
+    /// Publishes like [`LiveServer::publish_cdr`] on a *latched* channel:
+    /// the channel keeps this message (the latest replaces the one before)
+    /// and sends it to every viewer that subscribes later, right after its
+    /// subscribe — what a transient-local ROS topic gives a late subscriber.
+    /// One message is kept per topic. The first publish on a topic decides
+    /// whether its channel is latched.
+    pub fn publish_cdr_latched(
+        &self,
+        topic: &str,
+        type_name: &str,
+        definition: &str,
+        log_time_ns: u64,
+        cdr: &[u8],
+    ) {
+        let spec = ChannelSpec {
+            message_encoding: "cdr",
+            schema_name: type_name,
+            schema_encoding: "ros2msg",
+            schema_data: definition,
+            latched: true,
         };
         self.shared.publish(topic, spec, log_time_ns, cdr);
     }
@@ -175,8 +217,23 @@ impl LiveServer {
             schema_name,
             schema_encoding: "jsonschema",
             schema_data: json_schema,
+            latched: false,
         };
         self.shared.publish(topic, spec, log_time_ns, json);
+    }
+
+    /// Sets who takes the messages clients publish on
+    /// [`LiveOptions::client_topics`] (replacing any handler before). Until
+    /// one is set, such messages are refused with a `status` error saying
+    /// the server does not take them yet.
+    ///
+    /// `handler` is called on the server's runtime, once per message, in the
+    /// order each viewer sent them: it must return quickly and never block
+    /// (hand the message on, e.g. with a `try_send`). A panic in it is
+    /// caught: the viewer is sent a `status` error, the connection stays.
+    pub fn on_client_message(&self, handler: impl Fn(ClientMessage) + Send + Sync + 'static) {
+        self.shared
+            .set_client_handler(crate::client_publish::ClientHandler(Arc::new(handler)));
     }
 
     /// Number of connected viewers (at most [`MAX_VIEWERS`]).

@@ -1,16 +1,18 @@
 //! What the server's tasks and its publishers share: the channels, the
-//! viewers (at most [`MAX_VIEWERS`](crate::MAX_VIEWERS)) and the counts.
+//! viewers (at most [`MAX_VIEWERS`](crate::MAX_VIEWERS)), the counts, and
+//! who takes client messages.
 
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{Arc, Mutex, MutexGuard};
+use std::sync::{Arc, Mutex, MutexGuard, RwLock};
 use std::time::{Duration, Instant};
 
 use bytes::Bytes;
 
 use crate::channels::{ChannelSpec, ChannelTable};
+use crate::client_publish::ClientHandler;
+use crate::options::LiveOptions;
 use crate::protocol;
-use crate::queue::Queued;
 use crate::viewer::{Viewer, ViewerStats};
 
 /// Refused connections and accept errors are logged at most this often.
@@ -50,9 +52,12 @@ pub(crate) enum Registered {
 /// The state of one server.
 #[derive(Debug)]
 pub(crate) struct Shared {
-    name: String,
+    /// Name, metadata and the topics clients may publish on.
+    pub options: LiveOptions,
     session_id: String,
     pub channels: ChannelTable,
+    /// Takes client messages; `None` until set (they are refused meanwhile).
+    client_handler: RwLock<Option<ClientHandler>>,
     viewers: Mutex<Vec<Arc<Viewer>>>,
     next_viewer_id: AtomicU64,
     refused: AtomicU64,
@@ -65,11 +70,12 @@ fn locked<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
 }
 
 impl Shared {
-    pub fn new(name: &str, session_id: String) -> Self {
+    pub fn new(options: LiveOptions, session_id: String) -> Self {
         Shared {
-            name: name.to_owned(),
+            options,
             session_id,
             channels: ChannelTable::default(),
+            client_handler: RwLock::new(None),
             viewers: Mutex::new(Vec::new()),
             next_viewer_id: AtomicU64::new(1),
             refused: AtomicU64::new(0),
@@ -80,7 +86,8 @@ impl Shared {
 
     /// Hands `payload` to every viewer subscribed to the topic's channel
     /// (created, and advertised to every viewer, on first use). One copy of
-    /// the payload is shared by all of them; none when nobody subscribed.
+    /// the payload is shared by all of them; none when nobody subscribed and
+    /// the channel is not latched (a latched one keeps it for later ones).
     pub fn publish(&self, topic: &str, spec: ChannelSpec<'_>, log_time: u64, payload: &[u8]) {
         let channel = self.channels.get_or_create(topic, spec, |created| {
             let advertise = protocol::advertise([created.info()]);
@@ -91,17 +98,26 @@ impl Shared {
         let Some(channel) = channel else {
             return;
         };
-        if !channel.has_subscribers() {
+        if !channel.is_latched() && !channel.has_subscribers() {
             return;
         }
-        let payload = Bytes::copy_from_slice(payload);
-        channel.for_each_subscriber(|s| {
-            s.viewer.send_data(Queued {
-                subscription_id: s.subscription_id,
-                log_time,
-                payload: payload.clone(),
-            });
-        });
+        channel.publish(log_time, Bytes::copy_from_slice(payload));
+    }
+
+    /// Sets who takes client messages from now on.
+    pub fn set_client_handler(&self, handler: ClientHandler) {
+        *self
+            .client_handler
+            .write()
+            .unwrap_or_else(|poisoned| poisoned.into_inner()) = Some(handler);
+    }
+
+    /// Who takes client messages, if anyone yet.
+    pub fn client_handler(&self) -> Option<ClientHandler> {
+        self.client_handler
+            .read()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
+            .clone()
     }
 
     /// Registers a viewer that completed its handshake, queueing its
@@ -117,7 +133,12 @@ impl Shared {
             }
             let id = self.next_viewer_id.fetch_add(1, Ordering::Relaxed);
             let viewer = Arc::new(Viewer::new(id, peer, subprotocol));
-            viewer.send_control(protocol::server_info(&self.name, &self.session_id));
+            viewer.send_control(protocol::server_info(
+                &self.options.name,
+                &self.session_id,
+                &self.options.metadata,
+                !self.options.client_topics.is_empty(),
+            ));
             viewer.send_control(protocol::advertise(channels.iter().map(|c| c.info())));
             viewers.push(viewer.clone());
             tracing::info!(

@@ -11,8 +11,8 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use convoi_live::{
-    LiveError, LiveServer, MAX_VIEWERS, SUBPROTOCOL_SDK_V1, SUBPROTOCOL_WEBSOCKET_V1,
-    VIEWER_QUEUE_BYTES,
+    ClientTopic, LiveError, LiveOptions, LiveServer, MAX_VIEWERS, SUBPROTOCOL_SDK_V1,
+    SUBPROTOCOL_WEBSOCKET_V1, VIEWER_QUEUE_BYTES,
 };
 use foxglove_client::{Client, Frame, MessageData, channel_id};
 use std_string::{STRING_DEFINITION, STRING_TYPE, cdr_string};
@@ -679,9 +679,25 @@ fn bad_requests_are_answered_with_a_status_and_unsubscribe_stops_the_data() {
         status["message"].as_str().unwrap_or_default().to_owned()
     };
     assert!(status_for(&mut client, "not json").contains("not a JSON object"));
+    assert_eq!(
+        status_for(&mut client, r#"{"op":"advertise","channels":[]}"#),
+        "client publishing is not enabled on this server"
+    );
     assert!(
-        status_for(&mut client, r#"{"op":"advertise","channels":[]}"#)
-            .contains("\"advertise\" is not supported")
+        status_for(&mut client, r#"{"op":"getParameters","parameterNames":[]}"#)
+            .contains("\"getParameters\" is not supported")
+    );
+    client.send_binary(&[0x01, 1, 0, 0, 0, 9]);
+    assert_eq!(
+        client.expect_op("status", WAIT)["message"],
+        "client publishing is not enabled on this server"
+    );
+    client.send_binary(&[0x02, 1, 0, 0, 0]);
+    assert!(
+        client.expect_op("status", WAIT)["message"]
+            .as_str()
+            .unwrap_or_default()
+            .contains("service calls (opcode 0x02): not supported")
     );
     assert!(
         status_for(
@@ -739,4 +755,179 @@ fn bad_requests_are_answered_with_a_status_and_unsubscribe_stops_the_data() {
         1,
         "bad requests do not cost the connection"
     );
+}
+
+#[test]
+fn a_latched_channel_sends_its_latest_message_once_to_each_new_subscriber() {
+    let server = LiveServer::start(loopback(), "convoi latched").expect("start");
+    server.publish_cdr_latched("/goal", STRING_TYPE, STRING_DEFINITION, 1, &cdr_string("a"));
+    server.publish_cdr_latched("/goal", STRING_TYPE, STRING_DEFINITION, 2, &cdr_string("b"));
+    server.publish_cdr(
+        "/plain",
+        STRING_TYPE,
+        STRING_DEFINITION,
+        3,
+        &cdr_string("p"),
+    );
+    let (mut early, _) = Client::connect_sdk_v1(server.local_addr());
+    let mut channels = Vec::new();
+    early.expect_channel("/goal", WAIT, |c| channels.push(c.clone()));
+    let id = |topic: &str| {
+        channel_id(
+            channels
+                .iter()
+                .find(|c| c["topic"] == topic)
+                .unwrap_or_else(|| panic!("{topic} in {channels:?}")),
+        )
+    };
+    early.subscribe(1, id("/goal"));
+    early.subscribe(2, id("/plain"));
+    // The latest goal at once, with its own log time; nothing of /plain.
+    let m = early.next_message_data(WAIT).expect("the latched goal");
+    assert_eq!((m.subscription_id, m.log_time), (1, 2));
+    assert_eq!(decode_cdr_string(&m.payload), "b");
+    assert_eq!(early.next_message_data(Duration::from_millis(300)), None);
+    // A newer goal reaches the subscriber once, and becomes the latest.
+    server.publish_cdr_latched("/goal", STRING_TYPE, STRING_DEFINITION, 4, &cdr_string("c"));
+    let m = early.next_message_data(WAIT).expect("the new goal");
+    assert_eq!((m.subscription_id, m.log_time), (1, 4));
+    assert_eq!(early.next_message_data(Duration::from_millis(300)), None);
+    // A later viewer gets only the latest.
+    let (mut late, _) = Client::connect_sdk_v1(server.local_addr());
+    let goal = late.expect_channel("/goal", WAIT, |_| {});
+    late.subscribe(7, channel_id(&goal));
+    let m = late.next_message_data(WAIT).expect("the latched goal");
+    assert_eq!((m.subscription_id, m.log_time), (7, 4));
+    assert_eq!(decode_cdr_string(&m.payload), "c");
+    assert_eq!(late.next_message_data(Duration::from_millis(300)), None);
+    // Unsubscribed and subscribed again: the latest again.
+    late.send_text(r#"{"op":"unsubscribe","subscriptionIds":[7]}"#);
+    late.subscribe(8, channel_id(&goal));
+    let m = late
+        .next_message_data(WAIT)
+        .expect("the latched goal again");
+    assert_eq!((m.subscription_id, m.log_time), (8, 4));
+}
+
+/// A client advertise of `topic` as channel `id` (cdr, `schema`).
+fn client_advertise(client: &mut Client, id: u32, topic: &str, schema: &str) {
+    client.send_text(
+        &serde_json::json!({
+            "op": "advertise",
+            "channels": [{ "id": id, "topic": topic, "encoding": "cdr", "schemaName": schema }],
+        })
+        .to_string(),
+    );
+}
+
+/// A `Client Message Data` frame on channel `id`.
+fn client_message(id: u32, payload: &[u8]) -> Vec<u8> {
+    let mut frame = vec![0x01];
+    frame.extend_from_slice(&id.to_le_bytes());
+    frame.extend_from_slice(payload);
+    frame
+}
+
+#[test]
+fn client_messages_reach_the_handler_only_on_offered_topics_once_it_is_set() {
+    let server = LiveServer::start_with(
+        loopback(),
+        LiveOptions {
+            client_topics: vec![ClientTopic {
+                topic: "/goal_pose".into(),
+                schema_names: vec!["geometry_msgs/msg/PoseStamped".into()],
+            }],
+            ..LiveOptions::named("convoi client publish")
+        },
+    )
+    .expect("start");
+    let (mut client, info) = Client::connect_sdk_v1(server.local_addr());
+    assert_eq!(info["capabilities"], serde_json::json!(["clientPublish"]));
+    assert_eq!(info["supportedEncodings"], serde_json::json!(["cdr"]));
+    client_advertise(
+        &mut client,
+        1,
+        "/goal_pose",
+        "geometry_msgs/msg/PoseStamped",
+    );
+    // No handler yet: refused, saying so.
+    client.send_binary(&client_message(1, b"early"));
+    let status = client.expect_op("status", WAIT);
+    assert_eq!(status["level"], 2, "{status}");
+    assert!(
+        status["message"]
+            .as_str()
+            .unwrap_or_default()
+            .contains("/goal_pose: this server does not take client messages yet"),
+        "{status}"
+    );
+    let (tx, rx) = mpsc::channel();
+    server.on_client_message(move |m| {
+        if m.payload == b"panic" {
+            panic!("the handler fails");
+        }
+        m.from.info(&format!("took {} bytes", m.payload.len()));
+        let _ = tx.send((m.topic, m.schema_name, m.payload, m.from.viewer));
+    });
+    client.send_binary(&client_message(1, b"pose"));
+    let status = client.expect_op("status", WAIT);
+    assert_eq!(
+        (status["level"].as_u64(), status["message"].as_str()),
+        (Some(0), Some("took 4 bytes"))
+    );
+    let (topic, schema, payload, viewer) = rx.recv_timeout(WAIT).expect("handed over");
+    assert_eq!(
+        (topic.as_str(), schema.as_str(), payload.as_slice()),
+        ("/goal_pose", "geometry_msgs/msg/PoseStamped", &b"pose"[..])
+    );
+    assert_eq!(viewer, server.viewers()[0].id);
+    // A panic in the handler is caught: the viewer is told, and stays.
+    client.send_binary(&client_message(1, b"panic"));
+    let status = client.expect_op("status", WAIT);
+    assert!(
+        status["message"]
+            .as_str()
+            .unwrap_or_default()
+            .contains("failed to take the message"),
+        "{status}"
+    );
+    // Another topic, or this one with another schema: refused, and nothing
+    // sent on them reaches the handler.
+    client_advertise(&mut client, 2, "/cmd_vel", "geometry_msgs/msg/Twist");
+    assert!(
+        client.expect_op("status", WAIT)["message"]
+            .as_str()
+            .unwrap_or_default()
+            .contains("clients may publish only on /goal_pose")
+    );
+    client_advertise(&mut client, 3, "/goal_pose", "geometry_msgs/msg/Pose");
+    assert!(
+        client.expect_op("status", WAIT)["message"]
+            .as_str()
+            .unwrap_or_default()
+            .contains("schema \"geometry_msgs/msg/Pose\" is not accepted")
+    );
+    for id in [2, 3] {
+        client.send_binary(&client_message(id, b"x"));
+        assert!(
+            client.expect_op("status", WAIT)["message"]
+                .as_str()
+                .unwrap_or_default()
+                .contains(&format!("channel {id}, which is not advertised"))
+        );
+    }
+    // Unadvertised, the channel takes no more.
+    client.send_text(r#"{"op":"unadvertise","channelIds":[1]}"#);
+    client.send_binary(&client_message(1, b"late"));
+    assert!(
+        client.expect_op("status", WAIT)["message"]
+            .as_str()
+            .unwrap_or_default()
+            .contains("channel 1, which is not advertised")
+    );
+    assert!(
+        rx.try_recv().is_err(),
+        "only the one message was handed over"
+    );
+    assert_eq!(server.clients(), 1);
 }

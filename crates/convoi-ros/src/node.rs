@@ -124,6 +124,17 @@ pub struct NodeConfig {
     pub interfaces: Vec<IpAddr>,
 }
 
+/// The absolute name of topic `name` for a node in `namespace`: as given
+/// when it starts with `/`, else inside the namespace (`scan` → `/scan`, or
+/// `/robot1/scan`); what [`RosNode::resolve`] says, before any node exists.
+pub fn resolve_name(namespace: &str, name: &str) -> String {
+    if name.starts_with('/') {
+        name.to_string()
+    } else {
+        format!("{}/{name}", namespace.trim_end_matches('/'))
+    }
+}
+
 /// The domain a node should join: `ROS_DOMAIN_ID` when it is set (as every
 /// ROS 2 node does), else `configured`.
 pub fn domain_from_env(configured: u16) -> Result<(u16, &'static str), NodeError> {
@@ -195,11 +206,7 @@ impl RosNode {
     /// Resolved here because ros2-client turns a relative name in the root
     /// namespace into `rt//scan`, which no other ROS 2 node subscribes.
     pub fn resolve(&self, name: &str) -> String {
-        if name.starts_with('/') {
-            name.to_string()
-        } else {
-            format!("{}/{name}", self.namespace.trim_end_matches('/'))
-        }
+        resolve_name(&self.namespace, name)
     }
 
     /// The domain joined.

@@ -186,6 +186,20 @@ impl Client {
         .expect("text frame sent");
     }
 
+    /// Sends a binary frame as it is (`Client Message Data` and others).
+    pub fn send_binary(&mut self, bytes: &[u8]) {
+        let Client { rt, ws, .. } = self;
+        rt.block_on(async {
+            tokio::time::timeout(
+                Duration::from_secs(10),
+                ws.send(Message::binary(bytes.to_vec())),
+            )
+            .await
+        })
+        .expect("binary frame sent in time")
+        .expect("binary frame sent");
+    }
+
     /// The next `Message Data` frame within `timeout`, skipping text frames;
     /// `None` on timeout. Panics on a close or another binary opcode.
     pub fn next_message_data(&mut self, timeout: Duration) -> Option<MessageData> {
