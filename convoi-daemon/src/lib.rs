@@ -3,6 +3,7 @@
 // Unsafe code only where a module allows it by name (and says why).
 #![deny(unsafe_code)]
 
+pub mod logging;
 pub mod pipeline;
 pub mod replay;
 pub mod report;

@@ -7,11 +7,6 @@ mod commands;
 
 use clap::{Parser, Subcommand};
 
-/// The log filter without `RUST_LOG`: RustDDS and ros2-client log every
-/// topic they create and, at shutdown, errors about sockets they are closing;
-/// `RUST_LOG=info,rustdds=info` shows them when DDS itself needs debugging.
-const DEFAULT_LOG: &str = "info,rustdds=off,ros2_client=error";
-
 /// CoNVOI: context-aware robot navigation with vision-language models.
 #[derive(Debug, Parser)]
 #[command(name = "convoi", version, about)]
@@ -53,18 +48,9 @@ pub enum Command {
 }
 
 fn main() -> std::process::ExitCode {
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(DEFAULT_LOG)),
-        )
-        .with_writer(std::io::stderr)
-        // Colour only for a person at a terminal, never in a journal or a file.
-        .with_ansi(
-            std::io::IsTerminal::is_terminal(&std::io::stderr())
-                && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty()),
-        )
-        .init();
+    // stderr, /rosout while the daemon runs; RUST_LOG or convoi's default
+    // filter (its DDS stack at WARN, less its noise).
+    convoi_daemon::logging::init();
     let cli = Cli::parse();
     match cli.command {
         Command::CheckConfig(args) => commands::check_config::run(&args),

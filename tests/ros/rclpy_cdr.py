@@ -92,6 +92,9 @@ def build_value(t, v):
         return [build_value(t.value_type, x) for x in v]
     if isinstance(t, d.BasicType) and t.typename in ("float", "double"):
         return float(v)
+    if isinstance(t, d.BasicType) and t.typename == "octet" and isinstance(v, int):
+        # A `byte` field (diagnostic_msgs' level) takes bytes of length 1.
+        return bytes([v])
     return v
 
 

@@ -8,12 +8,15 @@ use super::configured::Configured;
 use super::conflicts;
 use super::daemon::Mode;
 use super::daemon_errors::ActivateError;
+use super::diagnostics::{Diagnostics, DiagnosticsSetup};
 use super::goals::{self, GoalTaskHandle, GoalTaskInputs};
 use super::inputs::{InputCounters, InputRecording, TopicGoals, subscribe_inputs};
+use super::log_transitions::Transitions;
 use super::outputs::{CmdVelStats, CmdVelThread, Outputs};
 use super::realtime_grant;
 use super::recording::start_recording;
 use super::reference_loop::{ReferenceLoop, ReferenceStats};
+use super::rosout::Rosout;
 use super::sensor_frames::frames_from_tf;
 use super::signals::StopSignals;
 use super::systemd::{Notifier, spawn_watchdog, watchdog_interval};
@@ -53,7 +56,13 @@ pub struct Active {
     pub(super) control: ControlThread,
     pub(super) cmd_vel: CmdVelThread,
     pub(super) cmd_stats: Arc<CmdVelStats>,
+    /// The parts' levels for `/diagnostics`, report after report.
+    pub(super) diagnostics: Diagnostics,
+    /// The lines when an input goes stale or the mode changes.
+    pub(super) transitions: Transitions,
     pub(super) signals: StopSignals,
+    /// The log's forwarder to `/rosout` (`None`: `/rosout` could not be advertised).
+    pub(super) rosout: Option<Rosout>,
     pub(super) outputs: Arc<Outputs>,
     pub(super) handle: Option<convoi_bag::RecorderHandle>,
     pub(super) recorder: Option<convoi_bag::Recorder>,
@@ -97,6 +106,15 @@ impl Configured {
         );
         let memory = realtime_grant::lock_memory(platform.realtime.lock_memory);
         let mut node = open_node(&runtime, &platform, domain, interfaces)?;
+        // The log on /rosout from here on (a reader that joins within 10 s
+        // still gets these lines).
+        let rosout = match Rosout::start(&mut node, runtime.handle()) {
+            Ok(r) => Some(r),
+            Err(e) => {
+                tracing::warn!("/rosout: {e}: the log goes to stderr only");
+                None
+            }
+        };
         if platform.ros.use_sim_time {
             super::clock::subscribe_clock(&mut node, runtime.handle())?;
             tracing::info!(
@@ -122,7 +140,19 @@ impl Configured {
         let camera = platform.ros.image_transport != ImageTransport::None;
         let clip = load_clip(&platform, &base, &catalogue, &mut notes);
         let mode = Mode::choose(vlm.is_some(), camera, clip.is_some());
-        tracing::info!(mode = mode.as_str(), notes = ?notes, "mode {mode}");
+        let clip_state = match &clip {
+            Some(c) => Ok(c.models().to_string()),
+            None => Err(notes.last().cloned().unwrap_or_default()),
+        };
+        match mode {
+            Mode::Convoi => tracing::info!(mode = mode.as_str(), notes = ?notes, "mode {mode}"),
+            // A fallback: the robot drives, but not as configured.
+            Mode::Dwa => tracing::warn!(
+                mode = mode.as_str(),
+                notes = ?notes,
+                "mode {mode}: plain DWA toward the goal, no VLM reference paths"
+            ),
+        }
 
         let slots = Arc::new(InputSlots::new(platform.robot.max_linear_velocity));
         let (recorder, handle) = start_recording(
@@ -143,7 +173,7 @@ impl Configured {
         // transform tree and judges them on the control steps.
         let cmd_stats = Arc::new(CmdVelStats::default());
         let actions = ActionBridge::create(&mut node, &platform, runtime.handle())?;
-        let goals = goals::spawn(
+        let (goals, goal_task) = goals::spawn(
             runtime.handle(),
             &platform,
             GoalTaskInputs {
@@ -154,6 +184,8 @@ impl Configured {
             Some(actions),
             std::time::Duration::from_secs_f64(1.0 / platform.planner.rate_hz),
         );
+        // It holds the action servers.
+        node.adopt(goal_task);
         subscribe_inputs(
             &mut node,
             &inputs,
@@ -172,12 +204,13 @@ impl Configured {
         )?;
         // Other writers on the topics convoi reads and on its cmd_vel, from discovery.
         let watched = conflicts::watched_topics(&node, &inputs, &counters.conflicts)?;
-        conflicts::watch(
+        let watch = conflicts::watch(
             runtime.handle(),
             node.discovery(),
             watched,
             counters.clone(),
         );
+        node.adopt(watch);
         let outputs = Arc::new(Outputs::advertise(
             &mut node,
             &platform.ros,
@@ -223,6 +256,29 @@ impl Configured {
         .map_err(ActivateError::ControlThread)?;
         let granted = control.granted().clone();
         realtime_grant::report(&granted, &memory, rt)?;
+        let diagnostics = Diagnostics::new(DiagnosticsSetup {
+            node: platform.ros.node_name.clone(),
+            topics: [
+                node.resolve(&platform.ros.scan_topic),
+                node.resolve(&platform.ros.odom_topic),
+                node.resolve(
+                    match platform.ros.image_transport {
+                        ImageTransport::Compressed => platform.ros.compressed_image_topic(),
+                        _ => platform.ros.image_topic.clone(),
+                    }
+                    .as_str(),
+                ),
+            ],
+            stale_after_s: platform.planner.stale_after,
+            image_max_age_s: platform.ros.image_max_age_s,
+            camera_used: mode == Mode::Convoi,
+            rate_hz: platform.planner.rate_hz,
+            sched_fifo: granted.fifo.clone(),
+            memory: memory.clone(),
+            clip: clip_state,
+            record_dir: record_dir.clone(),
+        });
+        let transitions = Transitions::new(&diagnostics.setup().topics, &platform);
         let stop = Arc::new(AtomicBool::new(false));
         let watchdog = match watchdog_interval() {
             Some(interval) if notifier.enabled() => {
@@ -288,7 +344,10 @@ impl Configured {
             control,
             cmd_vel,
             cmd_stats,
+            diagnostics,
+            transitions,
             signals,
+            rosout,
             outputs,
             handle,
             recorder,
@@ -325,12 +384,7 @@ fn open_node(
         "DDS node {} joined domain {domain}",
         platform.ros.node_name
     );
-    let spinner = node.spinner()?;
-    runtime.spawn(async move {
-        if let Err(e) = spinner.spin().await {
-            tracing::error!("DDS spinner: {e:?}");
-        }
-    });
+    node.spin_on(runtime.handle())?;
     Ok(node)
 }
 

@@ -60,7 +60,7 @@ pub fn subscribe_clock(
     let sub =
         node.subscribe::<convoi_ros::msgs::Clock>("/clock", convoi_ros::node::Qos::SensorData)?;
     use_sim_time();
-    rt.spawn(async move {
+    let task = rt.spawn(async move {
         let stream = sub.async_stream();
         futures::pin_mut!(stream);
         let (mut first, mut backwards) = (true, false);
@@ -77,6 +77,7 @@ pub fn subscribe_clock(
             }
         }
     });
+    node.adopt(task);
     Ok(())
 }
 

@@ -188,14 +188,15 @@ pub fn watched_topics(
     Ok(watched)
 }
 
-/// Looks at discovery every [`CHECK_EVERY`] on a task of `rt`, for as long
-/// as the runtime runs: counts into `counts`, lines into the log.
+/// Looks at discovery every [`CHECK_EVERY`] on a task of `rt` until the
+/// task is aborted: counts into `counts`, lines into the log. (The task
+/// holds the participant: the node adopts it.)
 pub fn watch(
     rt: &Handle,
     discovery: Discovery,
     mut watched: Vec<Watched>,
     counts: Arc<super::inputs::InputCounters>,
-) {
+) -> tokio::task::JoinHandle<()> {
     let topics: Vec<String> = watched.iter().map(|w| w.dds.clone()).collect();
     rt.spawn(async move {
         let mut tick = tokio::time::interval(CHECK_EVERY);
@@ -210,7 +211,7 @@ pub fn watch(
                 }
             }
         }
-    });
+    })
 }
 
 #[cfg(test)]

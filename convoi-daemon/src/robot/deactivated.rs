@@ -1,7 +1,9 @@
 //! The daemon's last state, [`Deactivated`], and the way there,
-//! [`Active::run_until_stopped`]: the status loop until a stop, then zero
-//! twists, the tasks stopped, the recording finished and the timing figures
-//! written (see [`daemon`](super::daemon)).
+//! [`Active::run_until_stopped`]: the status loop (and `/diagnostics` once a
+//! second) until a stop, then zero twists, the tasks stopped, the recording
+//! finished and the timing figures written (see [`daemon`](super::daemon)),
+//! and DDS closed in the order ros2-client expects (the log's `/rosout`
+//! forwarder, the publishers, then the node: [`convoi_ros::node::RosNode`]).
 
 use super::active::Active;
 use super::daemon_errors::StatsError;
@@ -12,6 +14,9 @@ use crate::pipeline::reference_task::DecisionRecord;
 use std::path::Path;
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
+
+/// How often `/diagnostics` is published.
+pub const DIAGNOSTICS_EVERY: Duration = Duration::from_secs(1);
 
 /// The daemon stopped: zero twists published, the threads joined, the
 /// recording finished.
@@ -41,8 +46,9 @@ impl Active {
         self.deactivate(signal, started)
     }
 
-    /// The status once per interval, until a signal, a panic or
-    /// `--exit-after`; returns which.
+    /// The status once per interval and `/diagnostics` once a second (with
+    /// the log's lines when an input goes stale or the mode changes), until
+    /// a signal, a panic or `--exit-after`; returns which.
     fn status_until_stopped(&mut self, started: Instant) -> &'static str {
         let stats = self.control.stats();
         let recording = self.recorder.as_ref().map(convoi_bag::Recorder::stats);
@@ -60,21 +66,38 @@ impl Active {
             recording: recording.as_deref(),
             live: self.live.as_deref(),
         };
-        let (signals, notifier, outputs, handle) = (
+        let (signals, notifier, outputs, handle, diagnostics, transitions, reference) = (
             &mut self.signals,
             &self.notifier,
             &self.outputs,
             &self.handle,
+            &mut self.diagnostics,
+            &mut self.transitions,
+            self.reference
+                .is_some()
+                .then_some(self.reference_stats.as_ref()),
         );
         let status_every = Duration::from_secs_f64(self.platform.realtime.status_interval_s);
         let exit_after = self.exit_after.map(Duration::from_secs_f64);
         self.runtime.block_on(async {
             let mut tick = tokio::time::interval(status_every);
+            let mut diagnostics_tick = tokio::time::interval(DIAGNOSTICS_EVERY);
+            diagnostics_tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
             let mut missed_before = 0;
             loop {
                 tokio::select! {
                     name = signals.recv() => return name,
                     _ = panic_stop::wait() => return "a panic",
+                    _ = diagnostics_tick.tick() => {
+                        let now = ros_now();
+                        let report = diagnostics.report(&sources, now, Instant::now());
+                        let why = reference.and_then(|r| r.not_following.load_full());
+                        let following = reference.map(|r| {
+                            (r.following.load(Ordering::Relaxed), why.as_deref().map(String::as_str))
+                        });
+                        transitions.log(report.inputs, following);
+                        outputs.diagnostics(now, report.statuses);
+                    }
                     _ = tick.tick() => {
                         panic_stop::inject("main");
                         let json = status_json(&sources, ros_now());
@@ -158,7 +181,12 @@ impl Active {
             tracing::info!("stopped: zero velocity published");
         }
         // What is left goes in the reverse of the order it was opened in:
-        // the publishers, the node, then the runtime its tasks ran on.
+        // the log's forwarder (the lines so far published), the publishers,
+        // the node (its tasks, then its spinner, then its participant), then
+        // the runtime its tasks ran on.
+        if let Some(r) = self.rosout {
+            r.finish(&self.runtime, Duration::from_secs(1));
+        }
         drop(self.signals);
         drop(self.outputs);
         drop(self.handle);

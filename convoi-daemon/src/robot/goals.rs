@@ -74,22 +74,23 @@ pub struct GoalTaskInputs {
     pub cmd_vel: Arc<CmdVelStats>,
 }
 
-/// Starts the goal task on `rt`, judging every `period`.
+/// Starts the goal task on `rt`, judging every `period`; the task's handle
+/// (it holds the action servers: the node adopts it).
 pub fn spawn(
     rt: &Handle,
     platform: &PlatformConfig,
     inputs: GoalTaskInputs,
     actions: Option<ActionBridge>,
     period: Duration,
-) -> GoalTaskHandle {
+) -> (GoalTaskHandle, tokio::task::JoinHandle<()>) {
     let (tx, rx) = mpsc::channel(QUEUE);
     let manager = GoalManager::new(platform);
     let odom_frame = platform.ros.odom_frame.clone();
     let base_frame = platform.ros.base_frame.clone();
-    rt.spawn(run(
+    let task = rt.spawn(run(
         manager, actions, inputs, rx, period, odom_frame, base_frame,
     ));
-    GoalTaskHandle { tx }
+    (GoalTaskHandle { tx }, task)
 }
 
 /// Logs how a goal ended, as one INFO line.

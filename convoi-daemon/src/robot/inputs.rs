@@ -86,7 +86,7 @@ pub fn subscribe_inputs(
     };
     let scan = node.subscribe::<msgs::LaserScan>(&ros.scan_topic, Qos::SensorData)?;
     let section = ros.clone();
-    pump(
+    node.adopt(pump(
         rt,
         scan,
         "scan",
@@ -104,11 +104,11 @@ pub fn subscribe_inputs(
                 Ok(())
             }
         },
-    );
+    ));
 
     let odom = node.subscribe::<msgs::Odometry>(&ros.odom_topic, Qos::SensorData)?;
     let section = ros.clone();
-    pump(
+    node.adopt(pump(
         rt,
         odom,
         "odom",
@@ -141,14 +141,14 @@ pub fn subscribe_inputs(
                 Ok(())
             }
         },
-    );
+    ));
 
     // Goals: RViz and Foxglove publish reliable (Foxglove also transient-local);
     // a best-effort reader matches both. Each goal goes to the goal task, in
     // its own frame (the same goal again, from a publisher that repeats it,
     // is not a new goal there).
     let goal = node.subscribe::<msgs::PoseStamped>(&ros.goal_topic, Qos::SensorData)?;
-    pump(
+    node.adopt(pump(
         rt,
         goal,
         "goal",
@@ -174,7 +174,7 @@ pub fn subscribe_inputs(
                 Ok(())
             }
         },
-    );
+    ));
 
     // Nav2's speed filter publishes reliable, volatile, depth 10, on change only.
     let speed = node.subscribe::<msgs::SpeedLimit>(
@@ -184,7 +184,7 @@ pub fn subscribe_inputs(
             max_blocking: std::time::Duration::ZERO,
         },
     )?;
-    pump(
+    node.adopt(pump(
         rt,
         speed,
         "speed_limit",
@@ -215,13 +215,13 @@ pub fn subscribe_inputs(
                 Ok(())
             }
         },
-    );
+    ));
 
     match ros.image_transport {
         ImageTransport::None => {}
         ImageTransport::Raw => {
             let sub = node.subscribe::<msgs::Image>(&ros.image_topic, Qos::SensorData)?;
-            pump(
+            node.adopt(pump(
                 rt,
                 sub,
                 "image",
@@ -235,7 +235,7 @@ pub fn subscribe_inputs(
                         Ok(())
                     }
                 },
-            );
+            ));
         }
         ImageTransport::Compressed => {
             let sub = node.subscribe::<msgs::CompressedImage>(
@@ -244,7 +244,7 @@ pub fn subscribe_inputs(
             )?;
             let busy = Arc::new(AtomicBool::new(false));
             let handle = rt.clone();
-            pump(
+            node.adopt(pump(
                 rt,
                 sub,
                 "image",
@@ -295,14 +295,15 @@ pub fn subscribe_inputs(
                         Ok(())
                     }
                 },
-            );
+            ));
         }
     }
     Ok(())
 }
 
-/// Runs `handle` on every message of `sub` on a task of `rt`; its errors are
-/// logged once per kind and counted.
+/// Runs `handle` on every message of `sub` on a task of `rt` (the node
+/// adopts it: it holds the subscription); its errors are logged once per
+/// kind and counted.
 fn pump<M: RosMessage + Clone + Send + Sync>(
     rt: &Handle,
     sub: Subscription<M>,
@@ -310,7 +311,7 @@ fn pump<M: RosMessage + Clone + Send + Sync>(
     counters: Arc<InputCounters>,
     record: Option<Recording>,
     mut handle: impl FnMut(M) -> Result<(), IngestError> + Send + 'static,
-) {
+) -> tokio::task::JoinHandle<()> {
     rt.spawn(async move {
         let mut log = LogOnce::default();
         let stream = sub.async_stream();
@@ -342,5 +343,5 @@ fn pump<M: RosMessage + Clone + Send + Sync>(
                 log.warn(input, &e);
             }
         }
-    });
+    })
 }

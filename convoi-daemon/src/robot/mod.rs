@@ -4,7 +4,10 @@
 //! reference task's decisions go out on their topics ([`outputs`]); the
 //! reference task runs on its own thread with the VLM over HTTP
 //! ([`reference_loop`]); systemd learns how it goes ([`systemd`]); the
-//! status topic and STATUS= line say it in words ([`status`]); DDS discovery
+//! status topic and STATUS= line say it in words ([`status`]), `/diagnostics`
+//! says it per part with a level ([`diagnostics`]), `/rosout` carries the
+//! log ([`rosout`]) and the log says when an input goes stale or the mode
+//! changes ([`log_transitions`]); DDS discovery
 //! tells of other writers on convoi's topics ([`conflicts`]). What the host
 //! must provide is checked at configure time ([`preflight`]); a stop signal
 //! ([`signals`]) or a panic in any thread ([`panic_stop`]) ends in zero
@@ -18,15 +21,21 @@ pub mod conflicts;
 pub mod daemon;
 mod daemon_errors;
 mod deactivated;
+pub mod diagnostics;
+// statvfs(3) for the recorder's free disk space.
+#[allow(unsafe_code)]
+mod disk_space;
 pub mod goals;
 pub mod inputs;
 pub mod log_once;
+pub mod log_transitions;
 pub mod outputs;
 pub mod panic_stop;
 pub mod preflight;
 mod realtime_grant;
 mod recording;
 pub mod reference_loop;
+pub mod rosout;
 mod sensor_frames;
 pub mod signals;
 pub mod status;

@@ -1,7 +1,7 @@
 //! What the daemon publishes: cmd_vel from the control thread's mailbox (on
 //! a thread of its own, so a reliable publish that waits for a full send
 //! window never touches the control thread), and the reference path, the
-//! marked image, the context and the status.
+//! marked image, the context, the status and `/diagnostics`.
 
 use crate::pipeline::histogram::Histogram;
 use crate::pipeline::mailbox::MailboxReader;
@@ -197,27 +197,38 @@ impl Drop for CmdVelThread {
 }
 
 /// The QoS of the outputs: reliable, so that RViz's and Foxglove's default
-/// subscriptions match.
+/// subscriptions match. RustDDS lets a reliable writer have as many samples
+/// unacknowledged as its depth: with depth 1 the sample after a reader
+/// matched waited 5 ms for that reader's first acknowledgement and was
+/// dropped (`Write timed out (reliable send window full)`, about 3 s after
+/// start in 5 of 7 runs, as a Fast DDS reader of the status matched). Ten
+/// lets a reader take its time to match.
 const OUTPUT_QOS: Qos = Qos::Reliable {
-    depth: 1,
+    depth: 10,
     max_blocking: Duration::from_millis(5),
 };
+
+/// `/diagnostics`, as diagnostic_updater names it (absolute: one topic for
+/// every node of the robot, whatever its namespace).
+pub const DIAGNOSTICS_TOPIC: &str = "/diagnostics";
 
 /// The publishers of what the pipeline decided, for people to watch.
 pub struct Outputs {
     recorder: Option<RecorderHandle>,
-    topics: [String; 4],
+    topics: [String; 5],
     path: Publisher<msgs::Path>,
     marked: Publisher<msgs::CompressedImage>,
     context: Publisher<msgs::StringMsg>,
     status: Publisher<msgs::StringMsg>,
+    diagnostics: Publisher<msgs::DiagnosticArray>,
     odom_frame: String,
     camera_frame: String,
 }
 
 impl Outputs {
-    /// Advertises the path, marked image, context and status topics
-    /// (reliable, so that RViz's and Foxglove's default subscriptions match).
+    /// Advertises the path, marked image, context and status topics and
+    /// `/diagnostics` (reliable, so that RViz's and Foxglove's default
+    /// subscriptions match).
     pub fn advertise(
         node: &mut RosNode,
         ros: &RosSection,
@@ -231,11 +242,13 @@ impl Outputs {
                 node.resolve(&ros.marked_image_topic),
                 node.resolve(&ros.context_topic),
                 node.resolve(&ros.status_topic),
+                DIAGNOSTICS_TOPIC.to_string(),
             ],
             path: node.publisher(&ros.path_topic, qos)?,
             marked: node.publisher(&ros.marked_image_topic, qos)?,
             context: node.publisher(&ros.context_topic, qos)?,
             status: node.publisher(&ros.status_topic, qos)?,
+            diagnostics: node.publisher(DIAGNOSTICS_TOPIC, qos)?,
             odom_frame: ros.odom_frame.clone(),
             camera_frame: ros.camera_frame.clone(),
         })
@@ -281,5 +294,15 @@ impl Outputs {
         let msg = convert::string_msg(json);
         self.record(3, stamp, &msg);
         let _ = self.status.publish(msg);
+    }
+
+    /// The parts' statuses on `/diagnostics`, stamped `stamp`.
+    pub fn diagnostics(&self, stamp: Stamp, status: Vec<msgs::DiagnosticStatus>) {
+        let msg = msgs::DiagnosticArray {
+            header: convert::header(stamp, ""),
+            status,
+        };
+        self.record(4, stamp, &msg);
+        let _ = self.diagnostics.publish(msg);
     }
 }

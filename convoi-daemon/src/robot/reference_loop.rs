@@ -16,12 +16,12 @@ use convoi_bag::RecorderHandle;
 use convoi_core::reference::ReferencePath;
 use convoi_core::time::Stamp;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI64, AtomicU64, Ordering};
 use std::thread::JoinHandle;
 use std::time::Duration;
 
-/// Counters of the reference loop (for the status topic).
-#[derive(Debug, Default)]
+/// Counters of the reference loop (for the status topic and `/diagnostics`).
+#[derive(Debug)]
 pub struct ReferenceStats {
     /// Queries sent.
     pub queries: AtomicU64,
@@ -37,6 +37,39 @@ pub struct ReferenceStats {
     pub not_following: arc_swap::ArcSwapOption<String>,
     /// Whether it is following one (false before the first round).
     pub following: AtomicBool,
+    /// When the query in flight (or the last one) was sent, ns of ROS time.
+    pub asked_at_ns: AtomicI64,
+    /// How long the last answer took, ms (`u64::MAX`: none yet).
+    pub last_latency_ms: AtomicU64,
+    /// Why the last query failed, while the queries since have not
+    /// succeeded (`None`: the last one succeeded, or none failed yet).
+    pub last_failure: arc_swap::ArcSwapOption<String>,
+}
+
+impl Default for ReferenceStats {
+    fn default() -> Self {
+        Self {
+            queries: AtomicU64::new(0),
+            answers: AtomicU64::new(0),
+            failures: AtomicU64::new(0),
+            context: arc_swap::ArcSwapOption::empty(),
+            not_following: arc_swap::ArcSwapOption::empty(),
+            following: AtomicBool::new(false),
+            asked_at_ns: AtomicI64::new(0),
+            last_latency_ms: AtomicU64::new(u64::MAX),
+            last_failure: arc_swap::ArcSwapOption::empty(),
+        }
+    }
+}
+
+impl ReferenceStats {
+    /// How long the last answer took, s (`None`: no answer yet).
+    pub fn last_latency_s(&self) -> Option<f64> {
+        match self.last_latency_ms.load(Ordering::Relaxed) {
+            u64::MAX => None,
+            ms => Some(ms as f64 / 1000.0),
+        }
+    }
 }
 
 /// What the robot does with the driver's reports: the marked image, the
@@ -53,24 +86,35 @@ impl Sink for RobotSink<'_> {
         self.outputs
             .marked_image(now, request.jpeg.as_ref().clone());
         self.stats.queries.fetch_add(1, Ordering::Relaxed);
+        self.stats.asked_at_ns.store(now.0, Ordering::Relaxed);
     }
 
     fn answered(
         &mut self,
-        _now: Stamp,
+        now: Stamp,
         _request: &QueryRequest,
         answer: &Answer,
         path: Option<&ReferencePath>,
     ) {
+        let asked = Stamp(self.stats.asked_at_ns.load(Ordering::Relaxed));
+        let ms = (now.seconds_since(asked).max(0.0) * 1000.0).round() as u64;
+        self.stats.last_latency_ms.store(ms, Ordering::Relaxed);
         if path.is_some() {
             self.stats.answers.fetch_add(1, Ordering::Relaxed);
-        } else if answer.is_err() {
+            self.stats.last_failure.store(None);
+        } else if let Err(e) = answer {
             self.stats.failures.fetch_add(1, Ordering::Relaxed);
+            self.stats
+                .last_failure
+                .store(Some(Arc::new(e.message.clone())));
         }
     }
 
     fn abandoned(&mut self, _now: Stamp, _request: &QueryRequest) {
         self.stats.failures.fetch_add(1, Ordering::Relaxed);
+        self.stats.last_failure.store(Some(Arc::new(
+            "no answer within the query deadline: abandoned".to_owned(),
+        )));
     }
 
     fn decision(&mut self, record: &DecisionRecord) {

@@ -29,7 +29,7 @@ pub fn listen(
 ) -> Result<(), NodeError> {
     let dynamic = node.subscribe::<TfMessage>(&ros.tf_topic, Qos::tf())?;
     let fixed = node.subscribe::<TfMessage>(&ros.tf_static_topic, Qos::Latched)?;
-    pump(
+    let task = pump(
         rt,
         dynamic,
         ros.tf_topic.clone(),
@@ -37,7 +37,9 @@ pub fn listen(
         tf.clone(),
         counters.clone(),
     );
-    pump(rt, fixed, ros.tf_static_topic.clone(), true, tf, counters);
+    node.adopt(task);
+    let task = pump(rt, fixed, ros.tf_static_topic.clone(), true, tf, counters);
+    node.adopt(task);
     Ok(())
 }
 
@@ -72,7 +74,7 @@ fn pump(
     is_static: bool,
     tf: SharedTf,
     counters: Arc<InputCounters>,
-) {
+) -> tokio::task::JoinHandle<()> {
     rt.spawn(async move {
         let mut logged: HashSet<&'static str> = HashSet::new();
         let stream = sub.async_stream();
@@ -98,5 +100,5 @@ fn pump(
                 }
             }
         }
-    });
+    })
 }

@@ -267,13 +267,15 @@ impl GoalGate {
     }
 }
 
-/// The simulated robot on the ROS graph, ready to [`Server::serve`].
+/// The simulated robot on the ROS graph, ready to [`Server::serve`]. The
+/// fields go in the order they are dropped in: the endpoints, then the node
+/// (which ends its spinner), then the runtime the spinner ran on.
 pub struct Server {
     publishers: Publishers,
     cmd_vel: Subscription<msgs::Twist>,
     stopped_by: Arc<OnceLock<&'static str>>,
-    runtime: tokio::runtime::Runtime,
     node: RosNode,
+    runtime: tokio::runtime::Runtime,
     goal_gate: GoalGate,
     world: World,
     scenario: Scenario,
@@ -323,10 +325,7 @@ impl Server {
             .enable_all()
             .build()
             .map_err(ServeError::Runtime)?;
-        let spinner = node.spinner()?;
-        runtime.spawn(async move {
-            let _ = spinner.spin().await;
-        });
+        node.spin_on(runtime.handle())?;
         let publishers = Publishers::new(&mut node, ros, &options)?;
         let cmd_vel = node.subscribe::<msgs::Twist>(&ros.cmd_vel_topic, Qos::SensorData)?;
         let mounts = crate::pipeline::mounts::mount_transforms(&platform, options.stamp(Stamp(0)));

@@ -1,6 +1,8 @@
 //! The Nav2 types against rclpy (ROS 2 Jazzy on rmw_fastrtps_cpp), byte for
 //! byte: for several values of every Nav2 action message, `SpeedLimit`,
-//! `TFMessage`, `Duration`, `Empty`, and the action protocol's wrappers
+//! `TFMessage`, `Duration`, `Empty`, diagnostic_msgs' `DiagnosticArray`,
+//! `DiagnosticStatus` and `KeyValue`, rcl_interfaces' `Log`, and the action
+//! protocol's wrappers
 //! (`_SendGoal_Request` = goal UUID + goal, `_SendGoal_Response`,
 //! `_GetResult_Request`, `_GetResult_Response` = int8 status + result,
 //! `_FeedbackMessage` = goal UUID + feedback), `tests/ros/rclpy_cdr.py`
@@ -20,10 +22,11 @@
 
 use convoi_msgs::cdr;
 use convoi_msgs::msgs::{
-    self, Duration, Empty, FollowPath, FollowPathFeedback, FollowPathGoal, FollowPathResult,
-    Header, NavigateToPose, NavigateToPoseFeedback, NavigateToPoseGoal, NavigateToPoseResult, Path,
-    Point, Pose, PoseStamped, Quaternion, RosAction, RosMessage, SpeedLimit, TfMessage, Time,
-    Transform, TransformStamped, Vector3,
+    self, DiagnosticArray, DiagnosticStatus, Duration, Empty, FollowPath, FollowPathFeedback,
+    FollowPathGoal, FollowPathResult, Header, KeyValue, Log, NavigateToPose,
+    NavigateToPoseFeedback, NavigateToPoseGoal, NavigateToPoseResult, Path, Point, Pose,
+    PoseStamped, Quaternion, RosAction, RosMessage, SpeedLimit, TfMessage, Time, Transform,
+    TransformStamped, Vector3,
 };
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -420,6 +423,79 @@ fn cases() -> Vec<Case> {
     cases.push(msg("zero", Duration::default()));
     cases.push(msg("negative", Duration::from_nanos(-1).expect("in range")));
     cases.push(msg("empty", Empty::default()));
+    cases.extend(diagnostics_and_log_cases());
+    cases
+}
+
+/// `/diagnostics` and `/rosout`: `DiagnosticArray` (with its statuses and
+/// their key-values), `DiagnosticStatus` at every level, `KeyValue`, and
+/// `Log` at every level, with text that is not ASCII and odd lengths (the
+/// strings' padding before the next field).
+fn diagnostics_and_log_cases() -> Vec<Case> {
+    let status = |level: u8, name: &str, n: usize| DiagnosticStatus {
+        level,
+        name: name.into(),
+        message: format!("level {level}: {}", "x".repeat(n)),
+        hardware_id: if n.is_multiple_of(2) {
+            "/scan".into()
+        } else {
+            String::new()
+        },
+        values: (0..n)
+            .map(|i| KeyValue::new(format!("key {i}"), format!("{:.3} °", i as f64 * 0.5)))
+            .collect(),
+    };
+    let mut cases = vec![
+        msg("empty", KeyValue::default()),
+        msg("age", KeyValue::new("age_s", "0.125")),
+        msg("no statuses", DiagnosticArray::default()),
+        msg(
+            "four statuses",
+            DiagnosticArray {
+                header: header(1_700_000_400, 5, ""),
+                status: vec![
+                    status(DiagnosticStatus::OK, "convoi: control", 3),
+                    status(DiagnosticStatus::WARN, "convoi: scan", 0),
+                    status(DiagnosticStatus::ERROR, "convoi: recorder", 2),
+                    status(DiagnosticStatus::STALE, "convoi: live view", 1),
+                ],
+            },
+        ),
+    ];
+    for level in [
+        DiagnosticStatus::OK,
+        DiagnosticStatus::WARN,
+        DiagnosticStatus::ERROR,
+        DiagnosticStatus::STALE,
+    ] {
+        cases.push(msg(
+            &format!("level {level}"),
+            status(level, "convoi: VLM", usize::from(level) + 1),
+        ));
+    }
+    for (i, level) in [Log::DEBUG, Log::INFO, Log::WARN, Log::ERROR, Log::FATAL]
+        .into_iter()
+        .enumerate()
+    {
+        cases.push(msg(
+            &format!("log level {level}"),
+            Log {
+                stamp: stamp(1_700_000_500 + i as i32, 999_999_999 - i as u32),
+                level,
+                name: if i.is_multiple_of(2) {
+                    "convoi"
+                } else {
+                    "robot1.convoi"
+                }
+                .into(),
+                msg: format!("new goal (topic): (1.00, 2.0{i}) heading 90° in map"),
+                file: "convoi-daemon/src/robot/goals.rs".into(),
+                function: "convoi_daemon::robot::goals".into(),
+                line: 200 + i as u32,
+            },
+        ));
+    }
+    cases.push(msg("empty log", Log::default()));
     cases
 }
 
@@ -625,6 +701,10 @@ fn the_cases_cover_every_new_type_and_error_code() {
         TfMessage::type_name(),
         Duration::type_name(),
         Empty::type_name(),
+        KeyValue::type_name(),
+        DiagnosticStatus::type_name(),
+        DiagnosticArray::type_name(),
+        Log::type_name(),
     ] {
         assert!(names.contains(&want), "no case of {want}");
     }
@@ -731,4 +811,72 @@ fn definitions_are_navigation2s_jazzy_texts() {
         FollowPathResult::DEFINITION.matches('=').count(),
         FollowPathResult::ERROR_CODES.len()
     );
+}
+
+/// The `.msg` file `pkg/msg/Name.msg` of the ROS venv's wheels (its `share/`
+/// is beside `bin/`, where `CONVOI_ROS_PYTHON` is), fields and constants
+/// only (comments and blank lines dropped).
+fn wheel_definition(python: &std::path::Path, pkg: &str, name: &str) -> String {
+    let venv = python
+        .parent()
+        .and_then(std::path::Path::parent)
+        .expect("CONVOI_ROS_PYTHON is <venv>/bin/ros-python");
+    let path = venv
+        .join("share")
+        .join(pkg)
+        .join("msg")
+        .join(format!("{name}.msg"));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    text.lines()
+        .map(|l| l.split('#').next().unwrap_or("").trim())
+        .filter(|l| !l.is_empty())
+        .map(|l| l.split_whitespace().collect::<Vec<_>>().join(" "))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+#[test]
+fn diagnostic_and_log_definitions_are_the_jazzy_wheels_texts() {
+    let Some(python) = env_path("CONVOI_ROS_PYTHON") else {
+        return;
+    };
+    for (pkg, name, ours) in [
+        ("diagnostic_msgs", "KeyValue", KeyValue::DEFINITION),
+        (
+            "diagnostic_msgs",
+            "DiagnosticStatus",
+            DiagnosticStatus::DEFINITION,
+        ),
+        (
+            "diagnostic_msgs",
+            "DiagnosticArray",
+            DiagnosticArray::DEFINITION,
+        ),
+        ("rcl_interfaces", "Log", Log::DEFINITION),
+    ] {
+        assert_eq!(
+            wheel_definition(&python, pkg, name),
+            ours,
+            "{pkg}/msg/{name}"
+        );
+    }
+    // The constants are the Rust consts.
+    assert_eq!(
+        [
+            DiagnosticStatus::OK,
+            DiagnosticStatus::WARN,
+            DiagnosticStatus::ERROR,
+            DiagnosticStatus::STALE
+        ],
+        [0, 1, 2, 3]
+    );
+    assert_eq!(
+        [Log::DEBUG, Log::INFO, Log::WARN, Log::ERROR, Log::FATAL],
+        [10, 20, 30, 40, 50]
+    );
+    assert_eq!(
+        DiagnosticArray::dds_type_name(),
+        "diagnostic_msgs::msg::dds_::DiagnosticArray_"
+    );
+    assert_eq!(Log::dds_type_name(), "rcl_interfaces::msg::dds_::Log_");
 }

@@ -3,9 +3,17 @@
 //! `ROS_DOMAIN_ID` (which ros2-client does not read) and the network
 //! interfaces pinned when asked. It knows topics and types, not the
 //! pipeline: the daemon wires the streams into its slots.
+//!
+//! It also closes in the order ros2-client and RustDDS expect, so that a
+//! normal exit logs none of their errors: the tasks that hold its endpoints
+//! first ([`RosNode::adopt`]), then the ROS node (which tells its spinner to
+//! stop), then the spinner (its own readers), and the DDS participant last.
+//! An endpoint dropped after the participant logs `Cannot remove
+//! Reader/Writer … Disconnected`; a node dropped after its spinner logs
+//! `Cannot notify spin task to stop: Closed`.
 
 use crate::action::{self, ActionServer, ActionServerOptions};
-use crate::msgs::{RosAction, RosMessage};
+use crate::msgs::{self, RosAction, RosMessage};
 use ros2_client::dds::rustdds::policy::ResourceLimits;
 use ros2_client::dds::rustdds::{
     DomainParticipant, DomainParticipantBuilder, GUID, QosPolicies, QosPolicyBuilder, RTPSEntity,
@@ -14,8 +22,9 @@ use ros2_client::dds::rustdds::{
 use ros2_client::qos::{Durability, History, Reliability, WhenFull};
 use ros2_client::{ActionTypeName, MessageTypeName, Name, NodeName, NodeOptions, QosProfile};
 use std::net::{IpAddr, SocketAddr};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 use thiserror::Error;
+use tokio::task::JoinHandle;
 
 pub use convoi_msgs::qos::Qos;
 pub use ros2_client::MessageInfo;
@@ -137,13 +146,68 @@ pub fn domain_from_env(configured: u16) -> Result<(u16, &'static str), NodeError
     }
 }
 
-/// A ROS 2 node on DDS.
+/// How long closing the node waits for each of its tasks and for its
+/// spinner to end.
+pub const CLOSE_WAIT: Duration = Duration::from_secs(2);
+
+/// rcl's `/rosout` QoS (`rcl_qos_profile_rosout_default`, rcl's
+/// `logging_rosout.h`): reliable, transient local, keep last 1000, a
+/// lifespan of 10 s: a late `rqt_console` gets the last 10 s of lines.
+pub fn rosout_profile() -> QosProfile {
+    QosProfile::subscription_default()
+        .reliability(Reliability::Reliable {
+            when_full: WhenFull::Fail,
+        })
+        .durability(Durability::TransientLocal)
+        .history(History::KeepLast {
+            depth: ROSOUT_DEPTH,
+        })
+        .lifespan(Some(Duration::from_secs(10)))
+}
+
+/// The history depth of `/rosout` (rcl's).
+pub const ROSOUT_DEPTH: usize = 1000;
+
+/// A ROS 2 node on DDS. Its fields are dropped in the order ros2-client and
+/// RustDDS need (see the module's text): its adopted tasks first (in
+/// `Drop`), then `node`, then `spinner`, then `context`.
 pub struct RosNode {
     node: ros2_client::dds::Node,
+    spinner: SpinnerEnd,
     context: ros2_client::dds::Context,
+    tasks: Vec<JoinHandle<()>>,
     node_name: NodeName,
     domain_id: u16,
     namespace: String,
+}
+
+/// The end of the spinner task [`RosNode::spin_on`] started: dropped after
+/// the ROS node (whose drop tells the spinner to stop), it waits up to
+/// [`CLOSE_WAIT`] for the spinner to end, so that its readers go before the
+/// participant does.
+#[derive(Default)]
+struct SpinnerEnd(Option<std::sync::mpsc::Receiver<()>>);
+
+impl Drop for SpinnerEnd {
+    fn drop(&mut self) {
+        if let Some(done) = self.0.take() {
+            let _ = done.recv_timeout(CLOSE_WAIT);
+        }
+    }
+}
+
+impl Drop for RosNode {
+    fn drop(&mut self) {
+        // The tasks that hold this node's endpoints end while the node and
+        // its participant are there to remove them.
+        for task in &self.tasks {
+            task.abort();
+        }
+        let deadline = Instant::now() + CLOSE_WAIT;
+        while !self.tasks.iter().all(JoinHandle::is_finished) && Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
 }
 
 impl std::fmt::Debug for RosNode {
@@ -183,7 +247,9 @@ impl RosNode {
             .map_err(|e| node_error(format!("{e:?}")))?;
         Ok(Self {
             node,
+            spinner: SpinnerEnd::default(),
             context,
+            tasks: Vec::new(),
             node_name: name,
             domain_id: config.domain_id,
             namespace: config.namespace.clone(),
@@ -208,12 +274,85 @@ impl RosNode {
     }
 
     /// The node's background task (discovery and graph); run it on the async
-    /// runtime for as long as the node lives.
+    /// runtime for as long as the node lives. [`spin_on`](Self::spin_on)
+    /// does, and ends it in order when the node is dropped.
     pub fn spinner(&mut self) -> Result<Spinner, NodeError> {
         self.node.spinner().map_err(|e| NodeError::Node {
             name: "spinner".into(),
             message: format!("{e:?}"),
         })
+    }
+
+    /// Runs the node's spinner on `rt` until the node is dropped (which
+    /// waits for it to end, up to [`CLOSE_WAIT`]). The runtime must outlive
+    /// the node.
+    pub fn spin_on(&mut self, rt: &tokio::runtime::Handle) -> Result<(), NodeError> {
+        let spinner = self.spinner()?;
+        let (done, end) = std::sync::mpsc::sync_channel(1);
+        rt.spawn(async move {
+            if let Err(e) = spinner.spin().await {
+                tracing::error!("DDS spinner: {e:?}");
+            }
+            let _ = done.send(());
+        });
+        self.spinner = SpinnerEnd(Some(end));
+        Ok(())
+    }
+
+    /// Takes on `task`, a task on the node's runtime that holds endpoints of
+    /// this node (a subscription's stream, a publisher): when the node is
+    /// dropped the task is aborted, and waited for up to [`CLOSE_WAIT`],
+    /// before the node and its participant close.
+    pub fn adopt(&mut self, task: JoinHandle<()>) {
+        self.tasks.retain(|t| !t.is_finished());
+        self.tasks.push(task);
+    }
+
+    /// The name of the node's logger, as rcl names it on `/rosout`: the
+    /// namespace and the name joined with dots, without the leading slash
+    /// (`convoi`, `robot1.convoi`).
+    pub fn logger_name(&self) -> String {
+        let ns = self.namespace.trim_matches('/').replace('/', ".");
+        let name = self.node_name.base_name();
+        if ns.is_empty() {
+            name.to_string()
+        } else {
+            format!("{ns}.{name}")
+        }
+    }
+
+    /// The node's `/rosout` publisher, with rcl's QoS ([`rosout_profile`]).
+    /// (ros2-client's own rosout writer keeps one line and is off.)
+    pub fn rosout_publisher(&mut self) -> Result<Publisher<msgs::Log>, NodeError> {
+        let name = "/rosout";
+        let topic_error = |message: String| NodeError::Topic {
+            topic: name.to_string(),
+            message,
+        };
+        let profile = rosout_profile();
+        let depth = i32::try_from(ROSOUT_DEPTH).unwrap_or(i32::MAX);
+        let policies = QosPolicies::from(&profile).modify_by(
+            &QosPolicyBuilder::new()
+                .resource_limits(ResourceLimits {
+                    max_samples: depth,
+                    max_instances: 1,
+                    max_samples_per_instance: depth,
+                })
+                .build(),
+        );
+        let topic = self
+            .context
+            .domain_participant()
+            .create_topic(
+                self.dds_topic_name(name)?,
+                MessageTypeName::new(msgs::Log::PACKAGE, msgs::Log::NAME).dds_msg_type(),
+                &policies,
+                TopicKind::NoKey,
+            )
+            .map_err(|e| topic_error(format!("{e:?}")))?;
+        self.node
+            .create_publisher(&topic, Some(profile))
+            .map_err(|e| topic_error(format!("{e:?}")))
     }
 
     /// The DDS topic of ROS topic `name` (`scan` → `rt/scan`), as

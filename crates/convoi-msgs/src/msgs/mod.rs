@@ -7,10 +7,12 @@
 
 mod action;
 mod builtin;
+mod diagnostic;
 mod fixed;
 mod geometry;
 mod nav;
 mod nav2;
+mod rcl_interfaces;
 mod rosgraph;
 mod sensor;
 mod std_msgs;
@@ -18,6 +20,7 @@ mod tf2;
 
 pub use action::{RosAction, action_type_name};
 pub use builtin::{Duration, Time};
+pub use diagnostic::{DiagnosticArray, DiagnosticStatus, KeyValue};
 pub use geometry::{
     Point, Pose, PoseStamped, PoseWithCovariance, Quaternion, Transform, TransformStamped, Twist,
     TwistStamped, TwistWithCovariance, Vector3,
@@ -27,6 +30,7 @@ pub use nav2::{
     FollowPath, FollowPathFeedback, FollowPathGoal, FollowPathResult, NavigateToPose,
     NavigateToPoseFeedback, NavigateToPoseGoal, NavigateToPoseResult, SpeedLimit,
 };
+pub use rcl_interfaces::Log;
 pub use rosgraph::Clock;
 pub use sensor::{CameraInfo, CompressedImage, Image, LaserScan, RegionOfInterest};
 pub use std_msgs::{Empty, Header, StringMsg};
@@ -117,4 +121,8 @@ ros_message!(
     Duration => "builtin_interfaces" / "Duration" : "int32 sec\nuint32 nanosec",
     Empty => "std_msgs" / "Empty" : "",
     SpeedLimit => "nav2_msgs" / "SpeedLimit" : "std_msgs/Header header\nbool percentage\nfloat64 speed_limit",
+    KeyValue => "diagnostic_msgs" / "KeyValue" : "string key\nstring value",
+    DiagnosticStatus => "diagnostic_msgs" / "DiagnosticStatus" : "byte OK=0\nbyte WARN=1\nbyte ERROR=2\nbyte STALE=3\nbyte level\nstring name\nstring message\nstring hardware_id\nKeyValue[] values",
+    DiagnosticArray => "diagnostic_msgs" / "DiagnosticArray" : "std_msgs/Header header\nDiagnosticStatus[] status",
+    Log => "rcl_interfaces" / "Log" : "uint8 DEBUG=10\nuint8 INFO=20\nuint8 WARN=30\nuint8 ERROR=40\nuint8 FATAL=50\nbuiltin_interfaces/Time stamp\nuint8 level\nstring name\nstring msg\nstring file\nstring function\nuint32 line",
 );
