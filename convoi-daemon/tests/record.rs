@@ -85,6 +85,7 @@ fn a_recording_holds_inputs_outputs_and_decisions_and_decodes_elsewhere() {
         ),
         ("/convoi/context", "std_msgs/msg/String"),
         ("/convoi/status", "std_msgs/msg/String"),
+        ("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray"),
     ] {
         let c = by_topic(topic);
         assert_eq!(c["schema_name"], schema, "{c}");

@@ -359,6 +359,24 @@ fn rclpy_sees_diagnostics_go_warn_when_the_scan_stops_and_convoi_s_log_on_rosout
             .collect();
         assert!(dds.is_empty(), "{who}'s DDS lines: {dds:#?}");
     }
+    // What the peer saw, for README: each change of the scan's level, then
+    // convoi's /rosout lines.
+    let mut last = None;
+    for (t, level, message) in &scan {
+        if last != Some(*level) {
+            eprintln!("{t:7.2} s  convoi: scan  level {level}  {message:?}");
+            last = Some(*level);
+        }
+    }
+    for l in &rosout {
+        eprintln!(
+            "{:7.2} s  /rosout [{}] [{}]: {}",
+            l["t"].as_f64().unwrap_or(0.0),
+            l["level"],
+            l["name"].as_str().unwrap_or(""),
+            l["msg"].as_str().unwrap_or("")
+        );
+    }
     eprintln!(
         "{} /diagnostics arrays, median gap {gap:.3} s; scan levels {changes:?}, WARN runs \
          {warn_runs:?}; {} /rosout lines from convoi",

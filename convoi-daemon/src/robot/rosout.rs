@@ -12,7 +12,7 @@
 //! task publishes (RustDDS's own complaints about the publish) are not
 //! forwarded: a full `/rosout` cannot feed itself.
 
-use super::ros_now;
+use super::clock::wall_now;
 use crate::logging::EventFields;
 use arc_swap::ArcSwapOption;
 use convoi_ros::msgs::Log;
@@ -65,7 +65,8 @@ impl<S: Subscriber> Layer<S> for RosoutLayer {
         };
         let f = EventFields::of(event);
         let log = Log {
-            stamp: convoi_ros::convert::time(ros_now()),
+            // System time, as rcutils stamps every line (also under use_sim_time).
+            stamp: convoi_ros::convert::time(wall_now()),
             level,
             name: sink.logger.clone(),
             msg: f.text(),

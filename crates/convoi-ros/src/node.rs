@@ -243,6 +243,8 @@ impl RosNode {
         let name = NodeName::new(&config.namespace, &config.name)
             .map_err(|e| node_error(e.to_string()))?;
         let node = context
+            // ros2-client's own /rosout writer keeps one line and takes
+            // nothing from `tracing`: convoi's is [`Self::rosout_publisher`].
             .new_node(name.clone(), NodeOptions::new().enable_rosout(false))
             .map_err(|e| node_error(format!("{e:?}")))?;
         Ok(Self {

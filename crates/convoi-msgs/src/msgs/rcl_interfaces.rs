@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 /// `uint32 line`.
 #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct Log {
-    /// When the line was logged (ROS time).
+    /// When the line was logged (system time, as rcutils stamps it).
     pub stamp: Time,
     /// [`DEBUG`](Self::DEBUG) to [`FATAL`](Self::FATAL).
     pub level: u8,
