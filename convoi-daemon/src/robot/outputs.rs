@@ -1,7 +1,7 @@
 //! What the daemon publishes: cmd_vel from the control thread's mailbox (on
 //! a thread of its own, so a reliable publish that waits for a full send
 //! window never touches the control thread), and the reference path, the
-//! marked image, the context and the status.
+//! marked image, the context, the status and `/diagnostics`.
 
 use crate::pipeline::histogram::Histogram;
 use crate::pipeline::mailbox::MailboxReader;
@@ -196,10 +196,15 @@ impl Drop for CmdVelThread {
     }
 }
 
-/// The QoS of the context and status: reliable, so that RViz's and
-/// Foxglove's default subscriptions match.
+/// The QoS of the context, status and diagnostics: reliable, so that RViz's and Foxglove's default
+/// subscriptions match. RustDDS lets a reliable writer have as many samples
+/// unacknowledged as its depth: with depth 1 the sample after a reader
+/// matched waited 5 ms for that reader's first acknowledgement and was
+/// dropped (`Write timed out (reliable send window full)`, about 3 s after
+/// start in 5 of 7 runs, as a Fast DDS reader of the status matched). Ten
+/// lets a reader take its time to match.
 const OUTPUT_QOS: Qos = Qos::Reliable {
-    depth: 1,
+    depth: 10,
     max_blocking: Duration::from_millis(5),
 };
 
@@ -207,23 +212,34 @@ const OUTPUT_QOS: Qos = Qos::Reliable {
 /// transient-local (latched), so that a viewer that comes later — RViz,
 /// foxglove_bridge, the live view — gets the newest at once, and volatile
 /// subscriptions match too. Each output's QoS, in [`Outputs::topics`] order.
-const QOS: [Qos; 4] = [Qos::Latched, Qos::Latched, OUTPUT_QOS, OUTPUT_QOS];
+const QOS: [Qos; 5] = [
+    Qos::Latched,
+    Qos::Latched,
+    OUTPUT_QOS,
+    OUTPUT_QOS,
+    OUTPUT_QOS,
+];
+
+/// `/diagnostics`, as diagnostic_updater names it (absolute: one topic for
+/// every node of the robot, whatever its namespace).
+pub const DIAGNOSTICS_TOPIC: &str = "/diagnostics";
 
 /// The publishers of what the pipeline decided, for people to watch.
 pub struct Outputs {
     recorder: Option<RecorderHandle>,
-    topics: [String; 4],
+    topics: [String; 5],
     path: Publisher<msgs::Path>,
     marked: Publisher<msgs::CompressedImage>,
     context: Publisher<msgs::StringMsg>,
     status: Publisher<msgs::StringMsg>,
+    diagnostics: Publisher<msgs::DiagnosticArray>,
     odom_frame: String,
     camera_frame: String,
 }
 
 impl Outputs {
-    /// Advertises the path and marked image (latched), the context and the
-    /// status topics (reliable, so that RViz's and Foxglove's default
+    /// Advertises the path and marked image (latched), the context and
+    /// status topics and `/diagnostics` (reliable, so that RViz's and Foxglove's default
     /// subscriptions match).
     pub fn advertise(
         node: &mut RosNode,
@@ -237,11 +253,13 @@ impl Outputs {
                 node.resolve(&ros.marked_image_topic),
                 node.resolve(&ros.context_topic),
                 node.resolve(&ros.status_topic),
+                DIAGNOSTICS_TOPIC.to_string(),
             ],
             path: node.publisher(&ros.path_topic, QOS[0])?,
             marked: node.publisher(&ros.marked_image_topic, QOS[1])?,
             context: node.publisher(&ros.context_topic, QOS[2])?,
             status: node.publisher(&ros.status_topic, QOS[3])?,
+            diagnostics: node.publisher(DIAGNOSTICS_TOPIC, QOS[4])?,
             odom_frame: ros.odom_frame.clone(),
             camera_frame: ros.camera_frame.clone(),
         })
@@ -287,5 +305,15 @@ impl Outputs {
         let msg = convert::string_msg(json);
         self.record(3, stamp, &msg);
         let _ = self.status.publish(msg);
+    }
+
+    /// The parts' statuses on `/diagnostics`, stamped `stamp`.
+    pub fn diagnostics(&self, stamp: Stamp, status: Vec<msgs::DiagnosticStatus>) {
+        let msg = msgs::DiagnosticArray {
+            header: convert::header(stamp, ""),
+            status,
+        };
+        self.record(4, stamp, &msg);
+        let _ = self.diagnostics.publish(msg);
     }
 }
