@@ -24,7 +24,7 @@ pub struct Cli {
 /// Subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Validate platform files and context catalogues: prints "ok" or every problem, exit 1 on problems.
+    /// Validate platform files, context catalogues and scenarios: prints "ok" (and the mode a platform file runs in) or every problem, exit 1 on problems (`--strict`: also on a file that can only run as plain DWA).
     CheckConfig(crate::commands::check_config::CheckConfigArgs),
     /// Number the free space of one camera image (for tuning a camera): writes the marked PNG and its marker table as JSON.
     Mark(crate::commands::mark::MarkArgs),
@@ -40,7 +40,7 @@ pub enum Command {
     Run(crate::commands::run::RunArgs),
     /// The built-in simulator's tools: `convoi sim render` writes a scenario's camera view and top-down map; `convoi sim serve` runs it as a ROS 2 robot.
     Sim(crate::commands::sim::SimArgs),
-    /// CLIP by hand: `convoi clip tokenize TEXT`, `convoi clip preprocess IMAGE --npy OUT`.
+    /// CLIP by hand: `convoi clip tokenize TEXT`, `convoi clip preprocess IMAGE --npy OUT`, `convoi clip classify --config C IMAGE`.
     Clip(crate::commands::clip::ClipArgs),
     /// Play a recording back through the pipeline's control step (recorded paths, lockstep) and compare the twists.
     Replay(crate::commands::replay::ReplayArgs),

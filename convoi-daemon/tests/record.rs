@@ -210,3 +210,58 @@ fn a_recording_killed_with_sigkill_is_read_up_to_its_last_chunk() {
     assert!(recording["error"].is_null(), "{status}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_plain_dwa_run_records_the_camera_so_it_replays_with_a_live_vlm() {
+    // Plain DWA plans on no image; it used to neither subscribe nor record
+    // the camera, so its recording could never be asked a VLM later.
+    let env = PeerEnv::get();
+    let dir = test_dir("record-dwa-camera");
+    let config = robot_config(&dir, "compressed", None);
+    let recordings = record_into(&config, &dir);
+    let d = domain(14);
+    let convoi = start_convoi(&dir, &config, d, &[]);
+    let peer = start_peer(
+        &env,
+        &dir,
+        d,
+        12.0,
+        &["--goal", "8,0", "--image", "compressed"],
+    );
+    let out = finish(peer, convoi, &dir, Duration::from_secs(60));
+    assert!(out.convoi_log.contains("mode dwa"), "{}", out.logs);
+    let file = only_recording(&recordings);
+    let bag = convoi_bag::Bag::read(&file).expect("convoi reads it");
+    let images = bag.on("/camera/image_raw/compressed").count();
+    assert!(images >= 5, "{images} camera images recorded in plain DWA");
+
+    // The same recording, replayed with a VLM (a stand-in on 127.0.0.1).
+    let (url, requests) = serve_for(200, openai_body("[1]"), 100, Duration::from_secs(90));
+    let replay_config = robot_config(
+        &dir.join("replay"),
+        "compressed",
+        Some(&vlm_section(&url, KEY_VAR)),
+    );
+    let replay = Command::new(env!("CARGO_BIN_EXE_convoi"))
+        .arg("replay")
+        .arg(&file)
+        .arg("--config")
+        .arg(&replay_config)
+        .args(["--vlm", "live", "--json"])
+        .env(KEY_VAR, KEY)
+        .env_remove("OPENAI_API_KEY")
+        .env_remove("CREDENTIALS_DIRECTORY")
+        .output()
+        .expect("run convoi replay");
+    let stderr = String::from_utf8_lossy(&replay.stderr);
+    assert!(replay.status.success(), "{stderr}");
+    let summary: Value = serde_json::from_slice(&replay.stdout).expect("the summary as JSON");
+    assert_eq!(summary["camera"], true, "{summary}");
+    let asked = summary["queries"]["replayed_queries"].as_u64().unwrap_or(0);
+    assert!(asked >= 1, "no query replayed: {summary}\n{stderr}");
+    assert!(
+        requests.try_iter().count() >= 1,
+        "the VLM stand-in was never asked"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

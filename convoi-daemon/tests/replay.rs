@@ -226,13 +226,31 @@ fn the_annotator_needs_a_simulator_recording() {
     let dir = std::env::temp_dir().join(format!("convoi-replay-ann-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     common::bag::make_bags(&dir, &[]);
-    let r = convoi(
-        &["replay", "--vlm", "annotator", "--config"],
-        &[&turtlebot(), &dir.join("rosbags")],
-    );
-    assert!(!r.status.success());
-    let err = String::from_utf8_lossy(&r.stderr);
-    assert!(err.contains("is not a recording of the simulator"), "{err}");
+    let out = dir.join("replayed.mcap");
+    // A robot's recording (as `convoi run` makes against `convoi sim serve`
+    // too): said at once, --scenario or not, and no --out file is left.
+    for scenario in [&[][..], &["--scenario", "corridor_right"][..]] {
+        let r = convoi(
+            &[
+                &["replay", "--vlm", "annotator"][..],
+                scenario,
+                &["--config"],
+            ]
+            .concat(),
+            &[&turtlebot(), &dir.join("rosbags"), Path::new("--out"), &out],
+        );
+        assert!(!r.status.success());
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert!(
+            err.contains("has no /sim/ground_truth/pose and no convoi.simulation metadata"),
+            "{err}"
+        );
+        assert!(
+            err.contains("replay it with --vlm recorded or --vlm live"),
+            "{err}"
+        );
+        assert!(!out.exists(), "a refused replay left {}", out.display());
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -255,9 +273,15 @@ fn other_peoples_bags_replay_as_dwa_and_one_without_odometry_is_refused() {
     );
     assert_eq!(s["compared"], 0);
     assert_eq!(s["skipped"], 0, "{s}");
+    let out = dir.join("replayed.mcap");
     let r = convoi(
         &["replay", "--config"],
-        &[&turtlebot(), &dir.join("no-odom/rosbags")],
+        &[
+            &turtlebot(),
+            &dir.join("no-odom/rosbags"),
+            Path::new("--out"),
+            &out,
+        ],
     );
     assert!(!r.status.success());
     let err = String::from_utf8_lossy(&r.stderr);
@@ -265,6 +289,8 @@ fn other_peoples_bags_replay_as_dwa_and_one_without_odometry_is_refused() {
         err.contains("has no messages on /odom (nav_msgs/msg/Odometry)"),
         "{err}"
     );
+    // The refusal leaves no --out file (it left the 354 bytes of a header).
+    assert!(!out.exists(), "a refused replay left {}", out.display());
     // --topic renames an input; a bad one is named.
     let r = convoi(
         &["replay", "--topic", "lidar=/x", "--config"],

@@ -48,7 +48,7 @@ fn run_drives_sim_serve_to_the_goal_and_speaks_sd_notify() {
             .arg("--report")
             .arg(&report)
             .env("ROS_DOMAIN_ID", &domain)
-            .stdout(Stdio::null())
+            .stdout(Stdio::piped())
             .stderr(Stdio::null())
             .spawn()
             .expect("start convoi sim serve"),
@@ -122,6 +122,19 @@ fn run_drives_sim_serve_to_the_goal_and_speaks_sd_notify() {
         "exit status after SIGTERM; stderr:\n{stderr}"
     );
 
+    // Its last line has the shape README.md shows (the figures are a run's).
+    let mut sim_out = String::new();
+    if let Some(mut o) = sim.0.stdout.take() {
+        use std::io::Read;
+        let _ = o.read_to_string(&mut sim_out);
+    }
+    let shown = common::readme::sim_serve_line("convoi sim serve: goal reached");
+    assert!(
+        sim_out
+            .lines()
+            .any(|l| common::readme::shape(l) == common::readme::shape(&shown)),
+        "no line shaped as README.md's {shown:?} in:\n{sim_out}"
+    );
     let result: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&report).expect("sim report")).unwrap();
     assert_eq!(result["reached_goal"], true, "{result}");
@@ -232,7 +245,7 @@ fn run_stops_for_faults_sim_serve_injects_and_drives_on_after_them() {
             .arg("--report")
             .arg(&report)
             .env("ROS_DOMAIN_ID", &domain)
-            .stdout(Stdio::null())
+            .stdout(Stdio::piped())
             .stderr(Stdio::null())
             .spawn()
             .expect("start convoi sim serve"),
@@ -277,6 +290,19 @@ fn run_stops_for_faults_sim_serve_injects_and_drives_on_after_them() {
     assert!(
         sim_status.is_some_and(|s| s.success()),
         "sim serve did not finish in time; convoi run said:\n{stderr}"
+    );
+    // Its last line has the shape README.md shows (the figures are a run's).
+    let mut sim_out = String::new();
+    if let Some(mut o) = sim.0.stdout.take() {
+        use std::io::Read;
+        let _ = o.read_to_string(&mut sim_out);
+    }
+    let shown = common::readme::sim_serve_line("convoi sim serve: goal reached");
+    assert!(
+        sim_out
+            .lines()
+            .any(|l| common::readme::shape(l) == common::readme::shape(&shown)),
+        "no line shaped as README.md's {shown:?} in:\n{sim_out}"
     );
     let result: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&report).expect("sim report")).unwrap();

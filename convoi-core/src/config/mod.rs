@@ -62,17 +62,51 @@ impl ConfigError {
 
 /// Parses and validates a platform file.
 pub fn parse_platform(text: &str) -> Result<PlatformConfig, ConfigError> {
-    let table = parse_table(text)?;
+    let read = read_platform(text);
+    match read.config {
+        Some(cfg) if read.problems.is_empty() => Ok(cfg),
+        _ => Err(ConfigError(read.problems)),
+    }
+}
+
+/// A platform file read as far as it can be ([`read_platform`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReadPlatform {
+    /// The config, each key that could not be read left at its default;
+    /// `None` when the text is not TOML at all.
+    pub config: Option<PlatformConfig>,
+    /// Every problem: TOML syntax (which stops the reading), unknown
+    /// sections and keys, type errors, values and the rules between keys.
+    pub problems: Vec<Problem>,
+    /// The dotted keys whose values had the wrong type (their defaults
+    /// stand in `config`).
+    pub unreadable: Vec<String>,
+}
+
+/// Reads and validates a platform file, collecting every problem: each
+/// section is read on its own and a key of the wrong type is set aside (and
+/// named) so that the rest of its section is still read and checked. Only a
+/// TOML syntax error stops the reading (the text after it is not TOML).
+pub fn read_platform(text: &str) -> ReadPlatform {
+    let table = match parse_table(text) {
+        Ok(t) => t,
+        Err(e) => {
+            return ReadPlatform {
+                config: None,
+                problems: e.0,
+                unreadable: Vec::new(),
+            };
+        }
+    };
     let mut problems = Vec::new();
+    let mut unreadable = Vec::new();
     let mut cfg = PlatformConfig::default();
-    // Each section is read on its own so that a type error in one does not hide
-    // the problems of the others.
     macro_rules! sections {
         ($($name:ident),*) => {
             for (key, value) in table {
                 match key.as_str() {
                     $(stringify!($name) => {
-                        if let Some(v) = typed(value, stringify!($name), text, &mut problems) {
+                        if let Some(v) = typed(value, stringify!($name), text, &mut problems, &mut unreadable) {
                             cfg.$name = v;
                         }
                     })*
@@ -86,21 +120,32 @@ pub fn parse_platform(text: &str) -> Result<PlatformConfig, ConfigError> {
         ros, realtime, record, live, goal
     );
     platform_rules::explain_secret_keys(&mut problems);
-    finish(cfg, problems, validate_platform)
+    // A key read as its default says nothing about the value written.
+    problems.extend(
+        validate_platform(&cfg)
+            .into_iter()
+            .filter(|p| !unreadable.contains(&p.key)),
+    );
+    ReadPlatform {
+        config: Some(cfg),
+        problems,
+        unreadable,
+    }
 }
 
 /// Parses and validates a context catalogue.
 pub fn parse_catalogue(text: &str) -> Result<Catalogue, ConfigError> {
     let table = parse_table(text)?;
     let mut problems = Vec::new();
+    let mut unreadable = Vec::new();
     let mut cat = Catalogue::default();
     for (key, value) in table {
         if key == "context" {
-            if let Some(v) = typed(value, "context", text, &mut problems) {
+            if let Some(v) = typed(value, "context", text, &mut problems, &mut unreadable) {
                 cat.context = v;
             }
         } else if key == "prompt" {
-            if let Some(v) = typed(value, "prompt", text, &mut problems) {
+            if let Some(v) = typed(value, "prompt", text, &mut problems, &mut unreadable) {
                 cat.prompt = v;
             }
         } else {
@@ -110,7 +155,16 @@ pub fn parse_catalogue(text: &str) -> Result<Catalogue, ConfigError> {
             });
         }
     }
-    finish(cat, problems, validate_catalogue)
+    problems.extend(
+        validate_catalogue(&cat)
+            .into_iter()
+            .filter(|p| !unreadable.contains(&p.key)),
+    );
+    if problems.is_empty() {
+        Ok(cat)
+    } else {
+        Err(ConfigError(problems))
+    }
 }
 
 /// What kind of config file a text looks like.
@@ -192,63 +246,104 @@ fn parse_table(text: &str) -> Result<toml::Table, ConfigError> {
     })
 }
 
-fn finish<T>(
-    value: T,
-    mut problems: Vec<Problem>,
-    validate: impl Fn(&T) -> Vec<Problem>,
-) -> Result<T, ConfigError> {
-    problems.extend(validate(&value));
-    if problems.is_empty() {
-        Ok(value)
-    } else {
-        Err(ConfigError(problems))
-    }
-}
+/// Most keys of one section set aside for their type before the rest is
+/// given up (a bound on the retries; no real file comes near it).
+const MAX_TYPE_ERRORS: usize = 256;
 
-/// Reads `value` (the table under `prefix`) as a `T`, recording each unknown key
-/// and a type error, both with their full dotted key.
+/// Reads `value` (the table under `prefix`) as a `T`, recording each unknown
+/// key and each type error, all with their full dotted key. A key of the
+/// wrong type is named, taken out (its default stands) and the section read
+/// again, so one bad key does not hide the others; its dotted key goes into
+/// `unreadable`. `None` only when the section itself cannot be read.
 fn typed<T: DeserializeOwned>(
-    value: toml::Value,
+    mut value: toml::Value,
     prefix: &str,
     text: &str,
     problems: &mut Vec<Problem>,
+    unreadable: &mut Vec<String>,
 ) -> Option<T> {
-    let mut unknown = Vec::new();
-    let result: Result<T, _> = {
-        let mut record = |path: serde_ignored::Path<'_>| {
-            unknown.push(format!("{prefix}{}", ignored_path(&path)));
+    let mut unknown: Vec<String> = Vec::new();
+    for _ in 0..MAX_TYPE_ERRORS {
+        let result: Result<T, _> = {
+            let mut record = |path: serde_ignored::Path<'_>| {
+                let key = format!("{prefix}{}", ignored_path(&path));
+                if !unknown.contains(&key) {
+                    unknown.push(key);
+                }
+            };
+            serde_path_to_error::deserialize(serde_ignored::Deserializer::new(
+                value.clone(),
+                &mut record,
+            ))
         };
-        serde_path_to_error::deserialize(serde_ignored::Deserializer::new(value, &mut record))
-    };
-    problems.extend(unknown.into_iter().map(|key| Problem {
+        let e = match result {
+            Ok(v) => {
+                problems.extend(unknown_problems(unknown));
+                return Some(v);
+            }
+            Err(e) => e,
+        };
+        let mut key = prefix.to_string();
+        for seg in e.path().iter() {
+            match seg {
+                serde_path_to_error::Segment::Seq { index } => key.push_str(&format!("[{index}]")),
+                serde_path_to_error::Segment::Map { key: k } => {
+                    key.push('.');
+                    key.push_str(k);
+                }
+                _ => {}
+            }
+        }
+        let line = line_of(text, &key)
+            .map(|l| format!(" (line {l})"))
+            .unwrap_or_default();
+        problems.push(Problem {
+            message: format!("{}{line}", e.inner().message().trim()),
+            key: key.clone(),
+        });
+        unreadable.push(key);
+        if !remove_at(&mut value, e.path()) {
+            break;
+        }
+    }
+    problems.extend(unknown_problems(unknown));
+    None
+}
+
+fn unknown_problems(keys: Vec<String>) -> impl Iterator<Item = Problem> {
+    keys.into_iter().map(|key| Problem {
         key,
         message: "unknown key".into(),
-    }));
-    match result {
-        Ok(v) => Some(v),
-        Err(e) => {
-            let mut key = prefix.to_string();
-            for seg in e.path().iter() {
-                match seg {
-                    serde_path_to_error::Segment::Seq { index } => {
-                        key.push_str(&format!("[{index}]"))
-                    }
-                    serde_path_to_error::Segment::Map { key: k } => {
-                        key.push('.');
-                        key.push_str(k);
-                    }
-                    _ => {}
-                }
-            }
-            let line = line_of(text, &key)
-                .map(|l| format!(" (line {l})"))
-                .unwrap_or_default();
-            problems.push(Problem {
-                message: format!("{}{line}", e.inner().message().trim()),
-                key,
-            });
-            None
+    })
+}
+
+/// Takes out of `value` the key of the deepest table on `path` (a wrong
+/// element of an array takes its whole array with it). `false` if there is
+/// none: the error is the section's own.
+fn remove_at(value: &mut toml::Value, path: &serde_path_to_error::Path) -> bool {
+    use serde_path_to_error::Segment;
+    let segments: Vec<&Segment> = path.iter().collect();
+    let Some(last_map) = segments
+        .iter()
+        .rposition(|s| matches!(s, Segment::Map { .. }))
+    else {
+        return false;
+    };
+    let mut at = value;
+    for seg in &segments[..last_map] {
+        let next = match (seg, at) {
+            (Segment::Map { key }, toml::Value::Table(t)) => t.get_mut(key.as_str()),
+            (Segment::Seq { index }, toml::Value::Array(a)) => a.get_mut(*index),
+            _ => None,
+        };
+        match next {
+            Some(v) => at = v,
+            None => return false,
         }
+    }
+    match (segments[last_map], at) {
+        (Segment::Map { key }, toml::Value::Table(t)) => t.remove(key.as_str()).is_some(),
+        _ => false,
     }
 }
 

@@ -142,6 +142,68 @@ fn a_type_error_does_not_hide_other_sections() {
 }
 
 #[test]
+fn every_type_error_of_a_section_is_reported_and_the_rest_still_read() {
+    // serde stops at a section's first type error: each is set aside and
+    // the section read again, so all are named and the other keys checked.
+    let text = "[ros]\nscan_topic = 5\nodom_topic = 6\nnode_name = \"\"\n\
+                [[vlm.provider]]\nmodel = 7\nmax_tokens = \"many\"\n\
+                [robot]\nfootprint = [[0.1, \"a\"]]\nradius = -1.0\n";
+    let read = read_platform(text);
+    let keys: Vec<&str> = read.problems.iter().map(|p| p.key.as_str()).collect();
+    for key in [
+        "ros.scan_topic",
+        "ros.odom_topic",
+        "vlm.provider[0].model",
+        "vlm.provider[0].max_tokens",
+        "robot.footprint[0][1]",
+        "robot.radius",
+    ] {
+        assert!(keys.contains(&key), "{key} missing from {keys:?}");
+    }
+    assert_eq!(
+        read.unreadable,
+        [
+            "robot.footprint[0][1]",
+            "ros.odom_topic",
+            "ros.scan_topic",
+            "vlm.provider[0].max_tokens",
+            "vlm.provider[0].model"
+        ],
+        "{keys:?}"
+    );
+    let msg = |key: &str| {
+        read.problems
+            .iter()
+            .find(|p| p.key == key)
+            .map(|p| p.message.clone())
+            .unwrap_or_default()
+    };
+    assert_eq!(
+        msg("ros.odom_topic"),
+        "invalid type: integer `6`, expected a string (line 3)"
+    );
+    // The keys that did read are kept and checked; the unreadable ones
+    // hold their defaults, which raise nothing (no "model must not be empty").
+    let cfg = read.config.expect("TOML");
+    assert_eq!(cfg.vlm.provider.len(), 1);
+    assert_eq!(cfg.robot.radius, -1.0);
+    assert!(keys.contains(&"ros.node_name"), "{keys:?}");
+    assert!(
+        msg("vlm.provider[0].model").starts_with("invalid type: integer `7`"),
+        "{keys:?}"
+    );
+    assert_eq!(
+        keys.iter()
+            .filter(|k| **k == "vlm.provider[0].model")
+            .count(),
+        1,
+        "{keys:?}"
+    );
+    let err = parse_platform(text).unwrap_err();
+    assert_eq!(err.problems(), read.problems.as_slice());
+}
+
+#[test]
 fn syntax_errors_give_the_line() {
     let err = parse_platform("[robot]\nradius = = 2\n").unwrap_err();
     assert_eq!(err.problems()[0].key, "line 2");

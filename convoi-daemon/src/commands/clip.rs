@@ -1,5 +1,6 @@
-//! `convoi clip …`: CLIP's tokenizer and preprocessing by hand, to check a
-//! deployment against the Python reference.
+//! `convoi clip …`: CLIP's tokenizer, preprocessing and context
+//! classification by hand, to check a deployment against the Python
+//! reference and its models on an image.
 
 use std::path::PathBuf;
 use std::process::ExitCode;

@@ -14,7 +14,7 @@ use convoi_daemon::pipeline::http_vlm::query_deadline;
 use convoi_daemon::pipeline::perception::Perception;
 use convoi_daemon::replay::{
     AnnotatorWorld, Pace, ReplayOptions, ReplayOutput, ReplaySummary, ReplayTopics, ReplayVlm,
-    replay,
+    TRUTH_POSE_TOPIC, replay,
 };
 use convoi_daemon::simulation::SimRecorder;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -115,12 +115,29 @@ fn answers(args: &ReplayArgs, bag: &Bag, loaded: &config_file::Loaded) -> Result
         }
         VlmSource::Annotator => {
             let meta = bag.metadata_named(SimRecorder::METADATA);
+            // Said before anything is replayed or written: without the true
+            // pose there is nothing for the annotator to answer at.
+            if bag.on(TRUTH_POSE_TOPIC).next().is_none() {
+                return Err(anyhow!(
+                    "--vlm annotator: {} has no {TRUTH_POSE_TOPIC}{}: the annotator answers on the \
+                     simulator's world at the robot's true pose, which only the simulator's own \
+                     recordings hold (convoi demo, convoi eval); a recording convoi run made \
+                     (against convoi sim serve too) is a robot's: replay it with --vlm recorded \
+                     or --vlm live",
+                    bag.path.display(),
+                    if meta.is_none() {
+                        format!(" and no {} metadata", SimRecorder::METADATA)
+                    } else {
+                        String::new()
+                    }
+                ));
+            }
             let name = match (&args.scenario, meta.and_then(|m| m.get("scenario"))) {
                 (Some(s), _) => s.clone(),
                 (None, Some(s)) => s.clone(),
                 (None, None) => {
                     return Err(anyhow!(
-                        "--vlm annotator: {} is not a recording of the simulator (no {} metadata); give --scenario if it is one",
+                        "--vlm annotator: {} has the simulator's ground truth but no {} metadata naming its scenario: give --scenario",
                         bag.path.display(),
                         SimRecorder::METADATA
                     ));
@@ -206,10 +223,13 @@ pub fn run(args: &ReplayArgs) -> Result<ExitCode> {
         );
     }
     let vlm = answers(args, &bag, &loaded)?;
+    // A replay that fails from here on leaves no --out file behind.
+    let mut unfinished = Unfinished(None);
     let output = match &args.out {
         Some(path) => {
             let mut o = ReplayOutput::create(path, &loaded.platform, topics.outputs())
                 .with_context(|| format!("cannot create {}", path.display()))?;
+            unfinished.0 = Some(path.clone());
             o.metadata(
                 "convoi.replay",
                 BTreeMap::from([
@@ -254,6 +274,7 @@ pub fn run(args: &ReplayArgs) -> Result<ExitCode> {
         (Some(o), Some(path)) => {
             o.finish()
                 .with_context(|| format!("cannot write {}", path.display()))?;
+            unfinished.0 = None;
             Some(path.clone())
         }
         _ => None,
@@ -267,6 +288,18 @@ pub fn run(args: &ReplayArgs) -> Result<ExitCode> {
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The `--out` file of a replay that has not finished, removed when it
+/// is dropped (the replay failed: its header alone would be left).
+struct Unfinished(Option<PathBuf>);
+
+impl Drop for Unfinished {
+    fn drop(&mut self) {
+        if let Some(path) = &self.0 {
+            let _ = std::fs::remove_file(path);
+        }
+    }
 }
 
 fn print_summary(s: &ReplaySummary, bag: &Bag, topics: &ReplayTopics, vlm: VlmSource) {

@@ -134,9 +134,12 @@ impl Configured {
             &notes,
         )?;
 
-        // Plain DWA uses no camera: its images are not subscribed (nor decoded).
+        // Plain DWA plans on no image: the camera is subscribed only to be
+        // recorded (`[record] images`, or the live view), undecoded, so that
+        // the recording can be replayed with `--vlm live` later.
         let mut inputs = platform.ros.clone();
-        if mode != Mode::Convoi {
+        let record_images = handle.is_some() && (platform.record.images || live.is_some());
+        if mode != Mode::Convoi && !record_images {
             inputs.image_transport = ImageTransport::None;
         }
         // The goal task brings goals from any frame into odom through the
@@ -163,6 +166,7 @@ impl Configured {
             InputRecording {
                 recorder: handle.as_ref(),
                 images: platform.record.images || live.is_some(),
+                pipeline_images: mode == Mode::Convoi,
             },
             TopicGoals {
                 handle: goals.clone(),
@@ -343,17 +347,13 @@ fn load_clip(
     catalogue: &Catalogue,
     notes: &mut Vec<String>,
 ) -> Option<ClipPerception> {
-    match ClipPerception::load(&platform.clip, base, catalogue) {
-        Ok(Some(clip)) => {
-            notes.push(format!("context detection: CLIP ({})", clip.models()));
+    match super::mode::clip(&platform.clip, base, catalogue) {
+        Ok(clip) => {
+            notes.push(super::mode::clip_note(&clip));
             Some(clip)
         }
-        Ok(None) => {
-            notes.push("no [clip] model is configured (CoNVOI needs CLIP for the context)".into());
-            None
-        }
-        Err(e) => {
-            notes.push(format!("[clip] cannot be used: {e}"));
+        Err(why) => {
+            notes.push(why);
             None
         }
     }

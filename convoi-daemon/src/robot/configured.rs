@@ -3,9 +3,10 @@
 //! [`daemon`](super::daemon)).
 
 use super::daemon_errors::ConfigureError;
+use super::mode;
 use super::preflight;
 use crate::pipeline::live_view;
-use convoi_core::config::{Catalogue, ImageTransport, LoadedConfig, PlatformConfig, RecordSection};
+use convoi_core::config::{Catalogue, LoadedConfig, PlatformConfig, RecordSection};
 use convoi_ros::node::domain_from_env;
 use std::net::IpAddr;
 use std::path::{Path, PathBuf};
@@ -74,16 +75,11 @@ impl Configured {
         }
         let record_dir = record_directory(record, &platform.record)?;
         let mut notes = Vec::new();
-        let vlm = if platform.vlm.provider.is_empty() {
-            notes.push("no [[vlm.provider]] is configured".to_string());
-            None
-        } else {
-            match convoi_vlm::VlmClient::from_config(&platform.vlm) {
-                Ok(c) => Some(c),
-                Err(e) => {
-                    notes.push(format!("the VLM cannot be used: {e}"));
-                    None
-                }
+        let vlm = match mode::vlm_client(&platform.vlm) {
+            Ok(c) => Some(c),
+            Err(why) => {
+                notes.push(why.to_string());
+                None
             }
         };
         if vlm.is_none() && platform.vlm.required {
@@ -94,8 +90,8 @@ impl Configured {
                     .to_string(),
             ));
         }
-        if platform.ros.image_transport == ImageTransport::None {
-            notes.push("ros.image_transport = \"none\": no camera".to_string());
+        if let Err(why) = mode::camera(&platform.ros) {
+            notes.push(why);
         }
         // The reference task needs a usable camera model even when unused.
         platform

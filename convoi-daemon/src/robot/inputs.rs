@@ -41,6 +41,9 @@ pub struct InputRecording<'a> {
     pub recorder: Option<&'a RecorderHandle>,
     /// Whether camera images are (they are large).
     pub images: bool,
+    /// Whether camera images go on to the pipeline (decoded into its slot:
+    /// CoNVOI); `false`: they are only recorded (plain DWA plans on none).
+    pub pipeline_images: bool,
 }
 
 /// Where the goal topic's goals go.
@@ -76,6 +79,7 @@ pub fn subscribe_inputs(
     let InputRecording {
         recorder,
         images: record_images,
+        pipeline_images,
     } = recording;
     let rec = |node: &RosNode, topic: &str| {
         recorder.map(|h| Recording {
@@ -230,6 +234,9 @@ pub fn subscribe_inputs(
                 {
                     let (slots, counters, section) = (slots.clone(), counters.clone(), ros.clone());
                     move |msg| {
+                        if !pipeline_images {
+                            return Ok(());
+                        }
                         crate::pipeline::ingest::put_image(&slots, &section, &msg)?;
                         counters.images.fetch_add(1, Ordering::Relaxed);
                         Ok(())
@@ -256,6 +263,9 @@ pub fn subscribe_inputs(
                     // A flood of frames that do not decode: one line a second.
                     let image_log = Arc::new(RateLimit::new(std::time::Duration::from_secs(1)));
                     move |msg| {
+                        if !pipeline_images {
+                            return Ok(());
+                        }
                         // A wrong frame is refused at once, before decoding.
                         convert::expect_frame(
                             "header.frame_id",

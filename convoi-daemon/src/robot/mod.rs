@@ -6,7 +6,8 @@
 //! ([`reference_loop`]); systemd learns how it goes ([`systemd`]); the
 //! status topic and STATUS= line say it in words ([`status`]); DDS discovery
 //! tells of other writers on convoi's topics ([`conflicts`]). What the host
-//! must provide is checked at configure time ([`preflight`]); a stop signal
+//! must provide is checked at configure time ([`preflight`]); what decides
+//! between CoNVOI and plain DWA is [`mode`]; a stop signal
 //! ([`signals`]) or a panic in any thread ([`panic_stop`]) ends in zero
 //! twists and closed files.
 
@@ -21,6 +22,7 @@ mod deactivated;
 pub mod goals;
 pub mod inputs;
 pub mod log_once;
+pub mod mode;
 pub mod outputs;
 pub mod panic_stop;
 pub mod preflight;

@@ -5,6 +5,7 @@ pub mod bag;
 pub mod dds;
 pub mod http;
 pub mod netns;
+pub mod readme;
 
 use std::path::{Path, PathBuf};
 
