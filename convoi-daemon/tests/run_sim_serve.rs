@@ -330,3 +330,82 @@ fn run_stops_for_faults_sim_serve_injects_and_drives_on_after_them() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Whether this process has any effective capability (root in most
+/// containers), read from /proc/self/status.
+fn has_capabilities() -> bool {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find_map(|l| l.strip_prefix("CapEff:").map(|v| v.trim().to_string()))
+        })
+        .is_some_and(|v| v.chars().any(|c| c != '0'))
+}
+
+#[test]
+fn the_plain_dwa_fallback_and_a_refused_sched_fifo_are_warnings() {
+    let dir = std::env::temp_dir().join(format!("convoi-run-warn-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    // No camera and no key: plain DWA. SCHED_FIFO refused: RLIMIT_RTPRIO 0
+    // and, where the test runs with capabilities, no CAP_SYS_NICE.
+    let config = loopback_config(&dir);
+    let domain = (150 + std::process::id() % 50).to_string();
+    let mut cmd = Command::new("prlimit");
+    cmd.args(["--rtprio=0", "--"]);
+    if has_capabilities() {
+        cmd.args([
+            "setpriv",
+            "--bounding-set",
+            "-sys_nice",
+            "--inh-caps",
+            "-sys_nice",
+            "--",
+        ]);
+    }
+    let log = dir.join("run.log");
+    let mut run = Reap(
+        cmd.arg(env!("CARGO_BIN_EXE_convoi"))
+            .args(["run", "--config"])
+            .arg(&config)
+            .env("ROS_DOMAIN_ID", &domain)
+            .env("NO_COLOR", "1")
+            .env_remove("OPENAI_API_KEY")
+            .env_remove("CREDENTIALS_DIRECTORY")
+            .stdout(Stdio::null())
+            .stderr(std::fs::File::create(&log).expect("log file"))
+            .spawn()
+            .expect("start convoi run under prlimit"),
+    );
+    // Both lines come at start-up, before any scan.
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let mut text = String::new();
+    while Instant::now() < deadline {
+        text = std::fs::read_to_string(&log).unwrap_or_default();
+        if text.contains("real time: SCHED_FIFO") && text.contains(": mode ") {
+            break;
+        }
+        if let Ok(Some(s)) = run.0.try_wait() {
+            panic!("convoi run ended ({s}) before logging its mode:\n{text}");
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    // prlimit and setpriv exec: the child is convoi itself.
+    let _ = Command::new("kill")
+        .args(["-TERM", &run.0.id().to_string()])
+        .status();
+    let _ = wait_exit(&mut run.0, Duration::from_secs(20));
+    let line = |what: &str| {
+        text.lines()
+            .find(|l| l.contains(what))
+            .unwrap_or_else(|| panic!("no {what:?} in:\n{text}"))
+            .to_string()
+    };
+    let mode = line("convoi_daemon::robot::active: mode dwa");
+    assert!(mode.contains(" WARN "), "{mode}");
+    assert!(mode.contains("no camera"), "{mode}");
+    let rt = line("real time: SCHED_FIFO");
+    assert!(rt.contains("SCHED_FIFO refused ("), "{rt}");
+    assert!(rt.contains(" WARN "), "{rt}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -122,7 +122,11 @@ impl Configured {
         let camera = platform.ros.image_transport != ImageTransport::None;
         let clip = load_clip(&platform, &base, &catalogue, &mut notes);
         let mode = Mode::choose(vlm.is_some(), camera, clip.is_some());
-        tracing::info!(mode = mode.as_str(), notes = ?notes, "mode {mode}");
+        // Plain DWA is a fallback: a warning, with why.
+        match mode {
+            Mode::Convoi => tracing::info!(mode = mode.as_str(), notes = ?notes, "mode {mode}"),
+            Mode::Dwa => tracing::warn!(mode = mode.as_str(), notes = ?notes, "mode {mode}"),
+        }
 
         let slots = Arc::new(InputSlots::new(platform.robot.max_linear_velocity));
         let (recorder, handle) = start_recording(

@@ -25,7 +25,7 @@ pub(super) fn lock_memory(wanted: bool) -> Result<(), String> {
 }
 
 /// Logs what was granted (`real time: SCHED_FIFO …; memory lock …; CPU
-/// affinity …`); with `realtime.required = true`, a refused SCHED_FIFO or
+/// affinity …`; at WARN when SCHED_FIFO is refused); with `realtime.required = true`, a refused SCHED_FIFO or
 /// memory lock is an error.
 pub(super) fn report(
     granted: &Granted,
@@ -38,7 +38,7 @@ pub(super) fn report(
         Some(Ok(s)) => s.clone(),
         Some(Err(e)) => format!("refused ({e})"),
     };
-    tracing::info!(
+    let line = format!(
         "real time: SCHED_FIFO {}; memory lock {}; CPU affinity {} (RLIMIT_RTPRIO {}, RLIMIT_MEMLOCK {})",
         say(&granted
             .fifo
@@ -55,6 +55,13 @@ pub(super) fn report(
         rtprio.map_or("unlimited".into(), |v| v.to_string()),
         memlock.map_or("unlimited".into(), |v| v.to_string()),
     );
+    // SCHED_FIFO asked for and refused: the control loop runs at normal
+    // priority, a warning.
+    if matches!(granted.fifo, Some(Err(_))) {
+        tracing::warn!("{line}");
+    } else {
+        tracing::info!("{line}");
+    }
     if rt.required && (!matches!(granted.fifo, Some(Ok(_))) || (rt.lock_memory && memory.is_err()))
     {
         return Err(ActivateError::RealtimeRequired);
