@@ -147,6 +147,36 @@ fn the_python_reading_shown_reads_ros_messages_and_decisions() {
         "{}",
         String::from_utf8_lossy(&demo.stderr)
     );
+    // README.md's "N of N twists identical" is this run replayed.
+    let shown_twists = readme()
+        .split(" twists identical bit for bit with the")
+        .next()
+        .and_then(|before| before.rsplit("with its ").next())
+        .and_then(|n| n.split_once(" of "))
+        .map(|(a, b)| (a.trim().to_string(), b.trim().to_string()))
+        .expect("README.md's \"with its N of N twists identical\"");
+    let replay = Command::new(env!("CARGO_BIN_EXE_convoi"))
+        .arg("replay")
+        .arg(dir.join(shown))
+        .arg("--config")
+        .arg(common::repo().join("config/turtlebot2.toml"))
+        .arg("--json")
+        .output()
+        .expect("run convoi replay");
+    let summary: serde_json::Value = serde_json::from_slice(&replay.stdout).unwrap_or_else(|e| {
+        panic!(
+            "replay summary ({e}): {}",
+            String::from_utf8_lossy(&replay.stderr)
+        )
+    });
+    assert_eq!(
+        (
+            summary["identical"].to_string(),
+            summary["compared"].to_string()
+        ),
+        shown_twists,
+        "README.md's twists against this replay: {summary}"
+    );
     let (python, _) = common::bag::bag_python();
     let out = Command::new(python)
         .args(["-c", &code])

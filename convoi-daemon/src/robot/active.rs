@@ -119,7 +119,7 @@ impl Configured {
         )?;
         frames_from_tf(&mut node, &mut platform, &tf)?;
 
-        let camera = platform.ros.image_transport != ImageTransport::None;
+        let camera = super::mode::camera(&platform.ros).is_ok();
         let clip = load_clip(&platform, &base, &catalogue, &mut notes);
         let mode = Mode::choose(vlm.is_some(), camera, clip.is_some());
         // Plain DWA is a fallback: a warning, with why.
