@@ -507,7 +507,7 @@ fn without_clip_it_runs_plain_dwa_and_says_why() {
     let status: Value = serde_json::from_str(out.report["last_status"].as_str().unwrap_or("{}"))
         .unwrap_or_else(|e| panic!("status is JSON: {e}\n{ctx}"));
     assert_eq!(status["mode"], "dwa", "{status}");
-    // Plain DWA does not subscribe the camera (nor decode its frames).
+    // Plain DWA decodes no camera frame (it subscribes the camera only to record it).
     assert!(
         out.report["images_published"].as_u64().unwrap_or(0) >= 5,
         "{ctx}"

@@ -288,7 +288,7 @@ fn twenty_megabyte_camera_frames_keep_memory_bounded_and_the_robot_driving() {
     let _one = ONE_FLOOD.lock().unwrap_or_else(|e| e.into_inner());
     let env = PeerEnv::get();
     let dir = test_dir("flood-image");
-    // convoi mode (plain DWA does not subscribe the camera): a VLM stand-in
+    // convoi mode (plain DWA does not decode the camera): a VLM stand-in
     // on 127.0.0.1 answering marker 1, CLIP on the tiny generated models.
     let (url, _requests) = serve_for(200, openai_body("[1]"), 200, Duration::from_secs(120));
     let config = robot_config(&dir, "raw", Some(&vlm_section(&url, KEY_VAR)));
