@@ -10,7 +10,8 @@
 //! changes ([`log_transitions`]); DDS discovery
 //! tells of other writers on convoi's topics ([`conflicts`]); goals from the
 //! live view's viewers go where the goal topic's go (`live_goals`). What the host
-//! must provide is checked at configure time ([`preflight`]); a stop signal
+//! must provide is checked at configure time ([`preflight`]); what decides
+//! between CoNVOI and plain DWA is [`mode`]; a stop signal
 //! ([`signals`]) or a panic in any thread ([`panic_stop`]) ends in zero
 //! twists and closed files.
 
@@ -31,6 +32,7 @@ pub mod inputs;
 mod live_goals;
 pub mod log_once;
 pub mod log_transitions;
+pub mod mode;
 pub mod outputs;
 pub mod panic_stop;
 pub mod preflight;
