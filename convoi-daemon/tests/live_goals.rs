@@ -22,35 +22,25 @@
 mod common;
 
 use common::dds::set_key;
+use common::process::{sigterm, wait_exit};
 use common::{Reap, loopback_config, test_env_path};
 use convoi_ros::{cdr, msgs};
 use serde_json::Value;
 use std::io::Read;
 use std::net::SocketAddr;
 use std::path::PathBuf;
-use std::process::{Child, Command, ExitStatus, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 /// An empty room, 12 m × 12 m; the goal sim serve judges is (2, 0).
-const ROOM: &str = r#"
-name = "e2e_live_room"
-family = "corridor"
-description = "An empty 12 m square room for the live view's goal tests."
-ceiling = 2.8
-start = { x = 0.0, y = 0.0, yaw_deg = 0.0 }
-goal = { x = 2.0, y = 0.0 }
-reference_route = [[0.0, 0.0], [2.0, 0.0]]
-
-[[region]]
-name = "floor"
-terrain = "indoor_floor"
-context = "corridor"
-polygon = [[-6.0, -6.0], [6.0, -6.0], [6.0, 6.0], [-6.0, 6.0]]
-
-[[wall]]
-points = [[-6.0, -6.0], [6.0, -6.0], [6.0, 6.0], [-6.0, 6.0], [-6.0, -6.0]]
-height = 2.8
-"#;
+fn room() -> String {
+    common::rooms::empty_room(
+        "e2e_live_room",
+        "An empty 12 m square room for the live view's goal tests.",
+        6.0,
+        2.0,
+    )
+}
 
 /// What convoi logs once it plans on scans (it can drive from then on).
 const READY_LINE: &str = "first scan planned on: ready";
@@ -58,27 +48,6 @@ const READY_LINE: &str = "first scan planned on: ready";
 fn free_port() -> SocketAddr {
     let l = std::net::TcpListener::bind("127.0.0.1:0").expect("bind 127.0.0.1:0");
     l.local_addr().expect("local addr")
-}
-
-fn wait_exit(child: &mut Child, limit: Duration) -> Option<ExitStatus> {
-    let deadline = Instant::now() + limit;
-    loop {
-        if let Ok(Some(s)) = child.try_wait() {
-            return Some(s);
-        }
-        if Instant::now() > deadline {
-            return None;
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    }
-}
-
-fn sigterm(child: &Child) {
-    let pid = libc::pid_t::try_from(child.id()).expect("a pid");
-    // SAFETY: kill(2) on our own child's pid; no memory is involved.
-    unsafe {
-        libc::kill(pid, libc::SIGTERM);
-    }
 }
 
 /// sim serve and convoi run with its live view on `live`.
@@ -108,7 +77,7 @@ impl Stack {
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
         let scenario = dir.join("scenario.toml");
-        std::fs::write(&scenario, ROOM).unwrap();
+        std::fs::write(&scenario, room()).unwrap();
         let live = free_port();
         let sim_config = loopback_config(&dir.join("sim"));
         let run_config = loopback_config(&dir.join("run"));

@@ -20,32 +20,22 @@ mod common;
 
 use common::dds::set_key;
 use common::netns::Netns;
+use common::process::{sigterm, wait_exit};
 use common::{Reap, loopback_config, test_env_path};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::{Child, ExitStatus, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 /// An empty room, 12 m × 12 m, the robot at its centre facing +x.
-const ROOM: &str = r#"
-name = "e2e_room"
-family = "corridor"
-description = "An empty 12 m square room for the Nav2 end-to-end tests."
-ceiling = 2.8
-start = { x = 0.0, y = 0.0, yaw_deg = 0.0 }
-goal = { x = 3.0, y = 0.0 }
-reference_route = [[0.0, 0.0], [3.0, 0.0]]
-
-[[region]]
-name = "floor"
-terrain = "indoor_floor"
-context = "corridor"
-polygon = [[-6.0, -6.0], [6.0, -6.0], [6.0, 6.0], [-6.0, 6.0]]
-
-[[wall]]
-points = [[-6.0, -6.0], [6.0, -6.0], [6.0, 6.0], [-6.0, 6.0], [-6.0, -6.0]]
-height = 2.8
-"#;
+fn room() -> String {
+    common::rooms::empty_room(
+        "e2e_room",
+        "An empty 12 m square room for the Nav2 end-to-end tests.",
+        6.0,
+        3.0,
+    )
+}
 
 /// A 2 m wide corridor along +x, walled off across at x = 2.5.
 const DEAD_END: &str = r#"
@@ -97,27 +87,6 @@ fn compose(a: Pose, b: Pose) -> Pose {
 fn inverse(a: Pose) -> Pose {
     let (s, c) = a.2.sin_cos();
     (-(c * a.0 + s * a.1), s * a.0 - c * a.1, wrap(-a.2))
-}
-
-fn wait_exit(child: &mut Child, limit: Duration) -> Option<ExitStatus> {
-    let deadline = Instant::now() + limit;
-    loop {
-        if let Ok(Some(s)) = child.try_wait() {
-            return Some(s);
-        }
-        if Instant::now() > deadline {
-            return None;
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    }
-}
-
-fn sigterm(child: &Child) {
-    let pid = libc::pid_t::try_from(child.id()).expect("a pid");
-    // SAFETY: kill(2) on our own child's pid; no memory is involved.
-    unsafe {
-        libc::kill(pid, libc::SIGTERM);
-    }
 }
 
 /// What the peer printed: one event per line.
@@ -438,7 +407,7 @@ fn navigate_to_pose_in_map_through_a_map_jump() {
     let Some(mut stack) = Stack::start(
         "nav-map",
         31,
-        ROOM,
+        &room(),
         &[
             "--no-goal",
             "--map-offset",
@@ -522,7 +491,7 @@ fn navigate_to_pose_in_map_through_a_map_jump() {
 /// passes 1.9 m from it).
 #[test]
 fn follow_path_drives_an_l_by_its_corner() {
-    let Some(mut stack) = Stack::start("follow-l", 32, ROOM, &["--no-goal"], shipped, shipped)
+    let Some(mut stack) = Stack::start("follow-l", 32, &room(), &["--no-goal"], shipped, shipped)
     else {
         return;
     };
@@ -562,7 +531,8 @@ fn follow_path_drives_an_l_by_its_corner() {
 /// the cancel going out, and the goal CANCELED.
 #[test]
 fn a_cancel_stops_the_robot_within_a_period() {
-    let Some(mut stack) = Stack::start("cancel", 33, ROOM, &["--no-goal"], shipped, shipped) else {
+    let Some(mut stack) = Stack::start("cancel", 33, &room(), &["--no-goal"], shipped, shipped)
+    else {
         return;
     };
     let peer = stack.peer(
@@ -625,7 +595,7 @@ fn a_cancel_stops_the_robot_within_a_period() {
 /// SUCCEEDED where it was sent.
 #[test]
 fn a_second_goal_preempts_the_first() {
-    let Some(mut stack) = Stack::start("preempt", 34, ROOM, &["--no-goal"], shipped, shipped)
+    let Some(mut stack) = Stack::start("preempt", 34, &room(), &["--no-goal"], shipped, shipped)
     else {
         return;
     };
@@ -694,7 +664,7 @@ fn a_blocked_corridor_aborts_with_failed_to_make_progress() {
 /// with TF_ERROR (102), the message naming both frames.
 #[test]
 fn a_goal_in_an_unknown_frame_aborts_with_tf_error() {
-    let Some(mut stack) = Stack::start("tf-error", 36, ROOM, &["--no-goal"], shipped, shipped)
+    let Some(mut stack) = Stack::start("tf-error", 36, &room(), &["--no-goal"], shipped, shipped)
     else {
         return;
     };
@@ -729,7 +699,8 @@ fn a_goal_in_an_unknown_frame_aborts_with_tf_error() {
 /// gets there.
 #[test]
 fn a_speed_limit_of_half_caps_every_twist() {
-    let Some(mut stack) = Stack::start("speed", 37, ROOM, &["--no-goal"], shipped, shipped) else {
+    let Some(mut stack) = Stack::start("speed", 37, &room(), &["--no-goal"], shipped, shipped)
+    else {
         return;
     };
     let v_max = stack.platform.robot.max_linear_velocity;
@@ -782,7 +753,7 @@ fn use_sim_time_at_half_speed_reaches_the_goal() {
     let Some(mut stack) = Stack::start(
         "sim-time",
         38,
-        ROOM,
+        &room(),
         &[
             "--no-goal",
             "--sim-time",
@@ -826,7 +797,7 @@ fn a_scan_in_base_scan_with_its_mount_on_tf_static_is_used() {
     let Some(mut stack) = Stack::start(
         "base-scan",
         39,
-        ROOM,
+        &room(),
         &["--no-goal"],
         |t| {
             set_key(
@@ -871,7 +842,8 @@ fn a_scan_in_base_scan_with_its_mount_on_tf_static_is_used() {
 /// teleop's twists are the only ones there.
 #[test]
 fn while_idle_teleop_twists_are_the_only_ones_on_cmd_vel() {
-    let Some(mut stack) = Stack::start("teleop", 40, ROOM, &["--no-goal"], shipped, shipped) else {
+    let Some(mut stack) = Stack::start("teleop", 40, &room(), &["--no-goal"], shipped, shipped)
+    else {
         return;
     };
     let peer = stack.peer(

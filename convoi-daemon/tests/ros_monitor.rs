@@ -19,32 +19,21 @@
 mod common;
 
 use common::netns::Netns;
+use common::process::{sigterm, wait_exit};
 use common::{Reap, loopback_config, test_env_path};
 use serde_json::Value;
-use std::process::{Child, ExitStatus};
 use std::time::{Duration, Instant};
 
 /// An empty room, 14 m × 14 m, the robot at its centre facing +x, the goal
 /// 5 m ahead (some 20 s of driving: room for a dropout on the way).
-const ROOM: &str = r#"
-name = "monitor_room"
-family = "corridor"
-description = "An empty room for the /diagnostics and /rosout test."
-ceiling = 2.8
-start = { x = 0.0, y = 0.0, yaw_deg = 0.0 }
-goal = { x = 5.0, y = 0.0 }
-reference_route = [[0.0, 0.0], [5.0, 0.0]]
-
-[[region]]
-name = "floor"
-terrain = "indoor_floor"
-context = "corridor"
-polygon = [[-7.0, -7.0], [7.0, -7.0], [7.0, 7.0], [-7.0, 7.0]]
-
-[[wall]]
-points = [[-7.0, -7.0], [7.0, -7.0], [7.0, 7.0], [-7.0, 7.0], [-7.0, -7.0]]
-height = 2.8
-"#;
+fn room() -> String {
+    common::rooms::empty_room(
+        "monitor_room",
+        "An empty room for the /diagnostics and /rosout test.",
+        7.0,
+        5.0,
+    )
+}
 
 /// The lidar drops out from 12 s to 16 s of sim time (after convoi is
 /// ready and the peer listens, before the goal).
@@ -72,27 +61,6 @@ const PARTS: [&str; 8] = [
     "convoi: recorder",
     "convoi: live view",
 ];
-
-fn wait_exit(child: &mut Child, limit: Duration) -> Option<ExitStatus> {
-    let deadline = Instant::now() + limit;
-    loop {
-        if let Ok(Some(s)) = child.try_wait() {
-            return Some(s);
-        }
-        if Instant::now() > deadline {
-            return None;
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    }
-}
-
-fn sigterm(child: &Child) {
-    let pid = libc::pid_t::try_from(child.id()).expect("a pid");
-    // SAFETY: kill(2) on our own child's pid; no memory is involved.
-    unsafe {
-        libc::kill(pid, libc::SIGTERM);
-    }
-}
 
 fn median(mut v: Vec<f64>) -> f64 {
     assert!(!v.is_empty(), "no values");
@@ -145,7 +113,7 @@ fn rclpy_sees_diagnostics_go_warn_when_the_scan_stops_and_convoi_s_log_on_rosout
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let scenario = dir.join("scenario.toml");
-    std::fs::write(&scenario, ROOM).unwrap();
+    std::fs::write(&scenario, room()).unwrap();
     let sim_config = loopback_config(&dir.join("sim"));
     let run_config = loopback_config(&dir.join("run"));
     let ns = Netns::new("monitor");

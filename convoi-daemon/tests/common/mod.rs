@@ -5,7 +5,9 @@ pub mod bag;
 pub mod dds;
 pub mod http;
 pub mod netns;
+pub mod process;
 pub mod readme;
+pub mod rooms;
 
 use std::path::{Path, PathBuf};
 
