@@ -164,14 +164,12 @@ impl LiveServer {
         log_time_ns: u64,
         cdr: &[u8],
     ) {
-        let spec = ChannelSpec {
-            message_encoding: "cdr",
-            schema_name: type_name,
-            schema_encoding: "ros2msg",
-            schema_data: definition,
-            latched: false,
-        };
-        self.shared.publish(topic, spec, log_time_ns, cdr);
+        self.shared.publish(
+            topic,
+            ros2_spec(type_name, definition, false),
+            log_time_ns,
+            cdr,
+        );
     }
 
     /// Publishes like [`LiveServer::publish_cdr`] on a *latched* channel:
@@ -188,14 +186,12 @@ impl LiveServer {
         log_time_ns: u64,
         cdr: &[u8],
     ) {
-        let spec = ChannelSpec {
-            message_encoding: "cdr",
-            schema_name: type_name,
-            schema_encoding: "ros2msg",
-            schema_data: definition,
-            latched: true,
-        };
-        self.shared.publish(topic, spec, log_time_ns, cdr);
+        self.shared.publish(
+            topic,
+            ros2_spec(type_name, definition, true),
+            log_time_ns,
+            cdr,
+        );
     }
 
     /// Publishes JSON on `topic` with message encoding "json" and a JSON Schema (schema encoding "jsonschema").
@@ -293,3 +289,14 @@ const _: fn() = || {
     fn shared<T: Send + Sync>() {}
     shared::<LiveServer>();
 };
+
+/// The channel of a ROS 2 message type: CDR messages, `ros2msg` schema.
+fn ros2_spec<'a>(type_name: &'a str, definition: &'a str, latched: bool) -> ChannelSpec<'a> {
+    ChannelSpec {
+        message_encoding: "cdr",
+        schema_name: type_name,
+        schema_encoding: "ros2msg",
+        schema_data: definition,
+        latched,
+    }
+}
