@@ -79,6 +79,13 @@ pub fn cross_track(target: (f64, f64), direction: f64, end: (f64, f64, f64)) -> 
     ((end.0 - target.0) * s - (end.1 - target.1) * c).abs()
 }
 
+/// [`cross_track`] with `direction.sin_cos()` computed once by the caller:
+/// the same value bit for bit, for the planner's per-sample loop.
+#[inline]
+pub fn cross_track_sin_cos(target: (f64, f64), (s, c): (f64, f64), end: (f64, f64, f64)) -> f64 {
+    ((end.0 - target.0) * s - (end.1 - target.1) * c).abs()
+}
+
 /// The reference point eq. 6 follows: among robot-frame points with x > 0, the
 /// one with the smallest x. `None` when no point lies ahead.
 pub fn reference_target(points: &[(f64, f64)]) -> Option<(f64, f64)> {

@@ -1,5 +1,6 @@
 //! The planning step: window → samples → rollouts → V_r → Q1/Q2 → command.
 
+use super::clearance_scan::{RowScan, Scan};
 use super::cost::{self, Range, Total};
 use super::rollout::ArcTable;
 use super::window::{DynamicWindow, fill_samples};
@@ -99,6 +100,7 @@ pub struct Planner {
     vs: Vec<f64>,
     ws: Vec<f64>,
     arcs: ArcTable,
+    scan: RowScan,
     samples: Vec<Sample>,
     best: Option<usize>,
     /// A speed limit below the platform's (`nav2_msgs/SpeedLimit`), m/s.
@@ -110,11 +112,15 @@ impl Planner {
     pub fn new(params: PlannerParams) -> Self {
         let nv = params.linear_samples.max(1);
         let nw = params.angular_samples.max(1);
+        let arcs = ArcTable::new(nw, params.steps(), 1, params.dt);
+        let mut scan = RowScan::default();
+        scan.reserve(nv, arcs.len());
         Self {
             params,
             vs: vec![0.0; nv],
             ws: vec![0.0; nw],
-            arcs: ArcTable::new(nw, params.steps(), 1, params.dt),
+            arcs,
+            scan,
             samples: vec![Sample::default(); nv * nw],
             best: None,
             speed_cap: None,
@@ -184,6 +190,7 @@ impl Planner {
         };
         let target = target_index.map(|i| input.reference[i]);
         let path_direction = target_index.map(|i| cost::path_direction(input.reference, i));
+        let path_sin_cos = path_direction.map(f64::sin_cos);
         // Pursue a point beyond the rollouts' reach on the path's line.
         let lookahead = 1.5 * (p.limits.v_max * p.horizon).max(0.5);
         let pursuit = target
@@ -200,6 +207,7 @@ impl Planner {
             ((fastest * p.dt / input.map.geometry().resolution()).ceil() as usize).max(1);
         if substeps != self.arcs.substeps() {
             self.arcs = ArcTable::new(self.ws.len(), p.steps(), substeps, p.dt);
+            self.scan.reserve(self.vs.len(), self.arcs.len());
         }
         self.arcs.fill(&self.ws);
 
@@ -207,6 +215,8 @@ impl Planner {
         let v_floor = OBSTACLE_FLOOR_SPEED * p.limits.v_max.abs();
         let goal_near =
             goal_dist < p.limits.v_max.abs().max(p.limits.v_min.abs()) * horizon + p.goal_tolerance;
+        // The floor speed's arcs are only needed when the window reaches below it.
+        let floor_v = (window.v_lo.abs() < v_floor).then_some(v_floor);
         let (mut head_r, mut obs_r, mut vel_r) =
             (Total::default(), Total::default(), Total::default());
         let mut admissible = 0;
@@ -215,13 +225,11 @@ impl Planner {
             let row = self.arcs.row(j);
             let last = row[row.len() - 1];
             let reach = self.arcs.reach(j);
+            self.scan.load(input.map, row, reach, &self.vs, floor_v);
             // How close this turn rate's arc comes to obstacles at the obstacle
-            // term's floor speed (see below).
-            let floor_clearance = if window.v_lo.abs() < v_floor {
-                arc_clearance(input.map, row, reach, v_floor)
-            } else {
-                f64::INFINITY
-            };
+            // term's floor speed (see below): only looked up once a sample slower
+            // than the floor speed is admissible, the only ones that use it.
+            let mut floor_clearance: Option<f64> = None;
             for (i, &v) in self.vs.iter().enumerate() {
                 let s = &mut self.samples[j * nv + i];
                 *s = Sample {
@@ -229,7 +237,8 @@ impl Planner {
                     w,
                     ..Sample::default()
                 };
-                let Some(min_clearance) = min_clearance(input.map, row, reach, v) else {
+                let Scan::Free(min_clearance) = self.scan.min_clearance(input.map, row, i, v)
+                else {
                     continue;
                 };
                 // Fox et al.: admissible only if the robot can brake to a stop within the
@@ -256,7 +265,12 @@ impl Planner {
                 // robot circles the goal at the tolerance without ever being within it.
                 if goal_near
                     && row.iter().any(|&(gx, gy)| {
-                        (v * gx - goal.0).hypot(v * gy - goal.1) <= 0.5 * p.goal_tolerance
+                        let (dx, dy) = (v * gx - goal.0, v * gy - goal.1);
+                        // hypot ≥ max(|dx|, |dy|): only points inside the
+                        // square around the goal need it.
+                        dx.abs() <= 0.5 * p.goal_tolerance
+                            && dy.abs() <= 0.5 * p.goal_tolerance
+                            && dx.hypot(dy) <= 0.5 * p.goal_tolerance
                     })
                 {
                     s.head = 0.0;
@@ -267,7 +281,14 @@ impl Planner {
                 // safer just for stopping short, so DWA crawls (a few cm/s) through
                 // any gap it could drive (docs/planner.md).
                 let clearance = if v.abs() < v_floor {
-                    min_clearance.min(floor_clearance)
+                    let floor = *floor_clearance.get_or_insert_with(|| {
+                        if window.v_lo.abs() < v_floor {
+                            self.scan.floor_clearance(input.map, row, v_floor)
+                        } else {
+                            f64::INFINITY
+                        }
+                    });
+                    min_clearance.min(floor)
                 } else {
                     min_clearance
                 };
@@ -276,9 +297,9 @@ impl Planner {
                 head_r.add(s.head);
                 obs_r.add(s.obs);
                 vel_r.add(s.vel);
-                if let (Some(t), Some(dir)) = (target, path_direction) {
+                if let (Some(t), Some(sc)) = (target, path_sin_cos) {
                     s.reference =
-                        (cost::cross_track(t, dir, s.end) - p.reference_tolerance).max(0.0);
+                        (cost::cross_track_sin_cos(t, sc, s.end) - p.reference_tolerance).max(0.0);
                 }
             }
         }
@@ -386,74 +407,3 @@ impl Planner {
 /// The fraction of v_max below which the obstacle term scores a rollout as if
 /// it were this fast.
 const OBSTACLE_FLOOR_SPEED: f64 = 0.5;
-
-/// The smallest clearance along the arc `v · row`, 0 where it enters an
-/// inflated cell (a blocked arc counts as touching).
-#[inline]
-fn arc_clearance(map: &LocalMap, row: &[(f64, f64)], row_reach: f64, v: f64) -> f64 {
-    let mut min = f32::INFINITY;
-    each_clearance(map, row, row_reach, v, |c| {
-        min = min.min(c);
-        true
-    });
-    f64::from(min.max(0.0))
-}
-
-/// The smallest clearance along the rollout `v · row` (cell-free lookups in the
-/// distance field), or `None` if a point lies in an inflated obstacle cell.
-#[inline]
-fn min_clearance(map: &LocalMap, row: &[(f64, f64)], row_reach: f64, v: f64) -> Option<f64> {
-    if v == 0.0 {
-        // Standing still: every point is the robot's own position.
-        let c = map.clearance(0.0, 0.0);
-        return (c > 0.0).then_some(c);
-    }
-    let mut min = f32::INFINITY;
-    let free = each_clearance(map, row, row_reach, v, |c| {
-        if c <= 0.0 {
-            return false;
-        }
-        if c < min {
-            min = c;
-        }
-        true
-    });
-    free.then_some(min as f64)
-}
-
-/// Calls `visit` with the clearance (distance minus the inflation radius) of
-/// each point of the rollout `v · row`, in order, until it returns false;
-/// returns whether every point was visited.
-#[inline(always)]
-fn each_clearance(
-    map: &LocalMap,
-    row: &[(f64, f64)],
-    row_reach: f64,
-    v: f64,
-    mut visit: impl FnMut(f32) -> bool,
-) -> bool {
-    let g = map.geometry();
-    let n = g.n();
-    let scale = v / g.resolution();
-    let half = (n / 2) as f64;
-    // Fast path: the whole rollout is at least one cell inside the grid, so
-    // every point maps to a valid cell without per-axis range checks.
-    if (row_reach * scale.abs()) < half - 1.0 {
-        let r = map.inflation_radius() as f32;
-        for &(gx, gy) in row {
-            // Signed casts are cheaper than f64 → usize; both values are in 1..n−1 here.
-            let ix = (gx * scale + half) as i32 as usize;
-            let iy = (gy * scale + half) as i32 as usize;
-            if !visit(map.distance[iy * n + ix] - r) {
-                return false;
-            }
-        }
-    } else {
-        for &(gx, gy) in row {
-            if !visit(map.clearance(v * gx, v * gy) as f32) {
-                return false;
-            }
-        }
-    }
-    true
-}

@@ -13,9 +13,13 @@
 //! bearing of a pursuit point on the path's line beyond the rollouts' reach
 //! (`cost::carrot`). `docs/planner.md` explains each choice.
 
+mod clearance_scan;
 pub mod cost;
 mod dwa;
 mod params;
+pub mod plan_record;
+#[doc(hidden)]
+pub mod reference_dwa;
 pub mod rollout;
 pub mod window;
 

@@ -54,6 +54,13 @@ pub struct EvalArgs {
     /// seconds (repeatable; docs/faults.md). Added to each scenario's own `faults`.
     #[arg(long = "fault", value_name = "KIND[=VALUE]@START[-END]")]
     pub faults: Vec<convoi_sim::faults::Fault>,
+    /// Write every `--plan-input-every`th planning step of all runs to this
+    /// file, for the planner's equality test (docs/planner.md).
+    #[arg(long, value_name = "FILE", hide = true)]
+    pub record_plan_inputs: Option<PathBuf>,
+    /// With `--record-plan-inputs`: keep one planning step in this many.
+    #[arg(long, value_name = "N", default_value_t = 20, hide = true, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    pub plan_input_every: u32,
 }
 
 /// Starts recording one run into `runs/` of `out`.
@@ -122,6 +129,10 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode> {
         )
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
+    let plan_inputs = args
+        .record_plan_inputs
+        .as_ref()
+        .map(|_| simulation::PlanInputLog::new(args.plan_input_every as usize));
     let mut rows: Vec<RunMetrics> = Vec::new();
     for scenario in &scenarios {
         let (_, mut platform) =
@@ -148,6 +159,7 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode> {
                         .and_then(|r| r.handle())
                         .map(simulation::SimRecorder::new),
                     faults: simulation::fault_plan(scenario, &args.faults),
+                    plan_inputs: plan_inputs.clone(),
                     ..RunOptions::new(oracle.clone())
                 };
                 let r = simulation::run(
@@ -179,6 +191,17 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode> {
         }
     }
     bar.finish_and_clear();
+    if let (Some(path), Some(log)) = (&args.record_plan_inputs, &plan_inputs) {
+        let records = log.records();
+        std::fs::write(path, records.encode())
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        println!(
+            "planning inputs: {} steps ({} setups) in {}",
+            records.records.len(),
+            records.setups.len(),
+            path.display()
+        );
+    }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     // What the tables show: pipeline fidelity or robustness (docs/eval.md).

@@ -8,7 +8,7 @@ use convoi_core::config::PlatformConfig;
 use convoi_core::goal::{GoalCheck, GoalChecker, rotate_in_place};
 use convoi_core::grid::{GridBuilder, LocalMap};
 use convoi_core::odometry::Jump;
-use convoi_core::planner::{Command, PlanInput, PlanOutcome, Planner};
+use convoi_core::planner::{Command, PlanInput, PlanOutcome, PlanReport, Planner};
 use convoi_core::scan::ScanError;
 use convoi_core::time::Stamp;
 use nalgebra::Point2;
@@ -91,6 +91,17 @@ pub struct ControlLoop {
     period: f64,
     a_w: f64,
     route_corridor: f64,
+    /// The planner's input and report of the last step, if it planned.
+    last_plan: Option<LastPlan>,
+}
+
+/// What [`ControlLoop::last_plan`] needs besides the map and the reference
+/// path the loop keeps anyway.
+#[derive(Debug, Clone, Copy)]
+struct LastPlan {
+    velocity: (f64, f64),
+    goal: (f64, f64),
+    report: PlanReport,
 }
 
 /// The platform's velocity and acceleration limits, applied to every
@@ -154,6 +165,7 @@ impl ControlLoop {
             period,
             a_w: r.max_angular_acceleration,
             route_corridor: platform.goal.route_corridor,
+            last_plan: None,
         }
     }
 
@@ -165,6 +177,22 @@ impl ControlLoop {
     /// The planner (for its last trajectory).
     pub fn planner(&self) -> &Planner {
         &self.planner
+    }
+
+    /// The planner's input and report if the last step ran the planner
+    /// (for recording planning inputs: `convoi eval --record-plan-inputs`).
+    pub fn last_plan(&self) -> Option<(PlanInput<'_>, PlanReport)> {
+        self.last_plan.map(|p| {
+            (
+                PlanInput {
+                    map: &self.map,
+                    velocity: p.velocity,
+                    goal: p.goal,
+                    reference: &self.reference_robot,
+                },
+                p.report,
+            )
+        })
     }
 
     /// When the scan the last step planned on reached its slot.
@@ -196,6 +224,7 @@ impl ControlLoop {
     }
 
     fn decide(&mut self, now: Stamp, inputs: &InputSlots) -> ControlOutput {
+        self.last_plan = None;
         let goal_id = inputs.goal.load().as_deref().map(|g| g.value.id);
         let stop = |status| ControlOutput {
             command: Command::default(),
@@ -282,11 +311,17 @@ impl ControlLoop {
             Some(path) => path.in_robot_frame(pose, &mut self.reference_robot),
             None => self.reference_robot.clear(),
         }
+        let velocity = (odom.value.v, odom.value.w);
         let report = self.planner.plan(&PlanInput {
             map: &self.map,
-            velocity: (odom.value.v, odom.value.w),
+            velocity,
             goal: (g.x, g.y),
             reference: &self.reference_robot,
+        });
+        self.last_plan = Some(LastPlan {
+            velocity,
+            goal: (g.x, g.y),
+            report,
         });
         ControlOutput {
             command: report.outcome.command(),

@@ -53,6 +53,9 @@ pub struct RunOptions {
     pub real_time: bool,
     /// Faults injected on purpose (the scenario's `faults` and `--fault`).
     pub faults: FaultPlan,
+    /// Keep planning inputs for the planner's equality test
+    /// (`convoi eval --record-plan-inputs`).
+    pub plan_inputs: Option<super::PlanInputLog>,
 }
 
 impl RunOptions {
@@ -68,6 +71,7 @@ impl RunOptions {
             record: None,
             real_time: false,
             faults: FaultPlan::default(),
+            plan_inputs: None,
         }
     }
 }
@@ -326,6 +330,9 @@ pub fn run(
         result
             .step_times_us
             .push(started.elapsed().as_secs_f64() * 1e6);
+        if let Some(log) = &options.plan_inputs {
+            log.observe(&control);
+        }
         result.q2_steps += usize::from(out.used_reference());
         result.no_admissible_steps += usize::from(matches!(
             out.status,
