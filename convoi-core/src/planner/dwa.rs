@@ -209,7 +209,7 @@ impl Planner {
             self.arcs = ArcTable::new(self.ws.len(), p.steps(), substeps, p.dt);
             self.scan.reserve(self.vs.len(), self.arcs.len());
         }
-        self.arcs.fill(&self.ws);
+        self.arcs.fill_interleaved(&self.ws);
 
         let horizon = p.steps() as f64 * p.dt;
         let v_floor = OBSTACLE_FLOOR_SPEED * p.limits.v_max.abs();

@@ -88,6 +88,79 @@ impl ArcTable {
         }
     }
 
+    /// [`Self::fill`] with four rows integrated side by side: the same
+    /// operations on each row, so the same points bit for bit, but four
+    /// independent recurrences keep the multiplier busy where one waits on
+    /// its own previous step (the planner's; `fill` stays for the pre-#25
+    /// reference planner).
+    pub fn fill_interleaved(&mut self, ws: &[f64]) {
+        const K: usize = 4;
+        let steps = self.steps;
+        let rows = ws.len().min(self.reach.len());
+        let groups = rows / K;
+        let dt = self.dt;
+        for g in 0..groups {
+            let mut sa = [0.0; K];
+            let mut ca = [0.0; K];
+            let mut dx = [0.0; K];
+            let mut dy = [0.0; K];
+            for q in 0..K {
+                let w = ws[g * K + q];
+                let a = w * dt;
+                (sa[q], ca[q]) = a.sin_cos();
+                (dx[q], dy[q]) = if w.abs() < 1e-6 {
+                    (dt * (1.0 - a * a / 6.0), 0.5 * a * dt)
+                } else {
+                    (sa[q] / w, (1.0 - ca[q]) / w)
+                };
+            }
+            let (mut c, mut s) = ([1.0f64; K], [0.0f64; K]);
+            let (mut x, mut y) = ([0.0f64; K], [0.0f64; K]);
+            let mut reach = [0.0f64; K];
+            let block = &mut self.points[g * K * steps..(g + 1) * K * steps];
+            for k in 0..steps {
+                for q in 0..K {
+                    x[q] += c[q] * dx[q] - s[q] * dy[q];
+                    y[q] += s[q] * dx[q] + c[q] * dy[q];
+                    block[q * steps + k] = (x[q], y[q]);
+                    reach[q] = reach[q].max(x[q].abs()).max(y[q].abs());
+                    let c2 = c[q] * ca[q] - s[q] * sa[q];
+                    s[q] = s[q] * ca[q] + c[q] * sa[q];
+                    c[q] = c2;
+                }
+            }
+            self.reach[g * K..(g + 1) * K].copy_from_slice(&reach);
+        }
+        // The rows left over, one at a time as `fill` does them.
+        let rest = groups * K..rows;
+        for ((&w, row), r) in ws[rest.clone()]
+            .iter()
+            .zip(self.points[rest.start * steps..rest.end * steps].chunks_exact_mut(steps))
+            .zip(&mut self.reach[rest])
+        {
+            let a = w * dt;
+            let (sa, ca) = a.sin_cos();
+            let (dx, dy) = if w.abs() < 1e-6 {
+                (dt * (1.0 - a * a / 6.0), 0.5 * a * dt)
+            } else {
+                (sa / w, (1.0 - ca) / w)
+            };
+            let (mut c, mut s) = (1.0f64, 0.0f64);
+            let (mut x, mut y) = (0.0f64, 0.0f64);
+            let mut reach = 0.0f64;
+            for p in row {
+                x += c * dx - s * dy;
+                y += s * dx + c * dy;
+                *p = (x, y);
+                reach = reach.max(x.abs()).max(y.abs());
+                let c2 = c * ca - s * sa;
+                s = s * ca + c * sa;
+                c = c2;
+            }
+            *r = reach;
+        }
+    }
+
     /// The largest |x| or |y| of row `j`'s unit-speed points: the rollout of
     /// (v, ω_j) stays within `|v| · reach` of the robot on both axes.
     #[inline]
@@ -121,6 +194,22 @@ mod tests {
                     "w={w} k={k}"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn interleaved_fill_is_fill_bit_for_bit() {
+        let ws: Vec<f64> = (0..11)
+            .map(|i| -1.0 + 0.2 * i as f64)
+            .chain([1e-8, 0.0])
+            .collect();
+        for substeps in [1, 3] {
+            let mut a = ArcTable::new(ws.len(), 30, substeps, 0.1);
+            let mut b = a.clone();
+            a.fill(&ws);
+            b.fill_interleaved(&ws);
+            assert_eq!(a.points, b.points);
+            assert_eq!(a.reach, b.reach);
         }
     }
 
