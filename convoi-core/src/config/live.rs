@@ -92,7 +92,7 @@ mod tests {
             problems("0.0.0.0:8765", false, false).is_empty(),
             "no goals: only the warning at start"
         );
-        for listen in ["0.0.0.0:8765", "192.168.1.5:8765", "[::]:8765"] {
+        for listen in ["0.0.0.0:8765", "192.0.2.5:8765", "[::]:8765"] {
             let p = problems(listen, true, false);
             assert_eq!(p.len(), 1, "{p:?}");
             assert!(
