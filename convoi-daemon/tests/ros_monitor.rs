@@ -265,8 +265,13 @@ fn rclpy_sees_diagnostics_go_warn_when_the_scan_stops_and_convoi_s_log_on_rosout
         "the scan's levels: {scan:?}"
     );
     let stale: Vec<_> = scan.iter().filter(|s| s.1 == 1).collect();
+    // Each WARN says why: the scan's age, or — in the report where the scan
+    // is back but the control thread has not yet planned on it — the
+    // control thread's own words, as on the status topic.
     assert!(
-        stale.iter().all(|s| s.2.starts_with("stale: no scan for ")),
+        stale
+            .iter()
+            .all(|s| s.2.starts_with("stale: no scan for ") || s.2 == "stopped: no recent scan"),
         "{stale:?}"
     );
     // The dropout's WARN lasted about its 4 s (one report more or less).
