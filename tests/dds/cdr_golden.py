@@ -183,6 +183,17 @@ def golden_values():
         "builtin_interfaces/msg/Duration": m.Duration(sec=-2, nanosec=750000000),
         "std_msgs/msg/Empty": m.Empty(),
         "nav2_msgs/msg/SpeedLimit": m.SpeedLimit(header=hdr("map"), percentage=True, speed_limit=42.5),
+        "diagnostic_msgs/msg/KeyValue": m.KeyValue(key="age_s", value="0.05"),
+        "diagnostic_msgs/msg/DiagnosticStatus": m.DiagnosticStatus(
+            level=1, name="convoi: scan", message="stale", hardware_id="scan",
+            values=[m.KeyValue(key="a", value="1"), m.KeyValue(key="bc", value="")]),
+        "diagnostic_msgs/msg/DiagnosticArray": m.DiagnosticArray(
+            header=hdr("", 1734567890, 5),
+            status=[m.DiagnosticStatus(level=0, name="convoi: control", message="ok"),
+                    m.DiagnosticStatus(level=2, name="convoi: VLM", message="x",
+                                       values=[m.KeyValue(key="k", value="v")])]),
+        "rcl_interfaces/msg/Log": m.Log(stamp=t(3, 4), level=20, name="convoi", msg="goal reached",
+                                        file="goals.rs", function="convoi::goals", line=77),
     }
 
 

@@ -83,6 +83,10 @@ fn cases() -> Vec<Case> {
         Duration,
         Empty,
         SpeedLimit,
+        KeyValue,
+        DiagnosticStatus,
+        DiagnosticArray,
+        Log,
     )
 }
 
