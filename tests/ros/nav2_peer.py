@@ -381,7 +381,8 @@ class Peer:
         # A speed limit is volatile (as Nav2's speed filter publishes it): the
         # goal waits until one was sent to a matched reader, and half a second
         # for it to arrive, so that the limit is in force before the goal.
-        limit_in_force = a.speed_limit is None or (
+        # (--self-test has no reader of the limit: it does not wait.)
+        limit_in_force = a.speed_limit is None or a.self_test or (
             self.speed_matched_at is not None and now() >= self.speed_matched_at + 0.5)
         if not self.goals and now() >= a.goal_at and limit_in_force:
             frame, poses = a.navigate or a.follow_path
