@@ -38,9 +38,7 @@ Options (times in seconds from start; poses are `x,y,yaw`, yaw in radians):
                             (default speed_limit; QoS as Nav2's speed filter:
                             reliable, volatile, depth 10), `pct` for percentage
   --speed-limit-at S        ... at S (default 0), and again every 1 s after
-                            (a volatile topic: late subscribers miss one);
-                            a goal waits until a limit went to a matched
-                            reader, and 0.5 s more
+                            (a volatile topic: late subscribers miss one)
   --teleop VX,WZ            publish geometry_msgs/Twist on --teleop-topic
                             (default cmd_vel) at --teleop-rate Hz (default 10)
   --teleop-from S, --teleop-until S
@@ -327,7 +325,6 @@ class Peer:
                              durability=DurabilityPolicy.VOLATILE)
             self.speed_pub = node.create_publisher(SpeedLimit, a.speed_limit_topic, qos)
             self.speed_next = a.speed_limit_at
-            self.speed_matched_at = None
         if a.teleop is not None:
             self.teleop_pub = node.create_publisher(Twist, a.teleop_topic, 10)
             node.create_timer(1.0 / a.teleop_rate, self.publish_teleop)
@@ -360,11 +357,7 @@ class Peer:
             msg = SpeedLimit(percentage=pct == "pct", speed_limit=float(value))
             msg.header.stamp = self.node.get_clock().now().to_msg()
             self.speed_pub.publish(msg)
-            matched = self.speed_pub.get_subscription_count() > 0
-            if matched and self.speed_matched_at is None:
-                self.speed_matched_at = now()
-            emit("speed_limit_sent", speed_limit=msg.speed_limit, percentage=msg.percentage,
-                 matched=matched)
+            emit("speed_limit_sent", speed_limit=msg.speed_limit, percentage=msg.percentage)
             self.speed_next = now() + 1.0
         if self.client is None:
             return
@@ -378,13 +371,7 @@ class Peer:
                 return
             else:
                 return
-        # A speed limit is volatile (as Nav2's speed filter publishes it): the
-        # goal waits until one was sent to a matched reader, and half a second
-        # for it to arrive, so that the limit is in force before the goal.
-        # (--self-test has no reader of the limit: it does not wait.)
-        limit_in_force = a.speed_limit is None or a.self_test or (
-            self.speed_matched_at is not None and now() >= self.speed_matched_at + 0.5)
-        if not self.goals and now() >= a.goal_at and limit_in_force:
+        if not self.goals and now() >= a.goal_at:
             frame, poses = a.navigate or a.follow_path
             self.send(frame, poses)
         first = self.goals[0] if self.goals else None
