@@ -111,6 +111,8 @@ fn control_thread_neither_allocates_nor_frees_while_inputs_change() {
         slots.clone(),
         RealtimeOptions {
             rate_hz: 200.0,
+            // As on the robot: scans wake the thread (and deadlines without one).
+            wake_on_scan: true,
             on_start: Some(mark_control_thread),
             ..RealtimeOptions::default()
         },
@@ -146,6 +148,10 @@ fn control_thread_neither_allocates_nor_frees_while_inputs_change() {
     assert!(cycles >= 300, "only {cycles} control periods ran in 10 s");
     assert!(q2 > 0, "the reference path was never used");
     assert!(i > 100, "the inputs changed only {i} times");
+    assert!(
+        stats.scan_steps.load(Ordering::SeqCst) > 0,
+        "no step ran on a scan's wake"
+    );
     assert_eq!(
         ALLOCATIONS.load(Ordering::SeqCst),
         0,

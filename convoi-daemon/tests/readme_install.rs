@@ -4,7 +4,9 @@
 //!
 //! What stands in for what, and only that: the paths are taken under the
 //! scratch root; `sudo`, `runuser -u convoi --` and `useradd` are left out
-//! (no root here); `cargo build` is the test's own build; the model
+//! (no root here); `cargo build` is the test's own build (a copy of it
+//! stands in for `target/release/convoi`, so the `objcopy` lines split and
+//! strip it as they would the release binary); the model
 //! download gets `--manifest` naming the generated tiny CLIP test models,
 //! served on 127.0.0.1 (no model hub here); and the `pip install` of the
 //! ONNX Runtime wheel is the test environment's venv of that same wheel.
@@ -22,11 +24,12 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 /// The absolute paths the block installs to, all taken under the scratch root.
-const SYSTEM_PATHS: [&str; 5] = [
+const SYSTEM_PATHS: [&str; 6] = [
     "/etc/convoi",
     "/var/lib/convoi",
     "/opt/onnxruntime",
     "/usr/local/bin",
+    "/usr/lib/debug",
     "/tmp/ort",
 ];
 
@@ -162,9 +165,20 @@ fn the_install_block_deploys_a_config_that_runs_convoi() {
     );
     let root = std::env::temp_dir().join(format!("convoi-install-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&root);
-    for d in ["etc", "var/lib", "opt", "usr/local/bin", "tmp"] {
+    for d in [
+        "etc",
+        "var/lib",
+        "opt",
+        "usr/local/bin",
+        "usr/lib",
+        "tmp",
+        "build",
+    ] {
         std::fs::create_dir_all(root.join(d)).unwrap();
     }
+    // The build the block installs: this test's binary, copied.
+    let built = root.join("build/convoi");
+    std::fs::copy(env!("CARGO_BIN_EXE_convoi"), &built).expect("copy the convoi binary");
     // The tiny test models, under the names the block fetches.
     let mut files = Vec::new();
     let mut manifest = String::new();
@@ -207,7 +221,7 @@ fn the_install_block_deploys_a_config_that_runs_convoi() {
         ),
         ("sudo runuser -u convoi -- ", String::new()),
         ("sudo ", String::new()),
-        ("target/release/convoi", bin.to_string()),
+        ("target/release/convoi", built.display().to_string()),
         (
             "convoi models fetch ",
             format!(
@@ -279,6 +293,45 @@ fn the_install_block_deploys_a_config_that_runs_convoi() {
         out.status.success(),
         "the install block failed:\n{script}\n--- stdout\n{stdout}\n--- stderr\n{stderr}"
     );
+    // The installed binary has no debug info but links to its split-off
+    // file, which has the line tables a backtrace reads.
+    let installed = root.join("usr/local/bin/convoi");
+    let debug_file = root.join("usr/lib/debug/usr/local/bin/convoi.debug");
+    let sections = |path: &Path| {
+        let out = Command::new("readelf")
+            .args(["-S", "-W"])
+            .arg(path)
+            .output()
+            .expect("run readelf (binutils)");
+        assert!(out.status.success(), "readelf -S {}", path.display());
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    let bin_sections = sections(&installed);
+    assert!(
+        !bin_sections.contains(".debug_info") && !bin_sections.contains(".debug_line"),
+        "the installed binary still has debug info:\n{bin_sections}"
+    );
+    assert!(
+        bin_sections.contains(".gnu_debuglink") && bin_sections.contains(".symtab"),
+        "the installed binary lacks its debug link or its symbols:\n{bin_sections}"
+    );
+    let debug_sections = sections(&debug_file);
+    assert!(
+        debug_sections.contains(".debug_line"),
+        "{} has no line tables:\n{debug_sections}",
+        debug_file.display()
+    );
+    let link = Command::new("readelf")
+        .args(["--string-dump=.gnu_debuglink"])
+        .arg(&installed)
+        .output()
+        .expect("run readelf");
+    assert!(
+        String::from_utf8_lossy(&link.stdout).contains("convoi.debug"),
+        "{}",
+        String::from_utf8_lossy(&link.stdout)
+    );
+
     let config = root.join("etc/convoi/convoi.toml");
     assert!(
         stdout.contains(&format!(

@@ -211,6 +211,11 @@ pub struct RealtimeSection {
     /// Seconds between status messages (the status topic and systemd's
     /// `STATUS=`). The watchdog's interval comes from systemd (`WATCHDOG_USEC`).
     pub status_interval_s: f64,
+    /// Plan as soon as the period's first new scan lands, not at the
+    /// period's end (still one step per period; the deadline steps when no
+    /// scan came). `false`: a step at each deadline only, as Nav2's
+    /// controller_server does.
+    pub wake_on_scan: bool,
 }
 
 impl Default for RealtimeSection {
@@ -221,6 +226,7 @@ impl Default for RealtimeSection {
             cpus: Vec::new(),
             required: false,
             status_interval_s: 1.0,
+            wake_on_scan: true,
         }
     }
 }

@@ -40,6 +40,7 @@ pub mod reference_task;
 // The libc calls for SCHED_FIFO, affinity, mlockall and absolute sleeps.
 #[allow(unsafe_code)]
 pub mod rt_sys;
+pub mod scan_wake;
 pub mod slots;
 #[cfg(test)]
 mod test_support;

@@ -3,9 +3,11 @@
 //! Each period ends at an absolute deadline on `CLOCK_MONOTONIC`
 //! (`clock_nanosleep` with `TIMER_ABSTIME`); a late wake-up does not shift
 //! the schedule, and periods missed entirely are skipped and counted, never
-//! run in a burst. Each period the thread reads the newest inputs from the
-//! slots, plans, and writes the result to a latest-value mailbox (newest
-//! wins). In its loop it makes no DDS or tokio call, takes no lock, and
+//! run in a burst. Once per period the thread reads the newest inputs from
+//! the slots, plans, and writes the result to a latest-value mailbox (newest
+//! wins): as soon as the period's first new scan lands
+//! ([`super::scan_wake`], `realtime.wake_on_scan`), or at the deadline when
+//! none came. In its loop it makes no DDS or tokio call, takes no lock, and
 //! neither allocates nor frees (superseded inputs are freed by their
 //! writers, see [`super::slots`]); it records its period error in a
 //! lock-free histogram and bumps a heartbeat the systemd watchdog follows.
@@ -14,6 +16,7 @@ use super::control::{ControlLoop, ControlOutput};
 use super::histogram::Histogram;
 use super::mailbox::MailboxWriter;
 use super::rt_sys;
+use super::scan_wake::Woke;
 use super::slots::InputSlots;
 use convoi_core::time::Stamp;
 use std::sync::Arc;
@@ -61,6 +64,8 @@ pub struct RealtimeOptions {
     pub priority: u8,
     /// CPUs the thread may run on (empty: any).
     pub cpus: Vec<usize>,
+    /// Step when the period's first new scan lands, not only at deadlines.
+    pub wake_on_scan: bool,
     /// Called first on the new thread (to register it with a profiler or,
     /// in tests, with a counting allocator).
     pub on_start: Option<fn()>,
@@ -80,6 +85,8 @@ pub struct Granted {
 pub struct LoopStats {
     /// Periods run.
     pub cycles: AtomicU64,
+    /// Steps run when a scan landed (the others ran at a deadline).
+    pub scan_steps: AtomicU64,
     /// Periods skipped because the thread woke after their deadline had passed.
     pub missed: AtomicU64,
     /// Bumped once per period: the watchdog's sign of life.
@@ -146,10 +153,12 @@ impl ControlThread {
                 };
                 let _ = granted_tx.send(granted);
                 rt_sys::prefault_stack::<PREFAULT>();
+                let wake_on_scan = options.wake_on_scan && slots.scan_wake.register_current();
                 run_loop(
                     &mut control,
                     &slots,
                     period_ns,
+                    wake_on_scan,
                     &clock,
                     &mut out,
                     &flag,
@@ -198,11 +207,13 @@ impl Drop for ControlThread {
 }
 
 /// The periodic loop; nothing in it allocates, frees, locks or blocks
-/// (other than the sleep to the next deadline).
+/// (other than the wait for a scan or the next deadline).
+#[allow(clippy::too_many_arguments)]
 fn run_loop(
     control: &mut ControlLoop,
     slots: &InputSlots,
     period_ns: i64,
+    wake_on_scan: bool,
     clock: &dyn Fn() -> Stamp,
     out: &mut MailboxWriter<StepOutput>,
     stop: &AtomicBool,
@@ -210,25 +221,52 @@ fn run_loop(
 ) {
     let mut deadline = rt_sys::monotonic_ns() + period_ns;
     let mut seq = 0;
+    let mut seen_scan = slots.scan_wake.seq();
+    // This period's step has run (on a scan): the deadline only ends it.
+    let mut stepped = false;
     while !stop.load(Ordering::Relaxed) {
-        rt_sys::sleep_until_ns(deadline);
+        let woke_by = if wake_on_scan && !stepped {
+            slots
+                .scan_wake
+                .wait_until(seen_scan, deadline, rt_sys::monotonic_ns)
+        } else {
+            rt_sys::sleep_until_ns(deadline);
+            Woke::Deadline
+        };
         let woke = rt_sys::monotonic_ns();
-        stats
-            .period_error
-            .record(u64::try_from(woke - deadline).unwrap_or(0));
-        let stamp = clock();
-        let output = control.step(stamp, slots);
-        let done = rt_sys::monotonic_ns();
-        let took_ns = u64::try_from(done - woke).unwrap_or(0);
-        stats.step_time.record(took_ns);
-        seq += 1;
-        out.write(StepOutput {
-            seq,
-            stamp,
-            output,
-            took_ns,
-            scan_received: control.last_scan_received(),
-        });
+        let step_now = match woke_by {
+            Woke::Scan => {
+                stepped = true;
+                stats.scan_steps.fetch_add(1, Ordering::Relaxed);
+                true
+            }
+            Woke::Deadline => {
+                stats
+                    .period_error
+                    .record(u64::try_from(woke - deadline).unwrap_or(0));
+                !std::mem::replace(&mut stepped, false)
+            }
+        };
+        let mut done = woke;
+        if step_now {
+            seen_scan = slots.scan_wake.seq();
+            let stamp = clock();
+            let output = control.step(stamp, slots);
+            done = rt_sys::monotonic_ns();
+            let took_ns = u64::try_from(done - woke).unwrap_or(0);
+            stats.step_time.record(took_ns);
+            seq += 1;
+            out.write(StepOutput {
+                seq,
+                stamp,
+                output,
+                took_ns,
+                scan_received: control.last_scan_received(),
+            });
+        }
+        if woke_by == Woke::Scan {
+            continue;
+        }
         stats.cycles.fetch_add(1, Ordering::Relaxed);
         stats.heartbeat.fetch_add(1, Ordering::Release);
         deadline += period_ns;
@@ -250,6 +288,69 @@ mod tests {
     use convoi_core::config::parse_platform;
     use convoi_core::frames::Pose2;
     use convoi_core::synthetic::{LidarModel, corridor, scan};
+
+    /// With `wake_on_scan`, a scan landing mid-period is planned on at once
+    /// (a step on the scan's wake, not the deadline's), and more scans in
+    /// the same period do not add steps: at most one per period.
+    #[test]
+    fn a_scan_wakes_one_step_per_period() {
+        let platform = parse_platform("").expect("defaults are valid");
+        let slots = Arc::new(InputSlots::default());
+        let epoch = Instant::now();
+        let clock = move || Stamp(epoch.elapsed().as_nanos() as i64);
+        let room = corridor(1.5);
+        let lidar = LidarModel::full_circle(360);
+        let odom = Odometry {
+            pose: Pose2::default(),
+            v: 0.0,
+            w: 0.0,
+        };
+        slots.put_odom(clock(), odom);
+        slots.put_goal(clock(), (8.0, 0.0));
+        let (writer, mut reader) = mailbox(StepOutput::default());
+        // 2 Hz: a deadline step comes 0.5 s after the last.
+        let thread = ControlThread::spawn(
+            ControlLoop::new(&platform),
+            slots.clone(),
+            RealtimeOptions {
+                rate_hz: 2.0,
+                wake_on_scan: true,
+                ..RealtimeOptions::default()
+            },
+            clock,
+            writer,
+        )
+        .unwrap();
+        let stats = thread.stats();
+        std::thread::sleep(Duration::from_millis(50));
+        slots.put_scan(clock(), scan(&room, Pose2::default(), &lidar));
+        // Bounded: at most 3 s of wall time for the first step.
+        let deadline = Instant::now() + Duration::from_secs(3);
+        let mut first = None;
+        while first.is_none() && Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(2));
+            first = reader.take().copied();
+        }
+        let first = first.expect("no step in 3 s");
+        assert!(first.scan_received.is_some());
+        assert!(stats.scan_steps.load(Ordering::Relaxed) >= 1);
+        // A burst of scans: each period still steps once.
+        for _ in 0..20 {
+            slots.put_scan(clock(), scan(&room, Pose2::default(), &lidar));
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        std::thread::sleep(Duration::from_millis(1200));
+        let mut last = first.seq;
+        while let Some(s) = reader.take() {
+            last = s.seq;
+        }
+        let periods = stats.cycles.load(Ordering::Relaxed);
+        assert!(
+            last <= periods + 1,
+            "{last} steps in {periods} periods (and the one running)"
+        );
+        assert!(thread.stop().is_some());
+    }
 
     #[test]
     fn runs_on_a_timer_and_stops_when_inputs_go_stale() {

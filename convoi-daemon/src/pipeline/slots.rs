@@ -75,6 +75,8 @@ pub struct InputSlots {
     /// Recent odometry poses and the jump rule (never touched by the control step).
     history: Mutex<(OdometryHistory, JumpGuard)>,
     retired: Retired,
+    /// Counts the scans put and wakes the control thread on each.
+    pub scan_wake: super::scan_wake::ScanWake,
 }
 
 impl Default for InputSlots {
@@ -111,6 +113,7 @@ impl InputSlots {
                 JumpGuard::new(max_linear_velocity),
             )),
             retired: Retired::default(),
+            scan_wake: Default::default(),
         }
     }
 
@@ -118,6 +121,7 @@ impl InputSlots {
     pub fn put_scan(&self, stamp: Stamp, scan: LaserScan) {
         self.retired
             .keep(self.scan.swap(Some(stamped(stamp, scan))));
+        self.scan_wake.notify();
     }
 
     /// Publishes odometry (and records its pose in the history); checks it

@@ -1,10 +1,33 @@
 //! Top-down trajectory plots with plotters, drawn without system fonts (an
 //! embedded DejaVu Sans subset) so they work on a headless robot computer.
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};
 use std::path::Path;
 use std::sync::Once;
+
+type PlotResult = Result<(), Box<dyn std::error::Error + Send + Sync>>;
+
+/// Draws with `draw` on a `w`×`h` RGB buffer and writes it to `out` as PNG,
+/// with the `image` crate convoi encodes every other PNG with (plotters'
+/// own encoder would build a second, older version of it).
+fn to_png(
+    out: &Path,
+    (w, h): (u32, u32),
+    draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> PlotResult,
+) -> PlotResult {
+    let mut buf = vec![255u8; w as usize * h as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        draw(&root)?;
+        root.present()?;
+    }
+    image::RgbImage::from_raw(w, h, buf)
+        .ok_or("the plot buffer does not match its size")?
+        .save(out)?;
+    Ok(())
+}
 
 static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans-ascii.ttf");
 
@@ -75,69 +98,69 @@ pub fn plot_trajectories(
         ((x1 - x0 + 2.0 * pad) / w_px as f64).max((y1 - y0 + 2.0 * pad) / (h_px as f64 - 120.0));
     let (hx, hy) = (span * w_px as f64 / 2.0, span * (h_px as f64 - 120.0) / 2.0);
 
-    let root = BitMapBackend::new(out, (w_px, h_px)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 26))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(50)
-        .build_cartesian_2d((cx - hx)..(cx + hx), (cy - hy)..(cy + hy))?;
-    chart
-        .configure_mesh()
-        .x_desc("x (m)")
-        .y_desc("y (m)")
-        .label_style(("sans-serif", 15))
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()?;
-    for r in regions {
-        let c = RGBColor(r.color.0, r.color.1, r.color.2);
-        chart.draw_series(std::iter::once(Polygon::new(r.polygon.clone(), c.filled())))?;
-    }
-    for s in series {
-        let c = RGBColor(s.color.0, s.color.1, s.color.2);
-        // Walker tracks (unlabelled or labelled as such) are thinner than the runs.
-        let style = c.stroke_width(
-            if s.dashed && s.label != "reference route (careful human)" {
-                2
-            } else {
-                3
-            },
-        );
-        let drawn = if s.dashed {
-            chart.draw_series(DashedLineSeries::new(
-                s.points.iter().copied(),
-                10,
-                6,
-                style,
-            ))?
-        } else {
-            chart.draw_series(LineSeries::new(s.points.iter().copied(), style))?
-        };
-        // A series without a label (the second walker's track) gets no legend row.
-        if !s.label.is_empty() {
-            drawn.label(s.label.as_str()).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3))
-            });
+    to_png(out, (w_px, h_px), |root| {
+        root.fill(&WHITE)?;
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, ("sans-serif", 26))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d((cx - hx)..(cx + hx), (cy - hy)..(cy + hy))?;
+        chart
+            .configure_mesh()
+            .x_desc("x (m)")
+            .y_desc("y (m)")
+            .label_style(("sans-serif", 15))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()?;
+        for r in regions {
+            let c = RGBColor(r.color.0, r.color.1, r.color.2);
+            chart.draw_series(std::iter::once(Polygon::new(r.polygon.clone(), c.filled())))?;
         }
-    }
-    for &((x, y), label) in marks {
-        chart.draw_series(std::iter::once(Circle::new((x, y), 6, BLACK.filled())))?;
-        chart.draw_series(std::iter::once(Text::new(
-            label.to_string(),
-            (x, y),
-            ("sans-serif", 18),
-        )))?;
-    }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 17))
-        .draw()?;
-    root.present()?;
-    Ok(())
+        for s in series {
+            let c = RGBColor(s.color.0, s.color.1, s.color.2);
+            // Walker tracks (unlabelled or labelled as such) are thinner than the runs.
+            let style = c.stroke_width(
+                if s.dashed && s.label != "reference route (careful human)" {
+                    2
+                } else {
+                    3
+                },
+            );
+            let drawn = if s.dashed {
+                chart.draw_series(DashedLineSeries::new(
+                    s.points.iter().copied(),
+                    10,
+                    6,
+                    style,
+                ))?
+            } else {
+                chart.draw_series(LineSeries::new(s.points.iter().copied(), style))?
+            };
+            // A series without a label (the second walker's track) gets no legend row.
+            if !s.label.is_empty() {
+                drawn.label(s.label.as_str()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3))
+                });
+            }
+        }
+        for &((x, y), label) in marks {
+            chart.draw_series(std::iter::once(Circle::new((x, y), 6, BLACK.filled())))?;
+            chart.draw_series(std::iter::once(Text::new(
+                label.to_string(),
+                (x, y),
+                ("sans-serif", 18),
+            )))?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 17))
+            .draw()?;
+        Ok(())
+    })
 }
 
 /// One line of [`plot_over_time`]: its legend label, colour (RGB) and
@@ -156,33 +179,33 @@ pub fn plot_over_time(
     let points = || series.iter().flat_map(|s| s.2.iter());
     let x1 = points().map(|p| p.0).fold(1.0, f64::max);
     let y1 = points().map(|p| p.1).fold(1.0, f64::max) * 1.1;
-    let root = BitMapBackend::new(out, (1000, 500)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 22))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(0.0..x1, 0.0..y1)?;
-    chart
-        .configure_mesh()
-        .x_desc("minutes")
-        .y_desc(y_label)
-        .draw()?;
-    for (label, (r, g, b), pts) in series {
-        let color = RGBColor(*r, *g, *b);
+    to_png(out, (1000, 500), |root| {
+        root.fill(&WHITE)?;
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, ("sans-serif", 22))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.0..x1, 0.0..y1)?;
         chart
-            .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))?
-            .label(*label)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
-    root.present()?;
-    Ok(())
+            .configure_mesh()
+            .x_desc("minutes")
+            .y_desc(y_label)
+            .draw()?;
+        for (label, (r, g, b), pts) in series {
+            let color = RGBColor(*r, *g, *b);
+            chart
+                .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))?
+                .label(*label)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+        Ok(())
+    })
 }
 
 #[cfg(test)]

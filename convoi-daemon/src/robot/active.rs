@@ -261,6 +261,7 @@ impl Configured {
                 rate_hz: platform.planner.rate_hz,
                 priority: rt.priority,
                 cpus: rt.cpus.clone(),
+                wake_on_scan: rt.wake_on_scan,
                 on_start: None,
             },
             || {

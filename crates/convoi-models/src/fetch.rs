@@ -132,6 +132,7 @@ impl Fetcher {
     }
 
     fn client(&self, url: &str) -> Result<reqwest::Client, ModelsError> {
+        crate::tls::install_provider();
         let mut builder = reqwest::Client::builder()
             .connect_timeout(self.options.connect_timeout)
             .read_timeout(self.options.idle_timeout)

@@ -9,6 +9,7 @@ pub mod error;
 pub mod fetch;
 pub mod manifest;
 pub mod verify;
+mod tls;
 
 pub use error::ModelsError;
 pub use fetch::{FetchOptions, Fetched, Fetcher, NoProgress, Obtained, Progress};

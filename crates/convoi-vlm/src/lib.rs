@@ -28,6 +28,7 @@ mod provider;
 mod retry;
 mod secret;
 mod settings;
+mod tls;
 
 pub use answer::{Usage, VlmAnswer};
 pub use client::{VlmClient, VlmQuery};

@@ -30,6 +30,7 @@ impl Endpoint {
         flow: &FlowSettings,
         index: usize,
     ) -> Result<Self, SetupError> {
+        crate::tls::install_provider();
         let mut builder = reqwest::Client::builder()
             .connect_timeout(flow.timeout)
             .user_agent(concat!("convoi/", env!("CARGO_PKG_VERSION")));
