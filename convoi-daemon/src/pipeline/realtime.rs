@@ -87,6 +87,9 @@ pub struct LoopStats {
     pub cycles: AtomicU64,
     /// Steps run when a scan landed (the others ran at a deadline).
     pub scan_steps: AtomicU64,
+    /// Scans that woke the thread stamped after its clock's now (left to
+    /// the deadline's step).
+    pub early_scans: AtomicU64,
     /// Periods skipped because the thread woke after their deadline had passed.
     pub missed: AtomicU64,
     /// Bumped once per period: the watchdog's sign of life.
@@ -234,8 +237,22 @@ fn run_loop(
             Woke::Deadline
         };
         let woke = rt_sys::monotonic_ns();
+        let stamp = clock();
         let step_now = match woke_by {
             Woke::Scan => {
+                seen_scan = slots.scan_wake.seq();
+                // A scan stamped after this clock's now (sim time: the scan
+                // came before the /clock of its instant) would be stale to
+                // the step; the deadline's step plans on it instead.
+                if slots
+                    .scan
+                    .load()
+                    .as_deref()
+                    .is_some_and(|scan| scan.stamp > stamp)
+                {
+                    stats.early_scans.fetch_add(1, Ordering::Relaxed);
+                    continue;
+                }
                 stepped = true;
                 stats.scan_steps.fetch_add(1, Ordering::Relaxed);
                 true
@@ -250,7 +267,6 @@ fn run_loop(
         let mut done = woke;
         if step_now {
             seen_scan = slots.scan_wake.seq();
-            let stamp = clock();
             let output = control.step(stamp, slots);
             done = rt_sys::monotonic_ns();
             let took_ns = u64::try_from(done - woke).unwrap_or(0);
@@ -322,18 +338,24 @@ mod tests {
         )
         .unwrap();
         let stats = thread.stats();
-        std::thread::sleep(Duration::from_millis(50));
-        slots.put_scan(clock(), scan(&room, Pose2::default(), &lidar));
-        // Bounded: at most 3 s of wall time for the first step.
+        // A scan now and then until one has woken a step (one put before
+        // the thread waits would be planned on at the deadline): at most 3 s.
         let deadline = Instant::now() + Duration::from_secs(3);
         let mut first = None;
+        while stats.scan_steps.load(Ordering::Relaxed) == 0 && Instant::now() < deadline {
+            slots.put_scan(clock(), scan(&room, Pose2::default(), &lidar));
+            std::thread::sleep(Duration::from_millis(20));
+        }
         while first.is_none() && Instant::now() < deadline {
             std::thread::sleep(Duration::from_millis(2));
             first = reader.take().copied();
         }
+        assert!(
+            stats.scan_steps.load(Ordering::Relaxed) >= 1,
+            "no scan woke a step"
+        );
         let first = first.expect("no step in 3 s");
         assert!(first.scan_received.is_some());
-        assert!(stats.scan_steps.load(Ordering::Relaxed) >= 1);
         // A burst of scans: each period still steps once.
         for _ in 0..20 {
             slots.put_scan(clock(), scan(&room, Pose2::default(), &lidar));
@@ -349,6 +371,44 @@ mod tests {
             last <= periods + 1,
             "{last} steps in {periods} periods (and the one running)"
         );
+        assert!(thread.stop().is_some());
+    }
+
+    /// A scan stamped after the thread's clock (sim time: before the /clock
+    /// of its instant) does not make a step on its wake: that step would
+    /// find it stale and stop the robot.
+    #[test]
+    fn a_scan_from_the_clocks_future_waits_for_the_deadline() {
+        let platform = parse_platform("").expect("defaults are valid");
+        let slots = Arc::new(InputSlots::default());
+        let epoch = Instant::now();
+        let clock = move || Stamp(epoch.elapsed().as_nanos() as i64);
+        let (writer, _reader) = mailbox(StepOutput::default());
+        let thread = ControlThread::spawn(
+            ControlLoop::new(&platform),
+            slots.clone(),
+            RealtimeOptions {
+                rate_hz: 2.0,
+                wake_on_scan: true,
+                ..RealtimeOptions::default()
+            },
+            clock,
+            writer,
+        )
+        .unwrap();
+        let stats = thread.stats();
+        // Scans 10 s ahead, until one has woken the thread (one put before
+        // the thread waits would not wake it): at most 3 s.
+        let room = corridor(1.5);
+        let lidar = LidarModel::full_circle(360);
+        let deadline = Instant::now() + Duration::from_secs(3);
+        while stats.early_scans.load(Ordering::Relaxed) == 0 && Instant::now() < deadline {
+            let ahead = Stamp(clock().0 + 10_000_000_000);
+            slots.put_scan(ahead, scan(&room, Pose2::default(), &lidar));
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        assert!(stats.early_scans.load(Ordering::Relaxed) >= 1);
+        assert_eq!(stats.scan_steps.load(Ordering::Relaxed), 0);
         assert!(thread.stop().is_some());
     }
 

@@ -8,8 +8,8 @@
 pub mod error;
 pub mod fetch;
 pub mod manifest;
-pub mod verify;
 mod tls;
+pub mod verify;
 
 pub use error::ModelsError;
 pub use fetch::{FetchOptions, Fetched, Fetcher, NoProgress, Obtained, Progress};
