@@ -299,32 +299,26 @@ fn run_loop(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::pipeline::mailbox::mailbox;
+    use crate::pipeline::mailbox::{MailboxReader, mailbox};
     use crate::pipeline::slots::Odometry;
     use convoi_core::config::parse_platform;
     use convoi_core::frames::Pose2;
     use convoi_core::synthetic::{LidarModel, corridor, scan};
 
-    /// With `wake_on_scan`, a scan landing mid-period is planned on at once
-    /// (a step on the scan's wake, not the deadline's), and more scans in
-    /// the same period do not add steps: at most one per period.
-    #[test]
-    fn a_scan_wakes_one_step_per_period() {
+    /// The default platform's control loop on a thread at 2 Hz (a deadline
+    /// step comes 0.5 s after the last) with `wake_on_scan`, on a clock from
+    /// now.
+    fn spawn_waking_at_2_hz(
+        slots: &Arc<InputSlots>,
+    ) -> (
+        ControlThread,
+        MailboxReader<StepOutput>,
+        impl Fn() -> Stamp + Copy,
+    ) {
         let platform = parse_platform("").expect("defaults are valid");
-        let slots = Arc::new(InputSlots::default());
         let epoch = Instant::now();
         let clock = move || Stamp(epoch.elapsed().as_nanos() as i64);
-        let room = corridor(1.5);
-        let lidar = LidarModel::full_circle(360);
-        let odom = Odometry {
-            pose: Pose2::default(),
-            v: 0.0,
-            w: 0.0,
-        };
-        slots.put_odom(clock(), odom);
-        slots.put_goal(clock(), (8.0, 0.0));
-        let (writer, mut reader) = mailbox(StepOutput::default());
-        // 2 Hz: a deadline step comes 0.5 s after the last.
+        let (writer, reader) = mailbox(StepOutput::default());
         let thread = ControlThread::spawn(
             ControlLoop::new(&platform),
             slots.clone(),
@@ -337,6 +331,25 @@ mod tests {
             writer,
         )
         .unwrap();
+        (thread, reader, clock)
+    }
+
+    /// With `wake_on_scan`, a scan landing mid-period is planned on at once
+    /// (a step on the scan's wake, not the deadline's), and more scans in
+    /// the same period do not add steps: at most one per period.
+    #[test]
+    fn a_scan_wakes_one_step_per_period() {
+        let slots = Arc::new(InputSlots::default());
+        let (thread, mut reader, clock) = spawn_waking_at_2_hz(&slots);
+        let room = corridor(1.5);
+        let lidar = LidarModel::full_circle(360);
+        let odom = Odometry {
+            pose: Pose2::default(),
+            v: 0.0,
+            w: 0.0,
+        };
+        slots.put_odom(clock(), odom);
+        slots.put_goal(clock(), (8.0, 0.0));
         let stats = thread.stats();
         // A scan now and then until one has woken a step (one put before
         // the thread waits would be planned on at the deadline): at most 3 s.
@@ -379,23 +392,8 @@ mod tests {
     /// find it stale and stop the robot.
     #[test]
     fn a_scan_from_the_clocks_future_waits_for_the_deadline() {
-        let platform = parse_platform("").expect("defaults are valid");
         let slots = Arc::new(InputSlots::default());
-        let epoch = Instant::now();
-        let clock = move || Stamp(epoch.elapsed().as_nanos() as i64);
-        let (writer, _reader) = mailbox(StepOutput::default());
-        let thread = ControlThread::spawn(
-            ControlLoop::new(&platform),
-            slots.clone(),
-            RealtimeOptions {
-                rate_hz: 2.0,
-                wake_on_scan: true,
-                ..RealtimeOptions::default()
-            },
-            clock,
-            writer,
-        )
-        .unwrap();
+        let (thread, _reader, clock) = spawn_waking_at_2_hz(&slots);
         let stats = thread.stats();
         // Scans 10 s ahead, until one has woken the thread (one put before
         // the thread waits would not wake it): at most 3 s.
