@@ -10,10 +10,19 @@ use convoi_core::config::parse_platform;
 use convoi_core::frames::Pose2;
 use convoi_core::synthetic::{LidarModel, corridor_with_people, scan};
 use convoi_core::time::Stamp;
-use convoi_daemon::pipeline::control::ControlLoop;
+use convoi_daemon::pipeline::control::{ControlLoop, ControlOutput, ControlStatus};
 use convoi_daemon::pipeline::slots::{InputSlots, Odometry};
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
+
+/// Panics unless `out` planned: a step that returned early measures nothing.
+fn assert_planned(out: &ControlOutput, which: &str) {
+    assert!(
+        matches!(out.status, ControlStatus::Planned(_)),
+        "{which} does not plan: {:?}",
+        out.status
+    );
+}
 
 fn control_step(c: &mut Criterion) {
     let text = std::fs::read_to_string(concat!(
@@ -49,14 +58,7 @@ fn control_step(c: &mut Criterion) {
     };
     put(t);
     let first = control.step(Stamp(t.0 + 1_000_000), &slots);
-    assert!(
-        matches!(
-            first.status,
-            convoi_daemon::pipeline::control::ControlStatus::Planned(_)
-        ),
-        "the step does not plan: {:?}",
-        first.status
-    );
+    assert_planned(&first, "the first step");
     let mut group = c.benchmark_group("control_step_turtlebot2_720_beams");
     group.bench_function("new_scan", |b| {
         b.iter_batched(
@@ -74,14 +76,7 @@ fn control_step(c: &mut Criterion) {
     t = Stamp(t.0 + 100_000_000);
     put(t);
     let last = control.step(Stamp(t.0 + 1_000_000), &slots);
-    assert!(
-        matches!(
-            last.status,
-            convoi_daemon::pipeline::control::ControlStatus::Planned(_)
-        ),
-        "the step after a new scan does not plan: {:?}",
-        last.status
-    );
+    assert_planned(&last, "the step after a new scan");
     let now = Stamp(t.0 + 2_000_000);
     group.bench_function("same_scan", |b| {
         b.iter(|| black_box(control.step(black_box(now), &slots)))
