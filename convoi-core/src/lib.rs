@@ -23,6 +23,7 @@
 
 #[macro_use]
 mod config_words;
+pub mod answer_check;
 pub mod camera;
 pub mod config;
 pub mod frames;

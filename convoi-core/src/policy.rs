@@ -41,6 +41,10 @@ pub enum QueryReason {
     /// to follow, however far its last point, so it is dropped and a new
     /// one asked for.
     PathBehind,
+    /// The answer to the previous query failed the answer check
+    /// ([`crate::answer_check`]): the same image asked again once, with the
+    /// failing markers left out.
+    AnswerRejected,
 }
 
 /// What the decision looks at.

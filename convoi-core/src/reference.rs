@@ -181,6 +181,13 @@ impl ReferencePath {
         Some(last)
     }
 
+    /// The direction the path leads in (odom frame, radians): its fitted
+    /// line's, as [`Self::extrapolate`] extends it. `None` for an empty path
+    /// or one without a direction.
+    pub fn heading(&self) -> Option<f64> {
+        self.fitted_line().map(|((dx, dy), _)| dy.atan2(dx))
+    }
+
     /// The fitted line: its unit direction and the last point's projection on it.
     fn fitted_line(&self) -> Option<((f64, f64), (f64, f64))> {
         let last = *self.points.last()?;

@@ -20,6 +20,7 @@ fn catalogue(descriptions: &[(&str, &str)]) -> Catalogue {
                 description: description.to_string(),
                 behaviour: "drive".into(),
                 rows: None,
+                check_paved: false,
             })
             .collect(),
         ..Catalogue::default()

@@ -82,7 +82,7 @@ fn a_run_whose_queries_all_failed_says_so() {
     let waiting = queries - failed;
     assert!(
         stdout.contains(&format!(
-            "of the {queries} queries (0 answered, {failed} failed, {waiting} still waiting at the end)"
+            "of the {queries} queries (0 answered, {failed} failed, 0 rejected by the answer check and asked again, {waiting} still waiting at the end)"
         )),
         "{stdout}"
     );

@@ -17,6 +17,10 @@ pub struct Context {
     pub behaviour: String,
     /// Optional override of the number of marker rows l in this context.
     pub rows: Option<usize>,
+    /// Whether the answer check (`reference.check_answers`) asks CLIP's
+    /// paved check about every answered marker in this context (where the
+    /// behaviour is to stay on pavement; default false).
+    pub check_paved: bool,
 }
 
 /// A whole catalogue file.

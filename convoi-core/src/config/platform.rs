@@ -288,6 +288,12 @@ pub struct ReferenceSection {
     /// and a new one asked for, however far its last point (beyond the
     /// paper, whose rule kept such a path for ever).
     pub behind_after: f64,
+    /// The answer check (beyond the paper, `convoi_core::answer_check`):
+    /// each answer's markers are checked (paved where the context asks for
+    /// it, in order, no reversal, no zig-zag) before the path is driven, and
+    /// a failed answer is asked again once with the failing markers left
+    /// out. false: every parsable answer is driven, as in the paper.
+    pub check_answers: bool,
 }
 
 impl Default for ReferenceSection {
@@ -299,6 +305,7 @@ impl Default for ReferenceSection {
             max_extrapolations: 8,
             predictive: true,
             behind_after: 3.0,
+            check_answers: true,
         }
     }
 }

@@ -48,6 +48,12 @@ pub enum DropReason {
         /// Where it projects, pixels.
         pixel: (f64, f64),
     },
+    /// The VLM answered it and the answer check failed it
+    /// ([`crate::answer_check`]): left out of the re-asked image.
+    Rejected {
+        /// Its number on the image first asked about.
+        number: u32,
+    },
     /// Its label would overlap an earlier label even at the smallest size.
     Overlap {
         /// Row of the candidate whose label is in the way.
@@ -109,6 +115,36 @@ impl MarkerTable {
     pub fn get(&self, number: u32) -> Option<&Marker> {
         let i = (number as usize).checked_sub(1)?;
         self.markers.get(i).filter(|m| m.number == number)
+    }
+
+    /// The table without the markers `numbers` (each dropped as
+    /// [`DropReason::Rejected`]), the others renumbered 1, 2, … in order, and
+    /// for each marker left its index in `self`: the table of a re-ask.
+    pub fn without(&self, numbers: &[u32]) -> (MarkerTable, Vec<usize>) {
+        let mut table = MarkerTable {
+            image_size: self.image_size,
+            mmvm: self.mmvm,
+            markers: Vec::with_capacity(self.markers.len()),
+            dropped: self.dropped.clone(),
+        };
+        let mut kept = Vec::with_capacity(self.markers.len());
+        for (i, m) in self.markers.iter().enumerate() {
+            if numbers.contains(&m.number) {
+                table.dropped.push(Dropped {
+                    row: m.row,
+                    column: m.column,
+                    point: m.point,
+                    reason: DropReason::Rejected { number: m.number },
+                });
+            } else {
+                table.markers.push(Marker {
+                    number: table.markers.len() as u32 + 1,
+                    ..*m
+                });
+                kept.push(i);
+            }
+        }
+        (table, kept)
     }
 
     /// The robot-frame points of `numbers`, in order: 𝒯^rob_ref = X^O_t(ℳ_ref).

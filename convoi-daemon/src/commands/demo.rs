@@ -5,6 +5,7 @@
 use super::config_file;
 use anyhow::{Context, Result, anyhow};
 use convoi_daemon::pipeline::clip_perception::ClipPerception;
+use convoi_daemon::pipeline::decisions::DecisionRecord;
 use convoi_daemon::pipeline::http_vlm::HttpVlm;
 use convoi_daemon::report::plot::{Series, plot_trajectories};
 use convoi_daemon::report::run_tables::{behaviour_markdown, metrics_markdown, path_csv};
@@ -42,6 +43,10 @@ pub struct DemoArgs {
     /// the platform's `reference.predictive` says.
     #[arg(long)]
     pub no_predictive: bool,
+    /// Drive every parsable answer, as the paper does: no answer check,
+    /// whatever the platform's `reference.check_answers` says.
+    #[arg(long)]
+    pub no_answer_check: bool,
     /// Use the ground-truth annotator (a stand-in) even when [vlm] providers are configured.
     #[arg(long)]
     pub annotator: bool,
@@ -116,6 +121,9 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
     };
     if args.no_predictive {
         platform.reference.predictive = false;
+    }
+    if args.no_answer_check {
+        platform.reference.check_answers = false;
     }
     let stand_in = || {
         let annotator = Annotator::new(args.latency.unwrap_or(platform.reference.t_query));
@@ -343,13 +351,27 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
     println!("\n{table}");
     println!("trajectories: {}", plot.display());
     let m = &metrics[0];
+    let reasked = results[0]
+        .records
+        .iter()
+        .filter(|r| {
+            matches!(
+                r,
+                DecisionRecord::Rejected {
+                    asked_again: true,
+                    ..
+                }
+            )
+        })
+        .count();
     println!(
-        "marked images of the {} queries ({} answered, {} failed, {} still waiting at the end): {}",
+        "marked images of the {} queries ({} answered, {} failed, {} rejected by the answer check and asked again, {} still waiting at the end): {}",
         m.queries,
         m.answered_queries,
         m.failed_queries,
+        reasked,
         m.queries
-            .saturating_sub(m.answered_queries + m.failed_queries),
+            .saturating_sub(m.answered_queries + m.failed_queries + reasked),
         out.join("queries").display()
     );
     println!(

@@ -35,6 +35,10 @@ pub struct EvalArgs {
     /// the platform's `reference.predictive` says.
     #[arg(long)]
     pub no_predictive: bool,
+    /// Drive every parsable answer, as the paper does: no answer check,
+    /// whatever the platform's `reference.check_answers` says.
+    #[arg(long)]
+    pub no_answer_check: bool,
     /// Ask the [vlm] providers of this platform file instead of the ground-truth
     /// annotator (runs in real time while a query is in flight).
     #[arg(long)]
@@ -111,7 +115,7 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode> {
         },
     };
     println!(
-        "convoi eval: {} scenarios × {} methods × {} seeds{}; VLM: {}; context: scenario ground truth (a stand-in for CLIP)",
+        "convoi eval: {} scenarios × {} methods × {} seeds{}{}; VLM: {}; context: scenario ground truth (a stand-in for CLIP)",
         scenarios.len(),
         methods.len(),
         args.seeds,
@@ -119,6 +123,11 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode> {
             ", no predictive queries"
         } else {
             ""
+        },
+        if args.no_answer_check {
+            ", no answer check"
+        } else {
+            ", answer check on"
         },
         oracle.describe()
     );
@@ -139,6 +148,9 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode> {
             simulation::platform_for(scenario.family()).map_err(|e| anyhow!(e))?;
         if args.no_predictive {
             platform.reference.predictive = false;
+        }
+        if args.no_answer_check {
+            platform.reference.check_answers = false;
         }
         for &method in &methods {
             for seed in 1..=args.seeds {

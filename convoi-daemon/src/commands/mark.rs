@@ -169,6 +169,9 @@ pub fn run(args: &MarkArgs) -> Result<ExitCode> {
                 "not seen by the scan (behind a return, an invalid beam or out of its view)".into()
             }
             DropReason::BehindCamera => "behind the camera".into(),
+            DropReason::Rejected { number } => {
+                format!("left out: marker {number} of the answer failed the answer check")
+            }
             DropReason::OutsideImage { pixel } => {
                 format!("outside the image at ({:.0}, {:.0})", pixel.0, pixel.1)
             }

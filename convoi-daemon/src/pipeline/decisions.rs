@@ -171,6 +171,22 @@ pub enum DecisionRecord {
         #[serde(flatten)]
         source: AnswerSource,
     },
+    /// An answer failed the answer check (`reference.check_answers`): it
+    /// was not driven.
+    Rejected {
+        /// Time received.
+        #[serde(serialize_with = "to_the_microsecond")]
+        t: f64,
+        /// Query id.
+        id: u64,
+        /// The marker numbers answered.
+        numbers: Vec<u32>,
+        /// The markers that failed, each with why.
+        failed: Vec<convoi_core::answer_check::FailedMarker>,
+        /// Whether the image was asked about again without them (once per
+        /// query; a re-ask that fails too is also a failure).
+        asked_again: bool,
+    },
     /// A query failed or its answer was unusable; the robot stays on Q1 or its old path.
     Failure {
         /// Time.
@@ -235,6 +251,7 @@ impl DecisionRecord {
             DecisionRecord::Context { t, .. }
             | DecisionRecord::Query { t, .. }
             | DecisionRecord::Answer { t, .. }
+            | DecisionRecord::Rejected { t, .. }
             | DecisionRecord::Failure { t, .. }
             | DecisionRecord::Extrapolated { t, .. }
             | DecisionRecord::ExtrapolationRefused { t, .. }

@@ -22,6 +22,7 @@
 //!   robot's and `convoi demo --live`'s).
 //! - [`mounts`]: where the sensors sit, as the `/tf_static` a robot publishes.
 
+mod answer_check;
 pub mod answerer;
 pub mod clip_perception;
 pub mod control;

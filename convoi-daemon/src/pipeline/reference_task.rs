@@ -57,6 +57,13 @@ pub struct QueryRequest {
     pub capture_pose: Pose2,
     /// When it was sent (pipeline clock).
     pub sent_at: Stamp,
+    /// The camera image as captured, unmarked (a re-ask marks it again).
+    pub image: Arc<RgbImage>,
+    /// CLIP's paved verdict per marker of `table` (empty when the answer
+    /// check does not ask in this context).
+    pub paved: Arc<Vec<Option<bool>>>,
+    /// The query whose answer failed the answer check, when this re-asks it.
+    pub reask_of: Option<u64>,
 }
 
 /// Switches of the method (the paper's ablations and our predictive querying).
@@ -148,6 +155,8 @@ pub struct ReferenceTask {
     /// Why there is no path (for the status): no answer yet, the last
     /// failure, or why the last one was dropped.
     why_no_path: String,
+    /// The re-ask of an answer that failed the answer check, sent at the next tick.
+    reask: Option<QueryRequest>,
 }
 
 /// What the status says while there is no path and nothing went wrong.
@@ -181,6 +190,7 @@ impl ReferenceTask {
             last_pose: None,
             behind_since: None,
             why_no_path: NO_ANSWER_YET.into(),
+            reask: None,
         })
     }
 
@@ -222,6 +232,11 @@ impl ReferenceTask {
         perception: &mut dyn Perception,
         query_in_flight: bool,
     ) -> Option<QueryRequest> {
+        if !query_in_flight && let Some(mut reask) = self.reask.take() {
+            reask.sent_at = now;
+            self.record_query(now, &reask);
+            return Some(reask);
+        }
         let odom = slots.odom.load_full()?;
         let pose = odom.value.pose;
         self.drop_path_if_odometry_jumped(now, pose, slots);
@@ -264,6 +279,7 @@ impl ReferenceTask {
                 &scan.value,
                 &image.value,
                 context,
+                perception,
             );
         }
         let last = self.path.as_ref().and_then(|p| p.last_point_distance(pose));
@@ -344,7 +360,15 @@ impl ReferenceTask {
                 }
             }
         };
-        self.start_query(now, reason, capture, &scan.value, &image.value, context)
+        self.start_query(
+            now,
+            reason,
+            capture,
+            &scan.value,
+            &image.value,
+            context,
+            perception,
+        )
     }
 
     fn try_extrapolate(
@@ -435,6 +459,7 @@ impl ReferenceTask {
         Ok(())
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn start_query(
         &mut self,
         now: Stamp,
@@ -443,6 +468,7 @@ impl ReferenceTask {
         scan: &convoi_core::scan::LaserScan,
         image: &RgbImage,
         context: String,
+        perception: &mut dyn Perception,
     ) -> Option<QueryRequest> {
         if let Err(e) = self.builder.build(scan, &mut self.map) {
             self.fail(now, 0, format!("cannot mark: {e}"));
@@ -498,16 +524,17 @@ impl ReferenceTask {
         let id = self.next_id;
         self.next_id += 1;
         let table = Arc::new(marked.table);
-        self.records.push(DecisionRecord::Query {
-            t: now.as_secs_f64(),
-            id,
-            reason,
-            context: context.clone(),
-            markers: table.len(),
-            prompt: prompt.clone(),
-            table: table.as_ref().clone(),
-        });
-        Some(QueryRequest {
+        let paved = if self.platform.reference.check_answers && ctx.is_some_and(|c| c.check_paved) {
+            super::answer_check::paved_verdicts(
+                perception,
+                image,
+                &table,
+                self.platform.reference.patch_size,
+            )
+        } else {
+            Vec::new()
+        };
+        let request = QueryRequest {
             id,
             reason,
             jpeg: Arc::new(jpeg),
@@ -518,7 +545,25 @@ impl ReferenceTask {
             context,
             capture_pose: pose,
             sent_at: now,
-        })
+            image: Arc::new(image.clone()),
+            paved: Arc::new(paved),
+            reask_of: None,
+        };
+        self.record_query(now, &request);
+        Some(request)
+    }
+
+    /// The decision record of sending `request`.
+    fn record_query(&mut self, now: Stamp, request: &QueryRequest) {
+        self.records.push(DecisionRecord::Query {
+            t: now.as_secs_f64(),
+            id: request.id,
+            reason: request.reason,
+            context: request.context.clone(),
+            markers: request.table.len(),
+            prompt: request.prompt.clone(),
+            table: request.table.as_ref().clone(),
+        });
     }
 
     /// Delivers the answer to `query` at time `now` (the driver delivers
@@ -554,6 +599,9 @@ impl ReferenceTask {
                 return None;
             }
         };
+        if self.platform.reference.check_answers && !self.answer_passes(now, query, &numbers) {
+            return None;
+        }
         let mut path =
             ReferencePath::from_robot_frame(&points, query.capture_pose, query.context.clone());
         let as_given = path.points.clone();
@@ -576,6 +624,66 @@ impl ReferenceTask {
         self.behind_since = None;
         slots.put_reference(self.path.clone());
         self.path.as_ref()
+    }
+
+    /// The answer check of `numbers`, the answer to `query`: true when it
+    /// passes. A failed answer is recorded with its failing markers; the
+    /// first is asked again at the next tick without them, a failed re-ask
+    /// is a failure (the old path, or Q1, stays; a retry after `retry_after`).
+    fn answer_passes(&mut self, now: Stamp, query: &QueryRequest, numbers: &[u32]) -> bool {
+        use convoi_core::answer_check::{AnswerToCheck, CheckParams, check_answer};
+        let behind = self.behind_since.is_some();
+        let previous = super::answer_check::previous_heading(
+            self.path.as_ref().filter(|_| !behind),
+            &query.context,
+            query.capture_pose,
+        );
+        let failed = check_answer(
+            &AnswerToCheck {
+                numbers,
+                table: &query.table,
+                paved: &query.paved,
+                previous_heading: previous,
+            },
+            &CheckParams::default(),
+        );
+        if failed.is_empty() {
+            return true;
+        }
+        let why = super::answer_check::describe(&failed);
+        let reask = if query.reask_of.is_none() {
+            let id = self.next_id;
+            let no_cbp = self.options.no_cbp || query.context == UNKNOWN_CONTEXT;
+            let catalogue = &self.catalogue;
+            let context = query.context.as_str();
+            super::answer_check::reask(
+                query,
+                &failed,
+                id,
+                |count| {
+                    prompt_for(catalogue, Some(context), no_cbp, count).map_err(|e| e.to_string())
+                },
+                &self.style,
+            )
+            .inspect(|_| self.next_id += 1)
+        } else {
+            Err("a re-ask failed the answer check too".into())
+        };
+        self.records.push(DecisionRecord::Rejected {
+            t: now.as_secs_f64(),
+            id: query.id,
+            numbers: numbers.to_vec(),
+            failed: failed.clone(),
+            asked_again: reask.is_ok(),
+        });
+        match reask {
+            Ok(r) => {
+                self.reask = Some(r);
+                format!("answer rejected ({why}): asking again").clone_into(&mut self.why_no_path);
+            }
+            Err(e) => self.fail(now, query.id, format!("answer rejected ({why}); {e}")),
+        }
+        false
     }
 
     /// Drops the path (the planner falls back to Q1), saying `why` in the
@@ -847,5 +955,163 @@ mod tests {
             &slots,
         );
         assert!(queries.is_empty(), "{queries:?}");
+    }
+
+    /// Terrain everywhere; a patch is paved when its centre lies in the
+    /// left half of the image (the robot's left).
+    struct PavedOnTheLeft;
+
+    impl Perception for PavedOnTheLeft {
+        fn context(&mut self, _image: &RgbImage) -> Option<ContextEstimate> {
+            Some(ContextEstimate {
+                name: "terrain".into(),
+                probabilities: vec![("terrain".into(), 1.0)],
+            })
+        }
+        fn is_paved(&mut self, image: &RgbImage, pixel: (f64, f64), _size: u32) -> Option<bool> {
+            Some(pixel.0 < f64::from(image.width()) / 2.0)
+        }
+    }
+
+    fn terrain_catalogue(check_paved: bool) -> Catalogue {
+        let mut c = Catalogue::default();
+        c.context.push(convoi_core::config::Context {
+            name: "terrain".into(),
+            description: "an outdoor area".into(),
+            behaviour: "stays on the paved sidewalk".into(),
+            rows: None,
+            check_paved,
+        });
+        c
+    }
+
+    fn answer(numbers: &[u32]) -> Answer {
+        Ok(Reply::stand_in(numbers.to_vec(), "test"))
+    }
+
+    /// A marker of `q` on the robot's right (unpaved) and one on its left (paved).
+    fn right_and_left(q: &QueryRequest) -> (u32, u32) {
+        let right = q.table.markers.iter().find(|m| m.point.1 < -0.5);
+        let left = q.table.markers.iter().find(|m| m.point.1 > 0.5);
+        match (right, left) {
+            (Some(r), Some(l)) => (r.number, l.number),
+            _ => panic!("markers on both sides: {:?}", q.table.markers),
+        }
+    }
+
+    #[test]
+    fn an_answer_on_unpaved_ground_is_rejected_and_asked_again_once_without_it() {
+        let mut platform = shipped_turtlebot();
+        platform.marking.column_spacing = 1.0;
+        let mut task =
+            ReferenceTask::new(&platform, &terrain_catalogue(true), TaskOptions::default())
+                .expect("the shipped camera has a homography");
+        let slots = InputSlots::default();
+        slots.put_goal(Stamp::ZERO, (30.0, 0.0));
+        let mut perception = PavedOnTheLeft;
+        stand_in_corridor(&slots, &platform, Stamp::ZERO, Pose2::default());
+        let first = task
+            .tick(Stamp::ZERO, &slots, &mut perception, false)
+            .expect("a first query");
+        assert_eq!(first.paved.len(), first.table.len());
+        let (right, _) = right_and_left(&first);
+        // The right-hand marker fails: no path, a rejection naming it, and
+        // the same image asked about again at the next tick without it.
+        let t1 = Stamp(2_000_000_000);
+        assert!(
+            task.on_answer(t1, &first, answer(&[right]), &slots)
+                .is_none()
+        );
+        let rejected = task.records().iter().find_map(|r| match r {
+            DecisionRecord::Rejected {
+                failed,
+                asked_again,
+                ..
+            } => Some((failed.clone(), *asked_again)),
+            _ => None,
+        });
+        assert_eq!(
+            rejected,
+            Some((
+                vec![convoi_core::answer_check::FailedMarker {
+                    number: right,
+                    failure: convoi_core::answer_check::CheckFailure::Unpaved,
+                }],
+                true
+            ))
+        );
+        assert!(task.path().is_none());
+        let again = task
+            .tick(t1, &slots, &mut perception, false)
+            .expect("the re-ask");
+        assert_eq!(again.reason, QueryReason::AnswerRejected);
+        assert_eq!(again.reask_of, Some(first.id));
+        assert_eq!(again.capture_pose, first.capture_pose);
+        // Left out: the failing marker and every other one CLIP called unpaved.
+        let paved = first.paved.iter().filter(|p| **p == Some(true)).count();
+        assert_eq!(again.table.len(), paved);
+        assert!(again.table.len() < first.table.len() - 1);
+        assert!(again.table.markers.iter().all(|m| m.point.1 > 0.0));
+        assert!(
+            again.prompt.contains(&again.table.len().to_string()),
+            "{}",
+            again.prompt
+        );
+        // A re-ask that fails too (a far marker, then a near one: out of
+        // order) is a failure: nothing more is asked at once.
+        let far = again.table.markers.iter().max_by_key(|m| m.row);
+        let near = again.table.markers.iter().min_by_key(|m| m.row);
+        let (far, near) = match (far, near) {
+            (Some(f), Some(n)) if f.row > n.row => (f.number, n.number),
+            _ => panic!("two rows on the left: {:?}", again.table.markers),
+        };
+        let t2 = Stamp(4_000_000_000);
+        assert!(
+            task.on_answer(t2, &again, answer(&[far, near]), &slots)
+                .is_none()
+        );
+        assert!(
+            task.records()
+                .iter()
+                .any(|r| matches!(r, DecisionRecord::Failure { id, .. } if *id == again.id))
+        );
+        assert!(task.tick(t2, &slots, &mut perception, false).is_none());
+        // A paved answer is driven.
+        stand_in_corridor(&slots, &platform, Stamp(6_000_000_000), Pose2::default());
+        let third = task
+            .tick(Stamp(6_000_000_000), &slots, &mut perception, false)
+            .expect("a retry after retry_after");
+        let (_, left3) = right_and_left(&third);
+        assert!(
+            task.on_answer(Stamp(8_000_000_000), &third, answer(&[left3]), &slots)
+                .is_some()
+        );
+    }
+
+    #[test]
+    fn without_the_check_an_unpaved_answer_is_driven_and_none_is_asked_about() {
+        let mut platform = shipped_turtlebot();
+        platform.marking.column_spacing = 1.0;
+        for (check_paved, check_answers) in [(true, false), (false, true)] {
+            platform.reference.check_answers = check_answers;
+            let mut task = ReferenceTask::new(
+                &platform,
+                &terrain_catalogue(check_paved),
+                TaskOptions::default(),
+            )
+            .expect("the shipped camera has a homography");
+            let slots = InputSlots::default();
+            slots.put_goal(Stamp::ZERO, (30.0, 0.0));
+            stand_in_corridor(&slots, &platform, Stamp::ZERO, Pose2::default());
+            let q = task
+                .tick(Stamp::ZERO, &slots, &mut PavedOnTheLeft, false)
+                .expect("a first query");
+            assert!(q.paved.is_empty());
+            let (right, _) = right_and_left(&q);
+            assert!(
+                task.on_answer(Stamp(2_000_000_000), &q, answer(&[right]), &slots)
+                    .is_some()
+            );
+        }
     }
 }

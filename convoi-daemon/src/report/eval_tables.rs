@@ -161,6 +161,9 @@ fn reference_path_table(groups: &[Group], evidence: &str) -> String {
         })
         .column("failed / queries", |g| {
             format!("{} / {}", g.sum(|r| r.failed_queries), g.sum(|r| r.queries))
+        })
+        .column("rejected by the check", |g| {
+            g.sum(|r| r.rejected_answers).to_string()
         });
     format!(
         "### Table I — reference paths (against the ground-truth annotator's pick) — {evidence}\n\n{}",

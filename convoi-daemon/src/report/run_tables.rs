@@ -29,6 +29,7 @@ pub fn metrics_markdown(rows: &[RunMetrics]) -> String {
         .column("inference (s)", |m| or_dash(m.inference_time, 3))
         .column("queries", |m| m.queries.to_string())
         .column("failed", |m| m.failed_queries.to_string())
+        .column("rejected", |m| m.rejected_answers.to_string())
         .column("queries/m", |m| format!("{:.3}", m.queries_per_metre))
         .column("collisions", |m| m.collisions.to_string())
         .column("goal", |m| yes_no(m.reached_goal).to_string())
@@ -103,6 +104,7 @@ pub fn metrics_csv(rows: &[RunMetrics]) -> String {
         .column("queries", |r| r.queries.to_string())
         .column("answered_queries", |r| r.answered_queries.to_string())
         .column("failed_queries", |r| r.failed_queries.to_string())
+        .column("rejected_answers", |r| r.rejected_answers.to_string())
         .column("queries_per_metre", |r| {
             format!("{:.5}", r.queries_per_metre)
         })

@@ -244,6 +244,9 @@ mod tests {
             prompt: String::new(),
             capture_pose: Pose2::new(0.0, 0.0, 0.0),
             sent_at: Stamp::ZERO,
+            image: Arc::new(image::RgbImage::new(1, 1)),
+            paved: Arc::new(Vec::new()),
+            reask_of: None,
         }
     }
 

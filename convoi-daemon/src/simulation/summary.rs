@@ -54,6 +54,10 @@ pub struct RunMetrics {
     /// The rest (`queries − answered − failed`) were still waiting for their
     /// answer when the run ended.
     pub failed_queries: usize,
+    /// Answers the answer check rejected (`reference.check_answers`; each
+    /// has a `rejected` decision): not driven. One that was asked again is
+    /// neither answered nor failed; one that was not is failed too.
+    pub rejected_answers: usize,
     /// Queries per metre driven.
     pub queries_per_metre: f64,
     /// Control steps that used Q2, as a share of all steps.
@@ -172,6 +176,11 @@ pub fn summarize(run: &RunResult, scenario: &Scenario, seed: u64) -> RunMetrics 
         queries: run.queries.len(),
         answered_queries: answered.len(),
         failed_queries: failed_queries(run),
+        rejected_answers: run
+            .records
+            .iter()
+            .filter(|r| matches!(r, DecisionRecord::Rejected { .. }))
+            .count(),
         queries_per_metre: if driven > 1e-9 {
             run.queries.len() as f64 / driven
         } else {

@@ -90,6 +90,7 @@ mod tests {
             description: "an indoor corridor".into(),
             behaviour: "stays close to the right wall of the corridor.".into(),
             rows: None,
+            check_paved: false,
         }
     }
 
