@@ -17,6 +17,8 @@
 #
 #   scripts/measure-realtime.sh [SECONDS] [ROUNDS]
 #
+# CONVOI_BIN measures that binary instead of building one (into
+# $CARGO_TARGET_DIR, or ./target, as cargo does).
 # CONVOI_MEASURE_RECORD_DIR puts the recordings elsewhere (e.g. /dev/shm, to
 # tell the file system's share of the overhead from the recorder's).
 set -euo pipefail
@@ -25,8 +27,12 @@ secs="${1:-60}"
 rounds="${2:-3}"
 # shellcheck source=scripts/clip-test-env.sh
 source scripts/clip-test-env.sh
-cargo build --release --locked -p convoi-daemon
-convoi="$PWD/target/release/convoi"
+if [ -n "${CONVOI_BIN:-}" ]; then
+    convoi="$CONVOI_BIN"
+else
+    cargo build --release --locked -p convoi-daemon
+    convoi="${CARGO_TARGET_DIR:-$PWD/target}/release/convoi"
+fi
 dir="$(mktemp -d)"
 record_base="${CONVOI_MEASURE_RECORD_DIR:-$dir}"
 pids=()

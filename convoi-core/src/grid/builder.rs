@@ -121,14 +121,12 @@ impl GridBuilder {
     }
 
     fn finish(&mut self, map: &mut LocalMap) {
-        self.transform.compute(
+        self.transform.compute_and_inflate(
             &map.occupied,
             self.geometry.resolution() as f32,
+            self.options.inflation_radius as f32,
             &mut map.distance,
+            &mut map.inflated,
         );
-        let r = self.options.inflation_radius as f32;
-        for (inf, &d) in map.inflated.iter_mut().zip(map.distance.iter()) {
-            *inf = u8::from(d <= r);
-        }
     }
 }

@@ -2,35 +2,48 @@
 //! (Felzenszwalb & Huttenlocher, "Distance Transforms of Sampled Functions",
 //! 2012): a linear two-sweep pass along one axis, then the lower envelope of
 //! parabolas along the other. O(w·h), no allocation after construction.
+//!
+//! Both pass orders read and write the grid in its own row-major order and
+//! finish each output row while it is in cache (its square roots, and the
+//! inflation where asked): the only grid-sized buffers are the occupancy
+//! read and the distances written (and, down the columns, the first pass).
 
-/// Marks "no obstacle" in the result.
+/// Marks "no obstacle" in the second pass.
 const NONE: u32 = u32::MAX;
-/// Marks "no obstacle in this column" in the first pass; any value ≥ FAR means that.
+/// Marks "no obstacle on this line" in the first pass; any value ≥ FAR means that.
 const FAR: u32 = 1 << 30;
+/// Squared distances below this are integers f32 holds exactly.
+const EXACT_F32: usize = 1 << 24;
 
 /// Reusable scratch space for the transform of a `w × h` grid.
 #[derive(Debug, Clone)]
 pub struct DistanceTransform {
     w: usize,
     h: usize,
-    /// First pass: distance along one axis to the nearest obstacle on the same line.
+    /// First pass: distance along one axis to the nearest obstacle on the
+    /// same line (down the columns: the whole grid; along the rows: only the
+    /// rows that hold an obstacle, one after the other).
     first: Vec<u32>,
-    /// Result: squared distance in cells, `u32::MAX` when there is no obstacle.
-    squared: Vec<u32>,
-    /// The occupancy transposed (when the first pass runs along rows).
-    occupied_t: Vec<u8>,
-    /// The result transposed (when the first pass runs along rows).
-    squared_t: Vec<u32>,
-    /// Its distances in metres, before transposing back.
-    metres_t: Vec<f32>,
+    /// One output row's squared distances (cells²), `NONE` where there is no obstacle.
+    row: Vec<u32>,
     /// Lower-envelope parabolas of one line: (vertex q, f(q) + q², f(q)).
     envelope: Vec<(i64, i64, i64)>,
     /// Left boundaries of the envelope parabolas as exact rationals.
     boundary: Vec<(i64, i64)>,
-    /// Which grid lines hold an obstacle (scratch for choosing the pass order).
+    /// Which columns hold an obstacle (scratch for choosing the pass order).
     any_in_column: Vec<u8>,
-    /// Whether the last run went along rows first (results in `squared_t`).
-    transposed: bool,
+    /// The rows that hold an obstacle, in order (capacity `h`).
+    obstacle_rows: Vec<usize>,
+    /// Down-the-columns envelopes, column after column: each parabola's
+    /// vertex row, f, and the last row it is the lowest at.
+    column_parabolas: Vec<(f32, f32, i32)>,
+    /// Per column, while sweeping the rows: its current parabola (index into
+    /// `column_parabolas`) and that parabola's last row.
+    sweep: Vec<(usize, i32)>,
+    /// Per column, while sweeping the rows: the current parabola's vertex row.
+    sweep_v: Vec<f32>,
+    /// Per column, while sweeping the rows: the current parabola's f.
+    sweep_f: Vec<f32>,
 }
 
 impl DistanceTransform {
@@ -41,30 +54,22 @@ impl DistanceTransform {
             w,
             h,
             first: vec![FAR; w * h],
-            squared: vec![NONE; w * h],
-            occupied_t: vec![0; w * h],
-            squared_t: vec![NONE; w * h],
-            metres_t: vec![f32::INFINITY; w * h],
+            row: vec![NONE; w],
             envelope: vec![(0, 0, 0); long],
             boundary: vec![(0, 1); long],
             any_in_column: vec![0; w],
-            transposed: false,
-        }
-    }
-
-    /// Squared distance (cells²) of cell (x, y) in the last
-    /// [`compute`](Self::compute); `u32::MAX` where the grid holds no obstacle.
-    pub fn squared_at(&self, x: usize, y: usize) -> u32 {
-        if self.transposed {
-            self.squared_t[x * self.h + y]
-        } else {
-            self.squared[y * self.w + x]
+            obstacle_rows: Vec::with_capacity(h),
+            column_parabolas: vec![(0.0, 0.0, 0); w * h],
+            sweep: vec![(0, 0); w],
+            sweep_v: vec![0.0; w],
+            sweep_f: vec![0.0; w],
         }
     }
 
     /// Computes, for every cell, the distance to the nearest cell with
     /// `occupied != 0`, multiplied by `scale` (the resolution, for metres),
-    /// into `out` (`f32::INFINITY` when there is no obstacle).
+    /// into `out` (`f32::INFINITY` when there is no obstacle): `√sq · scale`
+    /// in f32 of the exact squared distance `sq` in cells².
     ///
     /// The second pass costs one parabola per line of the first pass that
     /// holds an obstacle, so the first pass runs along the axis with fewer
@@ -73,6 +78,41 @@ impl DistanceTransform {
     /// `occupied` and `out` must have `w · h` elements; otherwise `out` is
     /// left untouched.
     pub fn compute(&mut self, occupied: &[u8], scale: f32, out: &mut [f32]) {
+        self.run(occupied, scale, out, |_, _| {});
+    }
+
+    /// [`Self::compute`], and `inflated[i] = (out[i] <= radius)` for every
+    /// cell, each row while it is in cache. `inflated` must have `w · h`
+    /// elements too; otherwise neither is written.
+    pub fn compute_and_inflate(
+        &mut self,
+        occupied: &[u8],
+        scale: f32,
+        radius: f32,
+        out: &mut [f32],
+        inflated: &mut [u8],
+    ) {
+        if inflated.len() != self.w * self.h {
+            debug_assert!(false, "inflation buffer size does not match the grid");
+            return;
+        }
+        let w = self.w;
+        self.run(occupied, scale, out, |y, row| {
+            for (inf, &d) in inflated[y * w..(y + 1) * w].iter_mut().zip(row) {
+                *inf = u8::from(d <= radius);
+            }
+        });
+    }
+
+    /// The transform; `finish_row(y, row)` is called with each output row
+    /// once it is written, in order.
+    fn run(
+        &mut self,
+        occupied: &[u8],
+        scale: f32,
+        out: &mut [f32],
+        finish_row: impl FnMut(usize, &[f32]),
+    ) {
         let (w, h) = (self.w, self.h);
         if occupied.len() != w * h || out.len() != w * h || w == 0 {
             debug_assert!(
@@ -82,46 +122,158 @@ impl DistanceTransform {
             return;
         }
         self.any_in_column.fill(0);
-        let mut rows_with = 0;
-        for row in occupied.chunks_exact(w) {
+        self.obstacle_rows.clear();
+        for (y, row) in occupied.chunks_exact(w).enumerate() {
             let mut any = 0;
             for (a, &o) in self.any_in_column.iter_mut().zip(row) {
                 *a |= o;
                 any |= o;
             }
-            rows_with += usize::from(any != 0);
+            if any != 0 {
+                // At most h rows: within the capacity reserved in `new`.
+                self.obstacle_rows.push(y);
+            }
         }
         let columns_with = self.any_in_column.iter().filter(|&&a| a != 0).count();
-        self.transposed = columns_with > rows_with;
-        if self.transposed {
-            transpose(occupied, w, h, &mut self.occupied_t);
-            columns_then_rows(
-                &self.occupied_t,
-                h,
-                w,
-                &mut self.first,
-                &mut self.squared_t,
-                &mut self.envelope,
-                &mut self.boundary,
-            );
-            // Square roots where the data is contiguous (vectorises), then transpose back.
-            for (o, &sq) in self.metres_t.iter_mut().zip(self.squared_t.iter()) {
-                *o = metres(sq, scale);
-            }
-            transpose(&self.metres_t, h, w, out);
+        if columns_with > self.obstacle_rows.len() && w * w + h * h < EXACT_F32 {
+            self.rows_then_columns(occupied, scale, out, finish_row);
         } else {
-            columns_then_rows(
-                occupied,
-                w,
-                h,
-                &mut self.first,
-                &mut self.squared,
-                &mut self.envelope,
-                &mut self.boundary,
-            );
-            for (o, &sq) in out.iter_mut().zip(self.squared.iter()) {
+            self.columns_then_rows(occupied, scale, out, finish_row);
+        }
+    }
+
+    /// The first pass down the columns (all of a row's cells at once), the
+    /// second along each row.
+    fn columns_then_rows(
+        &mut self,
+        occupied: &[u8],
+        scale: f32,
+        out: &mut [f32],
+        mut finish_row: impl FnMut(usize, &[f32]),
+    ) {
+        let (w, h) = (self.w, self.h);
+        let first = &mut self.first;
+        // "No obstacle" is FAR, large enough that adding up to h keeps it ≥ FAR.
+        for (c, &o) in first[..w].iter_mut().zip(&occupied[..w]) {
+            *c = if o != 0 { 0 } else { FAR };
+        }
+        for y in 1..h {
+            let (prev, cur) = first[(y - 1) * w..(y + 1) * w].split_at_mut(w);
+            let occ = &occupied[y * w..(y + 1) * w];
+            for ((c, &p), &o) in cur.iter_mut().zip(prev.iter()).zip(occ) {
+                *c = if o != 0 { 0 } else { p + 1 };
+            }
+        }
+        for y in (0..h.saturating_sub(1)).rev() {
+            let (cur, next) = first[y * w..(y + 2) * w].split_at_mut(w);
+            for (c, &b) in cur.iter_mut().zip(next.iter()) {
+                *c = (*c).min(b + 1);
+            }
+        }
+        for (y, (line, out_row)) in first
+            .chunks_exact(w)
+            .zip(out.chunks_exact_mut(w))
+            .enumerate()
+        {
+            let sites = line
+                .iter()
+                .enumerate()
+                .filter(|&(_, &g)| g < FAR)
+                .map(|(q, &g)| (q, g));
+            let count = lower_envelope(sites, &mut self.envelope, &mut self.boundary);
+            write_envelope(count, &self.envelope, &self.boundary, &mut self.row);
+            for (o, &sq) in out_row.iter_mut().zip(self.row.iter()) {
                 *o = metres(sq, scale);
             }
+            finish_row(y, out_row);
+        }
+    }
+
+    /// The first pass along the rows that hold an obstacle (the others have
+    /// no finite value), the lower envelopes down every column over those
+    /// rows only, then a sweep over the rows that writes each row's cells
+    /// from every column's current parabola, in f32 (exact: every squared
+    /// distance is an integer below 2²⁴, [`EXACT_F32`]; its √ the same as
+    /// [`metres`] takes).
+    fn rows_then_columns(
+        &mut self,
+        occupied: &[u8],
+        scale: f32,
+        out: &mut [f32],
+        mut finish_row: impl FnMut(usize, &[f32]),
+    ) {
+        let (w, h) = (self.w, self.h);
+        let rows = &self.obstacle_rows;
+        // Row i of `first` is grid row rows[i]: its distance along the row to its
+        // nearest obstacle (finite: the row holds one).
+        for (&y, line) in rows.iter().zip(self.first.chunks_exact_mut(w)) {
+            let occ = &occupied[y * w..(y + 1) * w];
+            let mut d = FAR;
+            for (c, &o) in line.iter_mut().zip(occ) {
+                d = if o != 0 { 0 } else { d + 1 };
+                *c = d;
+            }
+            let mut d = FAR;
+            for (c, &o) in line.iter_mut().zip(occ).rev() {
+                d = if o != 0 { 0 } else { d + 1 };
+                *c = (*c).min(d);
+            }
+        }
+        let lines = &self.first[..rows.len() * w];
+        let stride = rows.len();
+        for (x, (parabolas, (sweep, (sv, sf)))) in self
+            .column_parabolas
+            .chunks_exact_mut(stride)
+            .zip(
+                self.sweep
+                    .iter_mut()
+                    .zip(self.sweep_v.iter_mut().zip(self.sweep_f.iter_mut())),
+            )
+            .enumerate()
+        {
+            let sites = rows
+                .iter()
+                .zip(lines.chunks_exact(w))
+                .map(|(&q, line)| (q, line[x]));
+            let count = lower_envelope(sites, &mut self.envelope, &mut self.boundary);
+            for (k, p) in parabolas[..count].iter_mut().enumerate() {
+                let (v, _, f) = self.envelope[k];
+                // Parabola k is the lowest up to the next one's left boundary
+                // num / den (den > 0): rows p ≤ ⌊num / den⌋.
+                let last = if k + 1 < count {
+                    let (num, den) = self.boundary[k + 1];
+                    num.div_euclid(den).clamp(-1, h as i64) as i32
+                } else {
+                    i32::MAX
+                };
+                *p = (v as f32, f as f32, last);
+            }
+            let (v, f, last) = parabolas[0];
+            (*sweep, *sv, *sf) = ((0, last), v, f);
+        }
+        for (p, out_row) in out.chunks_exact_mut(w).enumerate() {
+            let pi = p as i32;
+            for (x, (s, (sv, sf))) in self
+                .sweep
+                .iter_mut()
+                .zip(self.sweep_v.iter_mut().zip(self.sweep_f.iter_mut()))
+                .enumerate()
+            {
+                while pi > s.1 {
+                    s.0 += 1;
+                    let (v, f, last) = self.column_parabolas[x * stride + s.0];
+                    (s.1, *sv, *sf) = (last, v, f);
+                }
+            }
+            let pf = p as f32;
+            for (o, (&v, &f)) in out_row
+                .iter_mut()
+                .zip(self.sweep_v.iter().zip(&self.sweep_f))
+            {
+                let d = pf - v;
+                *o = (d * d + f).sqrt() * scale;
+            }
+            finish_row(p, out_row);
         }
     }
 }
@@ -135,69 +287,21 @@ fn metres(sq: u32, scale: f32) -> f32 {
     if sq == NONE { f32::INFINITY } else { d }
 }
 
-/// `out[x · h + y] = input[y · w + x]`: the `w × h` grid as an `h × w` grid.
-fn transpose<T: Copy>(input: &[T], w: usize, h: usize, out: &mut [T]) {
-    // 8 × 8 blocks: each block reads 8 rows and writes 8 rows, all in cache.
-    const B: usize = 8;
-    for y0 in (0..h).step_by(B) {
-        let y1 = (y0 + B).min(h);
-        for x0 in (0..w).step_by(B) {
-            let x1 = (x0 + B).min(w);
-            for x in x0..x1 {
-                let column = &mut out[x * h + y0..x * h + y1];
-                for (o, y) in column.iter_mut().zip(y0..y1) {
-                    *o = input[y * w + x];
-                }
-            }
-        }
-    }
-}
-
-/// The exact EDT of a row-major `w × h` grid into `squared` (cells²).
-fn columns_then_rows(
-    occupied: &[u8],
-    w: usize,
-    h: usize,
-    first: &mut [u32],
-    squared: &mut [u32],
+/// The lower envelope of the parabolas `(p − q)² + g²` of `sites` (q
+/// ascending, g < FAR) into `env` and `bnd`; returns how many it has.
+#[inline]
+fn lower_envelope(
+    sites: impl Iterator<Item = (usize, u32)>,
     env: &mut [(i64, i64, i64)],
     bnd: &mut [(i64, i64)],
-) {
-    // "No obstacle" is FAR, large enough that adding up to h keeps it ≥ FAR.
-    for (c, &o) in first[..w].iter_mut().zip(&occupied[..w]) {
-        *c = if o != 0 { 0 } else { FAR };
-    }
-    for y in 1..h {
-        let (prev, cur) = first[(y - 1) * w..(y + 1) * w].split_at_mut(w);
-        let occ = &occupied[y * w..(y + 1) * w];
-        for ((c, &p), &o) in cur.iter_mut().zip(prev.iter()).zip(occ) {
-            *c = if o != 0 { 0 } else { p + 1 };
-        }
-    }
-    for y in (0..h.saturating_sub(1)).rev() {
-        let (cur, next) = first[y * w..(y + 2) * w].split_at_mut(w);
-        for (c, &b) in cur.iter_mut().zip(next.iter()) {
-            *c = (*c).min(b + 1);
-        }
-    }
-    for (line, out) in first.chunks_exact(w).zip(squared.chunks_exact_mut(w)) {
-        envelope(line, out, env, bnd);
-    }
-}
-
-/// Second pass on one line: `out[p] = min_q (p − q)² + line[q]²` (squared
-/// distance), or `NONE` when the line has no finite value.
-fn envelope(line: &[u32], out: &mut [u32], env: &mut [(i64, i64, i64)], bnd: &mut [(i64, i64)]) {
-    // Parabola q is f(q) + (p − q)² with f(q) = line[q]²; two parabolas v < q meet at
+) -> usize {
+    // Parabola q is f(q) + (p − q)² with f(q) = g(q)²; two parabolas v < q meet at
     // s = (H(q) − H(v)) / (2(q − v)) with H(q) = f(q) + q². Boundaries are kept as exact
     // rationals (numerator, positive denominator) so no division is needed, and the
     // envelope stores H and f so the loop has no dependent loads.
     let mut k: usize = 0; // index of the last parabola in the envelope
     let mut count = 0usize;
-    for (q, &g) in line.iter().enumerate() {
-        if g >= FAR {
-            continue;
-        }
+    for (q, g) in sites {
         let q = q as i64;
         let f = (g as i64) * (g as i64);
         let hq = f + q * q;
@@ -226,6 +330,14 @@ fn envelope(line: &[u32], out: &mut [u32], env: &mut [(i64, i64, i64)], bnd: &mu
         bnd[k] = (num, den);
         count = k + 1;
     }
+    count
+}
+
+/// Second pass on one line: `out[p] = min_q (p − q)² + g(q)²` over the
+/// envelope [`lower_envelope`] built (`count` parabolas), or `NONE`
+/// everywhere when it has none.
+#[inline]
+fn write_envelope(count: usize, env: &[(i64, i64, i64)], bnd: &[(i64, i64)], out: &mut [u32]) {
     if count == 0 {
         out.fill(NONE);
         return;
@@ -273,20 +385,33 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
+    /// The squared distances (cells²) the transform found, read back from
+    /// its output at scale 1 (exact for these small grids), after checking
+    /// that every output is `metres` of them bit for bit, at scale 1 and at
+    /// the grid's 0.05 m with the inflation.
     fn run(occ: &[u8], w: usize, h: usize) -> Vec<u32> {
         let mut dt = DistanceTransform::new(w, h);
         let mut out = vec![0.0; w * h];
         dt.compute(occ, 1.0, &mut out);
-        let sq: Vec<u32> = (0..h)
-            .flat_map(|y| (0..w).map(move |x| (x, y)))
-            .map(|(x, y)| dt.squared_at(x, y))
+        let sq: Vec<u32> = out
+            .iter()
+            .map(|&o| {
+                if o.is_infinite() {
+                    NONE
+                } else {
+                    (o as f64 * o as f64).round() as u32
+                }
+            })
             .collect();
-        for (o, &sq) in out.iter().zip(&sq) {
-            if sq == NONE {
-                assert!(o.is_infinite());
-            } else {
-                assert!((o - (sq as f32).sqrt()).abs() < 1e-4);
-            }
+        for (o, &s) in out.iter().zip(&sq) {
+            assert_eq!(o.to_bits(), metres(s, 1.0).to_bits());
+        }
+        let mut metric = vec![0.0; w * h];
+        let mut inflated = vec![7u8; w * h];
+        dt.compute_and_inflate(occ, 0.05, 0.12, &mut metric, &mut inflated);
+        for ((o, &i), &s) in metric.iter().zip(&inflated).zip(&sq) {
+            assert_eq!(o.to_bits(), metres(s, 0.05).to_bits());
+            assert_eq!(i, u8::from(*o <= 0.12));
         }
         sq
     }

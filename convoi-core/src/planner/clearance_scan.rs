@@ -15,7 +15,18 @@
 //!   the minimum moves; the minimum of f32 values does not depend on the
 //!   order they are taken in;
 //! - a group of four lanes stops once all of them touch an inflated cell
-//!   (checked every [`BLOCK`] points), instead of each rollout at its first.
+//!   (checked every [`BLOCK`] points read), instead of each rollout at its first;
+//! - where the row has no coordinate exactly 0, the floor is the nearest
+//!   integer of `x · scale + half − ½`, which needs fewer operations;
+//! - the minimum is taken of the distances, and the inflation radius
+//!   subtracted once per lane (`d − r` rounds monotonically in d);
+//! - points that cannot change a decision are not read: the obstacle term
+//!   only sees a least clearance below the clearance cap, and a point whose
+//!   distance lies far enough above the cap vouches, by the distance field's
+//!   Lipschitz bound, for the points after it within that margin ([`Skip`],
+//!   sphere tracing on the distance field). A lane's least clearance may then
+//!   come out larger than the true one, but only where both are at or above
+//!   the cap, where the obstacle term is 0 either way.
 //!
 //! Rollouts that come within a cell of the grid's edge keep the old
 //! per-point lookup.
@@ -42,8 +53,13 @@ pub(super) struct RowScan {
     /// cell inside the grid) and the f32 pass may be used.
     fast: Vec<bool>,
     cells: Vec<u32>,
-    /// Per lane: the least clearance of its points (≤ 0: blocked).
+    /// Per lane: the least clearance of its points (≤ 0: blocked), exact
+    /// where it is below the skip threshold ([`Skip`]).
     least: Vec<f32>,
+    /// Per lane: 1 / (metres between two of its points), or +∞ for a lane
+    /// whose result is never used (padding, v = 0, the slow path), which so
+    /// never holds a skip back.
+    inv_step: Vec<f32>,
     lanes: usize,
     /// The lane of the floor speed.
     floor_lane: usize,
@@ -82,6 +98,7 @@ impl RowScan {
         reach: f64,
         vs: &[f64],
         floor_v: Option<f64>,
+        skip: Skip,
     ) {
         let g = map.geometry();
         let n = g.n();
@@ -107,15 +124,59 @@ impl RowScan {
                 .iter()
                 .map(|&s| (reach * s.abs()) < half - 1.0 && n <= MAX_F32_GRID),
         );
+        let used = vs.len() + usize::from(floor_v.is_some());
+        self.inv_step.clear();
+        self.inv_step
+            .extend(
+                self.scales
+                    .iter()
+                    .zip(&self.fast)
+                    .enumerate()
+                    .map(|(i, (&s, &fast))| {
+                        let step = (s.abs() * g.resolution() * skip.step_time) as f32;
+                        if i < used && fast && step > 0.0 {
+                            1.0 / step
+                        } else {
+                            f32::INFINITY
+                        }
+                    }),
+            );
+        // A lane whose result is never used (padding, v = 0) computes its
+        // cells at a stand-in scale: at 0 every point would sit on a cell
+        // edge and be looked up the slow way.
+        let stand_in = self
+            .scales_f32
+            .iter()
+            .copied()
+            .find(|&s| s != 0.0)
+            .unwrap_or(1.0);
+        for (sf, &inv) in self.scales_f32.iter_mut().zip(&self.inv_step) {
+            if *sf == 0.0 && inv == f32::INFINITY {
+                *sf = stand_in;
+            }
+        }
         self.cells.resize(self.lanes * row.len(), 0);
         let (h, stride, band) = (half as f32, n as f32, unsure_band(n));
-        for ((cells, &x), &y) in self
-            .cells
-            .chunks_exact_mut(self.lanes)
-            .zip(&self.xs)
-            .zip(&self.ys)
-        {
-            cell_indices_f32(cells, &self.scales_f32, x, y, h, stride, band);
+        // A point with x or y exactly 0 (the straight row) lies on a cell
+        // edge in f32 and in f64 alike: the careful pass tells those apart.
+        if self.xs.iter().chain(&self.ys).any(|&c| c == 0.0) {
+            for ((cells, &x), &y) in self
+                .cells
+                .chunks_exact_mut(self.lanes)
+                .zip(&self.xs)
+                .zip(&self.ys)
+            {
+                cell_indices_f32(cells, &self.scales_f32, x, y, h, stride, band);
+            }
+        } else {
+            for ((cells, &x), &y) in self
+                .cells
+                .chunks_exact_mut(self.lanes)
+                .zip(&self.xs)
+                .zip(&self.ys)
+            {
+                cell_indices_f32_nonzero(cells, &self.scales_f32, x, y, h, stride, band);
+            }
         }
         // Every lane's least clearance, all lanes a point at a time: the
         // reads are independent of each other. A lane whose point is in an
@@ -126,11 +187,25 @@ impl RowScan {
         self.least.clear();
         self.least.resize(self.lanes, f32::INFINITY);
         let lanes = self.lanes;
+        // Skipping: a point k of a lane whose distance d lies well above
+        // the threshold vouches for the next ⌊(d − threshold) / step⌋
+        // points (the field is 1-Lipschitz between cell centres, and a
+        // point is within half a cell diagonal of its centre: [`Skip`]).
+        let threshold = skip.threshold(map) as f32;
+        let len = row.len();
         for (g, least) in self.least.chunks_exact_mut(LANES).enumerate() {
+            let inv_step: [f32; LANES] = std::array::from_fn(|q| self.inv_step[g * LANES + q]);
+            // The slowest step: below this a point vouches for none after it.
+            let room = inv_step.iter().fold(f32::INFINITY, |a, &b| a.min(b));
+            let room = threshold + 1.0 / room;
             let mut acc = [f32::INFINITY; LANES];
-            for (k, cells) in self.cells.chunks_exact(lanes).enumerate() {
-                for (q, (m, &i)) in acc.iter_mut().zip(&cells[g * LANES..][..LANES]).enumerate() {
-                    let d = match distance.get(i as usize) {
+            let mut k = 0;
+            let mut visited = 0usize;
+            while k < len {
+                let cells = &self.cells[k * lanes + g * LANES..][..LANES];
+                let mut d = [0.0f32; LANES];
+                for (q, (dq, &i)) in d.iter_mut().zip(cells).enumerate() {
+                    *dq = match distance.get(i as usize) {
                         Some(&d) => d,
                         // `UNSURE` (out of range): a point the f32 pass could
                         // not tell, looked up with the old f64 cast. In range
@@ -141,25 +216,54 @@ impl RowScan {
                             let scale = self.scales[g * LANES + q];
                             let ix = (x * scale + half) as i32 as usize;
                             let iy = (y * scale + half) as i32 as usize;
-                            distance
-                                .get(iy * n + ix)
+                            iy.checked_mul(n)
+                                .and_then(|i| i.checked_add(ix))
+                                .and_then(|i| distance.get(i))
                                 .copied()
                                 .unwrap_or(f32::NEG_INFINITY)
                         }
                     };
-                    let c = d - r;
+                }
+                for (m, &dq) in acc.iter_mut().zip(&d) {
                     // `if c < min`, as before: a NaN never becomes the
                     // minimum. A select, not a branch: a branch here is
                     // mispredicted whenever the minimum moves.
                     let t = *m;
-                    *m = if c < t { c } else { t };
+                    *m = if dq < t { dq } else { t };
                 }
+                visited += 1;
                 // Every lane of the group blocked: the rest changes nothing.
-                if k % BLOCK == BLOCK - 1 && acc.iter().all(|&m| m <= 0.0) {
+                if visited.is_multiple_of(BLOCK) && acc.iter().all(|&m| m <= r) {
                     break;
                 }
+                k += 1;
+                // The cheap test first: the nearest lane too near to vouch
+                // for even one point (NaN-safe: false).
+                let nearest = d.iter().fold(f32::INFINITY, |a, &b| a.min(b));
+                if nearest >= room {
+                    let jump = d
+                        .iter()
+                        .zip(&inv_step)
+                        .map(|(&dq, &inv)| {
+                            if inv == f32::INFINITY {
+                                f32::INFINITY
+                            } else {
+                                (dq - threshold) * inv
+                            }
+                        })
+                        .fold(f32::INFINITY, f32::min)
+                        .min(len as f32);
+                    if jump >= 1.0 {
+                        k += jump as usize;
+                    }
+                }
             }
-            least.copy_from_slice(&acc);
+            // The least distance less r: `d - r` rounds monotonically in d
+            // (and is ≤ 0 exactly when d ≤ r), so this is the least of the
+            // points' `d - r` bit for bit.
+            for (l, &m) in least.iter_mut().zip(&acc) {
+                *l = m - r;
+            }
         }
     }
 
@@ -205,6 +309,43 @@ impl RowScan {
             slow_min(map, row, floor_v)
         };
         f64::from(min.max(0.0))
+    }
+}
+
+/// What lets the scan skip points exactly: the obstacle term only sees a
+/// rollout's least clearance below the clearance cap, so points certainly
+/// farther than that from every obstacle need not be read.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Skip {
+    /// The obstacle term's clearance cap (metres): a least clearance at or
+    /// above it scores 0, whatever it is.
+    pub(super) clearance_cap: f64,
+    /// Seconds between two points of a rollout (Δt / substeps): at speed v
+    /// they are at most |v| times this apart along the arc.
+    pub(super) step_time: f64,
+}
+
+impl Skip {
+    /// The distance (metres, as the field holds it) at or above which a
+    /// point cannot change a decision, less what one point may vouch for
+    /// another: a point at distance d vouches for the points within
+    /// `d − threshold` metres along the arc after it.
+    ///
+    /// The distance field is the distance between cell centres to the
+    /// nearest obstacle cell: 1-Lipschitz in the centre. Two points s metres
+    /// apart have cells whose centres are at most s + res·√2 apart, so the
+    /// later one's distance is at least d − s − res·√2 (less f32 rounding,
+    /// a few 10⁻⁶ m at 10 m). Skipped points therefore have a distance of
+    /// at least cap + r + 1 mm, a clearance above the cap: the least
+    /// clearance found may be larger than the true one only where both are
+    /// at or above the cap, and a skipped point is never in an inflated
+    /// cell (blocked). A NaN or infinite cap skips nothing.
+    fn threshold(&self, map: &LocalMap) -> f64 {
+        let t = self.clearance_cap
+            + map.inflation_radius()
+            + map.geometry().resolution() * std::f64::consts::SQRT_2
+            + 2e-3;
+        if t.is_finite() { t } else { f64::INFINITY }
     }
 }
 
@@ -254,6 +395,36 @@ fn cell_indices_f32(
         // once 2²³ is added.
         let i = ((fy * stride + fx) + MAGIC).to_bits() & 0x7F_FFFF;
         *c = if ux | uy { UNSURE } else { i };
+    }
+}
+
+/// [`cell_indices_f32`] for points with x ≠ 0 and y ≠ 0 and lanes with a
+/// scale ≠ 0 (the products are never exactly 0), in fewer operations: the
+/// nearest integer to `x · scale + half − ½` is the floor of
+/// `x · scale + half` unless that value lies within `band` of an integer,
+/// which is then marked [`UNSURE`] as there.
+#[inline(always)]
+fn cell_indices_f32_nonzero(
+    cells: &mut [u32],
+    scales: &[f32],
+    x: f32,
+    y: f32,
+    h: f32,
+    stride: f32,
+    band: f32,
+) {
+    // half − ½ is exact in f32 (half is an integer below 2²²).
+    let h = h - 0.5;
+    let edge = 0.5 - band;
+    for (c, &s) in cells.iter_mut().zip(scales) {
+        let (qx, qy) = (x * s + h, y * s + h);
+        let rx = (qx + MAGIC) - MAGIC;
+        let ry = (qy + MAGIC) - MAGIC;
+        // |q − round(q)| ≥ ½ − band: the true value may lie within band of
+        // the integer between, where the f64 floor may fall either side.
+        let unsure = ((qx - rx).abs() >= edge) | ((qy - ry).abs() >= edge);
+        let i = ((ry * stride + rx) + MAGIC).to_bits() & 0x7F_FFFF;
+        *c = if unsure { UNSURE } else { i };
     }
 }
 

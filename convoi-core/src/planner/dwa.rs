@@ -1,6 +1,6 @@
 //! The planning step: window → samples → rollouts → V_r → Q1/Q2 → command.
 
-use super::clearance_scan::{RowScan, Scan};
+use super::clearance_scan::{RowScan, Scan, Skip};
 use super::cost::{self, Range, Total};
 use super::rollout::ArcTable;
 use super::window::{DynamicWindow, fill_samples};
@@ -217,6 +217,10 @@ impl Planner {
             goal_dist < p.limits.v_max.abs().max(p.limits.v_min.abs()) * horizon + p.goal_tolerance;
         // The floor speed's arcs are only needed when the window reaches below it.
         let floor_v = (window.v_lo.abs() < v_floor).then_some(v_floor);
+        let skip = Skip {
+            clearance_cap: p.clearance_cap,
+            step_time: p.dt / self.arcs.substeps() as f64,
+        };
         let (mut head_r, mut obs_r, mut vel_r) =
             (Total::default(), Total::default(), Total::default());
         let mut admissible = 0;
@@ -225,7 +229,8 @@ impl Planner {
             let row = self.arcs.row(j);
             let last = row[row.len() - 1];
             let reach = self.arcs.reach(j);
-            self.scan.load(input.map, row, reach, &self.vs, floor_v);
+            self.scan
+                .load(input.map, row, reach, &self.vs, floor_v, skip);
             // How close this turn rate's arc comes to obstacles at the obstacle
             // term's floor speed (see below): only looked up once a sample slower
             // than the floor speed is admissible, the only ones that use it.
