@@ -37,9 +37,11 @@ pub struct DistanceTransform {
     /// Down-the-columns envelopes, column after column: each parabola's
     /// vertex row, f, and the last row it is the lowest at.
     column_parabolas: Vec<(f32, f32, i32)>,
-    /// Per column, while sweeping the rows: its current parabola (index into
-    /// `column_parabolas`) and that parabola's last row.
-    sweep: Vec<(usize, i32)>,
+    /// Where each row's switches start in `switches` (h + 1 offsets).
+    switch_start: Vec<u32>,
+    /// The columns whose lowest parabola changes at a row, row by row: the
+    /// column and its new parabola (index into its `column_parabolas`).
+    switches: Vec<(u32, u32)>,
     /// Per column, while sweeping the rows: the current parabola's vertex row.
     sweep_v: Vec<f32>,
     /// Per column, while sweeping the rows: the current parabola's f.
@@ -60,7 +62,8 @@ impl DistanceTransform {
             any_in_column: vec![0; w],
             obstacle_rows: Vec::with_capacity(h),
             column_parabolas: vec![(0.0, 0.0, 0); w * h],
-            sweep: vec![(0, 0); w],
+            switch_start: vec![0; h + 1],
+            switches: vec![(0, 0); w * h],
             sweep_v: vec![0.0; w],
             sweep_f: vec![0.0; w],
         }
@@ -221,14 +224,12 @@ impl DistanceTransform {
         }
         let lines = &self.first[..rows.len() * w];
         let stride = rows.len();
-        for (x, (parabolas, (sweep, (sv, sf)))) in self
+        self.switch_start.fill(0);
+        for (x, ((parabolas, sv), sf)) in self
             .column_parabolas
             .chunks_exact_mut(stride)
-            .zip(
-                self.sweep
-                    .iter_mut()
-                    .zip(self.sweep_v.iter_mut().zip(self.sweep_f.iter_mut())),
-            )
+            .zip(self.sweep_v.iter_mut())
+            .zip(self.sweep_f.iter_mut())
             .enumerate()
         {
             let sites = rows
@@ -236,10 +237,14 @@ impl DistanceTransform {
                 .zip(lines.chunks_exact(w))
                 .map(|(&q, line)| (q, line[x]));
             let count = lower_envelope(sites, &mut self.envelope, &mut self.boundary);
+            // The first parabola lowest at row 0 (those before it are lowest
+            // at no row: their last rows are < 0, and the last rows ascend).
+            let mut first = None;
             for (k, p) in parabolas[..count].iter_mut().enumerate() {
                 let (v, _, f) = self.envelope[k];
                 // Parabola k is the lowest up to the next one's left boundary
-                // num / den (den > 0): rows p ≤ ⌊num / den⌋.
+                // num / den (den > 0): rows p ≤ ⌊num / den⌋; the next one
+                // takes over at the row after (counted when it is inside).
                 let last = if k + 1 < count {
                     let (num, den) = self.boundary[k + 1];
                     num.div_euclid(den).clamp(-1, h as i64) as i32
@@ -247,23 +252,67 @@ impl DistanceTransform {
                     i32::MAX
                 };
                 *p = (v as f32, f as f32, last);
-            }
-            let (v, f, last) = parabolas[0];
-            (*sweep, *sv, *sf) = ((0, last), v, f);
-        }
-        for (p, out_row) in out.chunks_exact_mut(w).enumerate() {
-            let pi = p as i32;
-            for (x, (s, (sv, sf))) in self
-                .sweep
-                .iter_mut()
-                .zip(self.sweep_v.iter_mut().zip(self.sweep_f.iter_mut()))
-                .enumerate()
-            {
-                while pi > s.1 {
-                    s.0 += 1;
-                    let (v, f, last) = self.column_parabolas[x * stride + s.0];
-                    (s.1, *sv, *sf) = (last, v, f);
+                if last >= 0 {
+                    if first.is_none() {
+                        first = Some(k);
+                        (*sv, *sf) = (v as f32, f as f32);
+                    }
+                    if let Some(c) = last
+                        .checked_add(1)
+                        .and_then(|r| usize::try_from(r).ok())
+                        .filter(|&r| r < h)
+                        .and_then(|r| self.switch_start.get_mut(r + 1))
+                    {
+                        *c += 1;
+                    }
                 }
+            }
+        }
+        // Counts into offsets, then every switch into its row's place.
+        for r in 1..=h {
+            self.switch_start[r] += self.switch_start[r - 1];
+        }
+        for (x, parabolas) in self
+            .column_parabolas
+            .chunks_exact(stride)
+            .take(w)
+            .enumerate()
+        {
+            for (k, &(_, _, last)) in parabolas.iter().enumerate() {
+                // The column's last parabola ends its envelope.
+                if last == i32::MAX {
+                    break;
+                }
+                if last < 0 {
+                    continue;
+                }
+                let r = (last + 1) as usize;
+                if r >= h {
+                    continue;
+                }
+                // switch_start[r] is row r's cursor: from the row's start
+                // (the counts of the rows before it) to its end.
+                let at = self.switch_start[r] as usize;
+                if let Some(s) = self.switches.get_mut(at) {
+                    *s = (x as u32, (k + 1) as u32);
+                }
+                self.switch_start[r] += 1;
+            }
+        }
+        // Now switch_start[r] is where row r's switches end (the start of
+        // row r + 1's): row r's are switch_start[r − 1]..switch_start[r].
+        for (p, out_row) in out.chunks_exact_mut(w).enumerate() {
+            let from = if p == 0 {
+                0
+            } else {
+                self.switch_start[p - 1] as usize
+            };
+            let to = self.switch_start[p] as usize;
+            for &(x, k) in &self.switches[from..to] {
+                let (x, k) = (x as usize, k as usize);
+                let (v, f, _) = self.column_parabolas[x * stride + k];
+                self.sweep_v[x] = v;
+                self.sweep_f[x] = f;
             }
             let pf = p as f32;
             for (o, (&v, &f)) in out_row
