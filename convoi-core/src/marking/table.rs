@@ -48,8 +48,9 @@ pub enum DropReason {
         /// Where it projects, pixels.
         pixel: (f64, f64),
     },
-    /// The VLM answered it and the answer check failed it
-    /// ([`crate::answer_check`]): left out of the re-asked image.
+    /// Left out of the re-asked image after an answer failed the answer
+    /// check ([`crate::answer_check`]): the answer named it and it failed,
+    /// or CLIP called its patch unpaved.
     Rejected {
         /// Its number on the image first asked about.
         number: u32,

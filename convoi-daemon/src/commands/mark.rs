@@ -170,7 +170,9 @@ pub fn run(args: &MarkArgs) -> Result<ExitCode> {
             }
             DropReason::BehindCamera => "behind the camera".into(),
             DropReason::Rejected { number } => {
-                format!("left out: marker {number} of the answer failed the answer check")
+                format!(
+                    "left out of a re-ask: marker {number} failed the answer check or its patch is unpaved"
+                )
             }
             DropReason::OutsideImage { pixel } => {
                 format!("outside the image at ({:.0}, {:.0})", pixel.0, pixel.1)

@@ -505,12 +505,11 @@ impl ReferenceTask {
             );
             return None;
         }
-        let no_cbp = self.options.no_cbp || context == UNKNOWN_CONTEXT;
         let count = u32::try_from(marked.table.len()).unwrap_or(u32::MAX);
-        let prompt = match prompt_for(&self.catalogue, Some(&context), no_cbp, count) {
+        let prompt = match query_prompt(&self.catalogue, &self.options, &context, count) {
             Ok(p) => p,
             Err(e) => {
-                self.fail(now, 0, e.to_string());
+                self.fail(now, 0, e);
                 return None;
             }
         };
@@ -653,16 +652,12 @@ impl ReferenceTask {
         let why = super::answer_check::describe(&failed);
         let reask = if query.reask_of.is_none() {
             let id = self.next_id;
-            let no_cbp = self.options.no_cbp || query.context == UNKNOWN_CONTEXT;
-            let catalogue = &self.catalogue;
-            let context = query.context.as_str();
+            let (catalogue, options) = (&self.catalogue, &self.options);
             super::answer_check::reask(
                 query,
                 &failed,
                 id,
-                |count| {
-                    prompt_for(catalogue, Some(context), no_cbp, count).map_err(|e| e.to_string())
-                },
+                |count| query_prompt(catalogue, options, &query.context, count),
                 &self.style,
             )
             .inspect(|_| self.next_id += 1)
@@ -759,6 +754,18 @@ impl ReferenceTask {
             error,
         });
     }
+}
+
+/// The prompt of a query in `context` about `count` markers: the context's
+/// behaviour prompt, or the generic one (the no-CbP ablation, or no context).
+fn query_prompt(
+    catalogue: &Catalogue,
+    options: &TaskOptions,
+    context: &str,
+    count: u32,
+) -> Result<String, String> {
+    let no_cbp = options.no_cbp || context == UNKNOWN_CONTEXT;
+    prompt_for(catalogue, Some(context), no_cbp, count).map_err(|e| e.to_string())
 }
 
 /// `seconds` (a duration from the config) in nanoseconds, rounded.
